@@ -1,0 +1,1 @@
+"""Reading and writing: strict YAML helpers and the .npz artifacts."""

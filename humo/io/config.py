@@ -1,0 +1,153 @@
+"""Strict YAML reading: one pass from text to checked values, with errors that name the file,
+the key path and what was expected.
+
+Every loader (model, scene, configs) goes through :class:`Node`, so that an unknown key gets a
+"did you mean", a wrong type names the type wanted, and NaN or inf never slips through.
+"""
+from __future__ import annotations
+
+import difflib
+import math
+from pathlib import Path
+from typing import Any, Iterable
+
+import numpy as np
+import yaml
+
+from humo.errors import ConfigError
+
+
+def read_yaml(path: str | Path) -> "Node":
+    """Parse ``path`` into a :class:`Node` at the document root."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except FileNotFoundError:
+        raise ConfigError(f"{path}: no such file") from None
+    except OSError as exc:
+        raise ConfigError(f"{path}: cannot read ({exc.strerror})") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" line {mark.line + 1}" if mark is not None else ""
+        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        raise ConfigError(f"{path}:{where} invalid YAML: {problem}") from None
+    if data is None:
+        data = {}
+    return Node(data, path, "")
+
+
+class Node:
+    """A value inside a YAML document, with its file and key path for error messages."""
+
+    def __init__(self, value: Any, file: Path, keypath: str):
+        self.value = value
+        self.file = file
+        self.keypath = keypath
+
+    # -- errors ---------------------------------------------------------------------------
+    def error(self, message: str) -> ConfigError:
+        where = self.keypath or "<document>"
+        return ConfigError(f"{self.file}: {where}: {message}")
+
+    def child(self, key: str | int) -> "Node":
+        sep = "" if not self.keypath else "."
+        kp = f"{self.keypath}[{key}]" if isinstance(key, int) else f"{self.keypath}{sep}{key}"
+        return Node(self.value[key], self.file, kp)
+
+    # -- mappings -------------------------------------------------------------------------
+    def mapping(self, allowed: Iterable[str], required: Iterable[str] = ()) -> dict[str, "Node"]:
+        """Check this is a mapping with only ``allowed`` keys and all ``required`` ones."""
+        if not isinstance(self.value, dict):
+            raise self.error(f"expected a mapping, got {_type_name(self.value)}")
+        allowed = list(allowed)
+        for key in self.value:
+            if not isinstance(key, str):
+                raise self.error(f"keys must be strings, got {key!r}")
+            if key not in allowed:
+                close = difflib.get_close_matches(key, allowed, n=1)
+                hint = f"; did you mean {close[0]!r}?" if close else f"; expected one of {', '.join(sorted(allowed))}"
+                raise self.error(f"unknown key {key!r}{hint}")
+        for key in required:
+            if key not in self.value:
+                raise self.error(f"missing required key {key!r}")
+        return {k: self.child(k) for k in self.value}
+
+    def items(self) -> list[tuple[str, "Node"]]:
+        """A mapping with free-form keys (names): (key, child) pairs in file order."""
+        if not isinstance(self.value, dict):
+            raise self.error(f"expected a mapping, got {_type_name(self.value)}")
+        return [(str(k), self.child(k)) for k in self.value]
+
+    def sequence(self) -> list["Node"]:
+        if not isinstance(self.value, list):
+            raise self.error(f"expected a list, got {_type_name(self.value)}")
+        return [self.child(i) for i in range(len(self.value))]
+
+    # -- scalars --------------------------------------------------------------------------
+    def number(self, lo: float = -math.inf, hi: float = math.inf) -> float:
+        v = self.value
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            raise self.error(f"expected a number, got {_type_name(v)}")
+        v = float(v)
+        if not math.isfinite(v):
+            raise self.error(f"expected a finite number, got {v}")
+        if not lo <= v <= hi:
+            raise self.error(f"expected a number in [{lo}, {hi}], got {v}")
+        return v
+
+    def integer(self, lo: int = -(2**63), hi: int = 2**63 - 1) -> int:
+        v = self.value
+        if isinstance(v, bool) or not isinstance(v, int):
+            raise self.error(f"expected an integer, got {_type_name(v)}")
+        if not lo <= v <= hi:
+            raise self.error(f"expected an integer in [{lo}, {hi}], got {v}")
+        return int(v)
+
+    def string(self, choices: Iterable[str] | None = None) -> str:
+        v = self.value
+        if not isinstance(v, str):
+            raise self.error(f"expected a string, got {_type_name(v)}")
+        if choices is not None:
+            choices = list(choices)
+            if v not in choices:
+                close = difflib.get_close_matches(v, choices, n=1)
+                hint = f"; did you mean {close[0]!r}?" if close else ""
+                raise self.error(f"{v!r} is not one of {', '.join(choices)}{hint}")
+        return v
+
+    def boolean(self) -> bool:
+        if not isinstance(self.value, bool):
+            raise self.error(f"expected true or false, got {_type_name(self.value)}")
+        return self.value
+
+    def vector(self, n: int | None = None) -> np.ndarray:
+        """A list of finite numbers, of length ``n`` when given -> (n,) float64."""
+        items = self.sequence()
+        if n is not None and len(items) != n:
+            raise self.error(f"expected a list of {n} numbers, got {len(items)}")
+        return np.array([it.number() for it in items], dtype=float)
+
+    def matrix(self, cols: int) -> np.ndarray:
+        """A list of lists of ``cols`` numbers -> (rows, cols) float64."""
+        rows = self.sequence()
+        if not rows:
+            raise self.error("expected a non-empty list")
+        return np.stack([r.vector(cols) for r in rows])
+
+
+def suggest(name: str, choices: Iterable[str]) -> str:
+    """'; did you mean X?' for the closest of ``choices``, or a list of them."""
+    choices = list(choices)
+    close = difflib.get_close_matches(name, choices, n=1)
+    if close:
+        return f"; did you mean {close[0]!r}?"
+    return f"; available: {', '.join(choices)}"
+
+
+def _type_name(v: Any) -> str:
+    if v is None:
+        return "nothing (null)"
+    return {dict: "a mapping", list: "a list", str: "a string", bool: "a boolean",
+            int: "an integer", float: "a number"}.get(type(v), type(v).__name__)

@@ -1,0 +1,269 @@
+"""Batched forward kinematics, capsules, centre of mass and Jacobians.
+
+Every public function takes ``Q`` of shape (..., 38) with any leading batch axes and returns
+arrays with the same leading axes.  Internally the batch is the *last* axis ("structure of
+arrays": a rotation is (3, 3, N)), because numpy's small-matrix products are several times
+faster that way than with (N, 3, 3) and ``matmul``; there is no Python loop over
+configurations, only over the 17 bodies.
+"""
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from humo.model.skeleton import DOF, HumanModel
+
+
+class Pose(NamedTuple):
+    """World placement of every body, batch last: R (B, 3, 3, N), p (B, 3, N) [m]."""
+
+    R: np.ndarray
+    p: np.ndarray
+
+
+def _flat(Q: np.ndarray) -> tuple[np.ndarray, tuple[int, ...]]:
+    Q = np.asarray(Q, dtype=float)
+    if Q.shape[-1] != DOF:
+        raise ValueError(f"configurations must have {DOF} values in the last axis, got shape {Q.shape}")
+    lead = Q.shape[:-1]
+    return Q.reshape(-1, DOF), lead
+
+
+def _conj_kron(model: HumanModel) -> np.ndarray:
+    """(B, 9, 9) linear maps vec(M) -> vec(A M A^T), row-major vec."""
+    if "kron" not in model._cache:
+        A = model.body_axes
+        model._cache["kron"] = np.einsum("bik,bjl->bijkl", A, A).reshape(-1, 9, 9)
+    return model._cache["kron"]
+
+
+def _angles(model: HumanModel, Qf: np.ndarray) -> np.ndarray:
+    """(N, 38) -> (3, B, N) joint angles per body slot (x, y, z); dropped slots are 0."""
+    idx = model.body_dof.T  # (3, B)
+    ang = Qf.T[np.maximum(idx, 0)]  # (3, B, N)
+    return np.where((idx >= 0)[..., None], ang, 0.0)
+
+
+def _euler_soa(ax: np.ndarray, ay: np.ndarray, az: np.ndarray) -> np.ndarray:
+    """Rz(az) Ry(ay) Rx(ax) for arrays of any shape S -> (9,) + S, row-major."""
+    cx, sx, cy, sy, cz, sz = np.cos(ax), np.sin(ax), np.cos(ay), np.sin(ay), np.cos(az), np.sin(az)
+    return np.stack([
+        cz * cy, cz * sy * sx - sz * cx, cz * sy * cx + sz * sx,
+        sz * cy, sz * sy * sx + cz * cx, sz * sy * cx - cz * sx,
+        -sy, cy * sx, cy * cx,
+    ])
+
+
+def _mul(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """(3, 3, N) @ (3, 3, N) -> (3, 3, N)."""
+    return (A[:, :, None, :] * B[None, :, :, :]).sum(1)
+
+
+def _mulv(A: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """(3, 3, N) @ (3,) or (3, N) -> (3, N)."""
+    if v.ndim == 1:
+        v = v[:, None]
+    return (A * v[None, :, :]).sum(1)
+
+
+def pose_soa(model: HumanModel, Qf: np.ndarray) -> Pose:
+    """World rotation and position of every body for (N, 38) configurations, batch last."""
+    n = Qf.shape[0]
+    ang = _angles(model, Qf)
+    M = _euler_soa(ang[0], ang[1], ang[2])  # (9, B, N)
+    L = np.einsum("bpq,qbn->bpn", _conj_kron(model), M).reshape(model.n_bodies, 3, 3, n)
+    R = np.empty((model.n_bodies, 3, 3, n))
+    p = np.empty((model.n_bodies, 3, n))
+    R[0] = L[0]
+    p[0] = Qf[:, 0:3].T
+    for b in range(1, model.n_bodies):
+        par = model.body_parent[b]
+        R[b] = _mul(R[par], L[b])
+        p[b] = p[par] + _mulv(R[par], model.body_origin[b])
+    return Pose(R, p)
+
+
+def fk(model: HumanModel, Q: np.ndarray) -> np.ndarray:
+    """Body transforms: (..., 38) -> (..., B, 4, 4) world placements of the B=17 bodies."""
+    Qf, lead = _flat(Q)
+    R, p = pose_soa(model, Qf)
+    n = Qf.shape[0]
+    T = np.zeros((n, model.n_bodies, 4, 4))
+    T[:, :, :3, :3] = R.transpose(3, 0, 1, 2)
+    T[:, :, :3, 3] = p.transpose(2, 0, 1)
+    T[:, :, 3, 3] = 1.0
+    return T.reshape(lead + (model.n_bodies, 4, 4))
+
+
+def points_soa(pose: Pose, body: np.ndarray, local: np.ndarray) -> np.ndarray:
+    """World positions of body-fixed points: body (K,), local (K, 3) -> (K, 3, N)."""
+    R = pose.R[body]  # (K, 3, 3, N)
+    return pose.p[body] + (R * local[:, None, :, None]).sum(2)
+
+
+def capsules_soa(model: HumanModel, pose: Pose) -> tuple[np.ndarray, np.ndarray]:
+    """Capsule end points, batch last: (C, 3, N) each."""
+    return (points_soa(pose, model.capsule_body, model.capsule_a),
+            points_soa(pose, model.capsule_body, model.capsule_b))
+
+
+def capsules(model: HumanModel, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """World capsules: (..., 38) -> p0 (..., C, 3), p1 (..., C, 3) [m], radii (C,) [m]."""
+    Qf, lead = _flat(Q)
+    a, b = capsules_soa(model, pose_soa(model, Qf))
+    shape = lead + (len(model.capsule_names), 3)
+    return a.transpose(2, 0, 1).reshape(shape), b.transpose(2, 0, 1).reshape(shape), model.capsule_radius
+
+
+def com(model: HumanModel, Q: np.ndarray) -> np.ndarray:
+    """Whole-body centre of mass: (..., 38) -> (..., 3) [m]."""
+    Qf, lead = _flat(Q)
+    c = points_soa(pose_soa(model, Qf), np.arange(model.n_bodies), model.body_com)  # (B, 3, N)
+    out = np.tensordot(model.body_mass, c, axes=(0, 0)) / model.body_mass.sum()
+    return out.T.reshape(lead + (3,))
+
+
+def frame_points(model: HumanModel, Q: np.ndarray, name: str) -> np.ndarray:
+    """World position of a named frame (hands, feet, head): (..., 38) -> (..., 3)."""
+    body, pt = _frame(model, name)
+    Qf, lead = _flat(Q)
+    x = points_soa(pose_soa(model, Qf), np.array([body]), pt[None])[0]
+    return x.T.reshape(lead + (3,))
+
+
+def frame_rotation(model: HumanModel, Q: np.ndarray, name: str) -> np.ndarray:
+    """World orientation of a named frame (that of its body): (..., 38) -> (..., 3, 3)."""
+    body, _ = _frame(model, name)
+    Qf, lead = _flat(Q)
+    R = pose_soa(model, Qf).R[body]
+    return R.transpose(2, 0, 1).reshape(lead + (3, 3))
+
+
+def contact_points(model: HumanModel, Q: np.ndarray, name: str) -> np.ndarray:
+    """World positions of a contact group's points: (..., 38) -> (..., K, 3)."""
+    if name not in model.contacts:
+        raise KeyError(f"no contact group {name!r}; available: {', '.join(model.contacts)}")
+    body, pts = model.contacts[name]
+    Qf, lead = _flat(Q)
+    x = points_soa(pose_soa(model, Qf), np.full(len(pts), body), pts)  # (K, 3, N)
+    return x.transpose(2, 0, 1).reshape(lead + pts.shape)
+
+
+def _frame(model: HumanModel, name: str) -> tuple[int, np.ndarray]:
+    if name in model.frames:
+        return model.frames[name]
+    if name in model.body_names:
+        return model.body_names.index(name), np.zeros(3)
+    raise KeyError(f"no frame {name!r}; available: {', '.join(list(model.frames) + list(model.body_names))}")
+
+
+# ------------------------------------------------------------------------------------------
+# Jacobians
+# ------------------------------------------------------------------------------------------
+class Axes(NamedTuple):
+    """World axis w (38, 3, N) and a point on it (38, 3, N) of every DOF; translation DOFs
+    have their direction in ``w`` and a zero point (they have no axis)."""
+
+    w: np.ndarray
+    p: np.ndarray
+
+
+def dof_axes_soa(model: HumanModel, Qf: np.ndarray, pose: Pose | None = None) -> Axes:
+    """Instantaneous world axes of all 38 DOFs for (N, 38) configurations.
+
+    A joint's local rotation is ``A Rz Ry Rx A^T``: its z axis is fixed in the parent frame,
+    its y axis is turned by Rz, its x axis by Rz Ry.  For the root, A = I and the parent is
+    the world frame.
+    """
+    pose = pose if pose is not None else pose_soa(model, Qf)
+    n = Qf.shape[0]
+    ang = _angles(model, Qf)  # (3, B, N)
+    cz, sz = np.cos(ang[2]), np.sin(ang[2])
+    cy, sy = np.cos(ang[1]), np.sin(ang[1])
+    zero, one = np.zeros_like(cz), np.ones_like(cz)
+    # local (pre-A) axis vectors, (3 slots, 3 xyz, B, N)
+    v = np.stack([
+        np.stack([cz * cy, sz * cy, -sy]),        # x axis after Rz Ry
+        np.stack([-sz, cz, zero]),                # y axis after Rz
+        np.stack([zero, zero, one]),              # z axis
+    ])
+    Av = np.einsum("bij,sjbn->sbin", model.body_axes, v)  # (3, B, 3, N) in the parent frame
+    w = np.zeros((DOF, 3, n))
+    pt = np.zeros((DOF, 3, n))
+    w[0:3] = np.eye(3)[:, :, None]
+    for b in range(model.n_bodies):
+        par = model.body_parent[b]
+        for s in range(3):
+            d = model.body_dof[b, s]
+            if d < 0:
+                continue
+            w[d] = Av[s, b] if par < 0 else _mulv(pose.R[par], Av[s, b])
+            pt[d] = pose.p[b]
+    return Axes(w, pt)
+
+
+def _ancestor_mask(model: HumanModel) -> np.ndarray:
+    """(B, 38) bool: DOF j moves body b."""
+    if "anc" not in model._cache:
+        desc = model.descendants()
+        db = model.dof_body()
+        mask = desc[db].T.copy()  # desc[db[j], b]
+        mask.setflags(write=False)
+        model._cache["anc"] = mask
+    return model._cache["anc"]
+
+
+def point_jacobian(model: HumanModel, Q: np.ndarray, body: int, point: np.ndarray) -> np.ndarray:
+    """Jacobian of a body-fixed point's world position: (..., 38) -> (..., 3, 38) [m/rad, 1]."""
+    Qf, lead = _flat(Q)
+    pose = pose_soa(model, Qf)
+    x = points_soa(pose, np.array([body]), np.asarray(point, float)[None])[0]  # (3, N)
+    w, pt = dof_axes_soa(model, Qf, pose)
+    J = np.cross(w, x[None] - pt, axis=1)  # (38, 3, N)
+    J[0:3] = np.eye(3)[:, :, None]
+    J *= _ancestor_mask(model)[body][:, None, None]
+    return J.transpose(2, 1, 0).reshape(lead + (3, DOF))
+
+
+def frame_jacobian(model: HumanModel, Q: np.ndarray, name: str) -> np.ndarray:
+    """Spatial Jacobian of a named frame: (..., 38) -> (..., 6, 38).
+
+    Rows 0-2: velocity of the frame point in world axes; rows 3-5: the frame's angular
+    velocity in world axes (Pinocchio's LOCAL_WORLD_ALIGNED convention).
+    """
+    body, pt_local = _frame(model, name)
+    Qf, lead = _flat(Q)
+    pose = pose_soa(model, Qf)
+    x = points_soa(pose, np.array([body]), pt_local[None])[0]
+    w, pt = dof_axes_soa(model, Qf, pose)
+    Jv = np.cross(w, x[None] - pt, axis=1)
+    Jv[0:3] = np.eye(3)[:, :, None]
+    Jw = w.copy()
+    Jw[0:3] = 0.0
+    mask = _ancestor_mask(model)[body][:, None, None]
+    J = np.concatenate([Jv * mask, Jw * mask], axis=1)  # (38, 6, N)
+    return J.transpose(2, 1, 0).reshape(lead + (6, DOF))
+
+
+def com_jacobian(model: HumanModel, Q: np.ndarray) -> np.ndarray:
+    """Jacobian of the whole-body CoM: (..., 38) -> (..., 3, 38)."""
+    Qf, lead = _flat(Q)
+    Jc = com_jacobian_soa(model, Qf)
+    return Jc.transpose(2, 1, 0).reshape(lead + (3, DOF))
+
+
+def com_jacobian_soa(model: HumanModel, Qf: np.ndarray, pose: Pose | None = None) -> np.ndarray:
+    """CoM Jacobian, batch last: (38, 3, N).  Uses subtree mass moments so the cost is
+    O(38 + B) vector operations rather than O(38 * B)."""
+    pose = pose if pose is not None else pose_soa(model, Qf)
+    m = model.body_mass
+    c = points_soa(pose, np.arange(model.n_bodies), model.body_com)  # (B, 3, N)
+    anc = _ancestor_mask(model).astype(float)  # (B, 38)
+    mc = anc.T @ (m[:, None] * c.reshape(len(m), -1))  # (38, 3N): sum over moved bodies
+    mc = mc.reshape(DOF, 3, -1)
+    msub = anc.T @ m  # (38,)
+    w, pt = dof_axes_soa(model, Qf, pose)
+    J = np.cross(w, mc - msub[:, None, None] * pt, axis=1) / m.sum()
+    J[0:3] = np.eye(3)[:, :, None]
+    return J

@@ -1,0 +1,435 @@
+"""The human model: a frozen dataclass of arrays, read once from ``configs/human38.yaml``.
+
+Shapes use B = number of bodies (17), C = number of capsules, D = 38 DOFs.
+"""
+from __future__ import annotations
+
+import hashlib
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import MappingProxyType
+from typing import Mapping
+
+import numpy as np
+
+from humo.errors import ConfigError
+from humo.io.config import Node, read_yaml, suggest
+from humo.model import deleva
+from humo.model.rotations import euler_zyx_to_matrix
+
+DOF = 38
+ROOT_DOF_NAMES = ("root_tx", "root_ty", "root_tz", "root_yaw", "root_pitch", "root_roll")
+#: CMU (x left, y up, z forward) -> humo (x forward, y left, z up).  v_humo = P @ v_cmu.
+CMU_TO_HUMO = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+_SLOTS = ("rx", "ry", "rz")
+
+
+def default_model_path() -> Path:
+    return Path(__file__).resolve().parents[2] / "configs" / "human38.yaml"
+
+
+@dataclass(frozen=True, eq=False)
+class HumanModel:
+    """A 38-DOF human.  Every array is read-only.
+
+    Configuration ``q`` (D=38,): root translation x, y, z [m]; root yaw, pitch, roll [rad]
+    (``R = Rz(yaw) Ry(pitch) Rx(roll)``); then 32 joint angles [rad] in ``joint_names`` order.
+    """
+
+    name: str
+    height: float                      # [m]
+    mass: float                        # [kg]
+    dof_names: tuple[str, ...]         # (38,)
+    joint_names: tuple[str, ...]       # (32,) CMU bone + axis, e.g. "lfemur_rx"
+    lower: np.ndarray                  # (38,) [m | rad]
+    upper: np.ndarray                  # (38,)
+    body_names: tuple[str, ...]        # (B,) CMU bone names; body 0 is the root (pelvis)
+    body_parent: np.ndarray            # (B,) int, -1 for the root
+    body_origin: np.ndarray            # (B, 3) joint position in the parent frame [m]
+    body_axes: np.ndarray              # (B, 3, 3) columns = the x, y, z DOF axes, rest frame
+    body_dof: np.ndarray               # (B, 3) q index of the x, y, z slot, -1 if dropped
+    body_bone: np.ndarray              # (B, 3) bone vector in the body frame [m]
+    body_mass: np.ndarray              # (B,) [kg]
+    body_com: np.ndarray               # (B, 3) CoM in the body frame [m]
+    body_inertia: np.ndarray           # (B, 3, 3) about the CoM, body frame [kg m^2]
+    capsule_names: tuple[str, ...]     # (C,)
+    capsule_body: np.ndarray           # (C,) int
+    capsule_a: np.ndarray              # (C, 3) segment start in the body frame [m]
+    capsule_b: np.ndarray              # (C, 3) segment end in the body frame [m]
+    capsule_radius: np.ndarray         # (C,) [m]
+    allowed_body_pairs: frozenset      # {(i, j)} i < j: bodies that may touch
+    contacts: Mapping[str, tuple[int, np.ndarray]]   # name -> (body, (k, 3) points)
+    frames: Mapping[str, tuple[int, np.ndarray]]     # name -> (body, (3,) point)
+    components: Mapping[str, np.ndarray]             # "A1".."A5" -> DOF indices
+    component_labels: Mapping[str, str]
+    component_bodies: Mapping[str, tuple[int, ...]]
+    parent_component: Mapping[str, str | None]
+    postures: Mapping[str, np.ndarray]               # name -> (38,)
+    posture_support: Mapping[str, tuple[str, ...]]   # name -> contact names on the ground
+    source: str = ""
+    sha256: str = ""
+    _cache: dict = field(default_factory=dict, repr=False, compare=False)
+
+    @property
+    def dof(self) -> int:
+        return DOF
+
+    @property
+    def n_bodies(self) -> int:
+        return len(self.body_names)
+
+    @property
+    def component_names(self) -> tuple[str, ...]:
+        return tuple(self.components)
+
+    def body(self, name: str) -> int:
+        try:
+            return self.body_names.index(name)
+        except ValueError:
+            raise ConfigError(f"no body {name!r}{suggest(name, self.body_names)}") from None
+
+    def dof_index(self, name: str) -> int:
+        try:
+            return self.dof_names.index(name)
+        except ValueError:
+            raise ConfigError(f"no DOF {name!r}{suggest(name, self.dof_names)}") from None
+
+    def posture(self, name: str) -> np.ndarray:
+        if name not in self.postures:
+            raise ConfigError(f"no posture {name!r}; available postures: {', '.join(self.postures)}")
+        return self.postures[name].copy()
+
+    def component_of_dof(self) -> np.ndarray:
+        """(38,) index of the component (0..4) that owns each DOF."""
+        out = np.empty(DOF, dtype=int)
+        for k, idx in enumerate(self.components.values()):
+            out[idx] = k
+        return out
+
+    def clip(self, q: np.ndarray) -> np.ndarray:
+        """Clip (..., 38) to the joint limits."""
+        return np.clip(q, self.lower, self.upper)
+
+    def within_limits(self, q: np.ndarray, tol: float = 1e-9) -> np.ndarray:
+        """(..., 38) -> (...,) bool."""
+        return np.all((q >= self.lower - tol) & (q <= self.upper + tol), axis=-1)
+
+    def descendants(self) -> np.ndarray:
+        """(B, B) bool, ``[a, b]`` true when body b is a (non-strict) descendant of body a."""
+        if "desc" not in self._cache:
+            n = self.n_bodies
+            D = np.eye(n, dtype=bool)
+            for b in range(n):  # bodies are topologically ordered
+                p = self.body_parent[b]
+                while p >= 0:
+                    D[p, b] = True
+                    p = self.body_parent[p]
+            D.setflags(write=False)
+            self._cache["desc"] = D
+        return self._cache["desc"]
+
+    def dof_body(self) -> np.ndarray:
+        """(38,) body whose joint moves each DOF (0 for the six root DOFs)."""
+        if "dof_body" not in self._cache:
+            out = np.zeros(DOF, dtype=int)
+            for b in range(self.n_bodies):
+                for s in range(3):
+                    if self.body_dof[b, s] >= 0:
+                        out[self.body_dof[b, s]] = b
+            out.setflags(write=False)
+            self._cache["dof_body"] = out
+        return self._cache["dof_body"]
+
+
+# ------------------------------------------------------------------------------------------
+def load(path: str | Path | None = None, *, height: float | None = None,
+         mass: float | None = None) -> HumanModel:
+    """Read the model YAML (default ``configs/human38.yaml``), scaled to ``height`` [m] and
+    ``mass`` [kg] (defaults: the file's reference, 1.75 m and 75 kg)."""
+    path = Path(path) if path is not None else default_model_path()
+    root = read_yaml(path)
+    top = root.mapping(
+        ["name", "reference", "root", "bodies", "capsules", "allowed_self_contacts", "contacts",
+         "frames", "components", "postures"],
+        required=["name", "reference", "root", "bodies", "capsules", "contacts", "components", "postures"],
+    )
+    ref = top["reference"].mapping(["height", "mass"], required=["height", "mass"])
+    ref_h, ref_m = ref["height"].number(0.1, 5.0), ref["mass"].number(1.0, 1000.0)
+    H = ref_h if height is None else float(height)
+    M = ref_m if mass is None else float(mass)
+    if not (0.5 <= H <= 2.5):
+        raise ConfigError(f"height {H} m is outside 0.5..2.5 m")
+    if not (5.0 <= M <= 300.0):
+        raise ConfigError(f"mass {M} kg is outside 5..300 kg")
+    s = H / ref_h
+
+    # --- bodies and joints ----------------------------------------------------------------
+    bodies = top["bodies"].sequence()
+    names: list[str] = []
+    parent, origin, axes, bone, dof_slots, limits = [], [], [], [], [], []
+    deleva_specs = []
+    joint_names: list[str] = []
+    joint_limits: list[tuple[float, float]] = []
+    for bnode in bodies:
+        b = bnode.mapping(["name", "parent", "origin", "direction", "length", "cmu_axis", "dof", "deleva"],
+                          required=["name", "parent", "direction", "length", "deleva"])
+        name = b["name"].string()
+        if name in names:
+            raise b["name"].error(f"duplicate body {name!r}")
+        if b["parent"].value is None:
+            if names:
+                raise b["parent"].error("only the first body may have no parent")
+            pidx = -1
+        else:
+            pname = b["parent"].string()
+            if pname not in names:
+                raise b["parent"].error(f"parent {pname!r} must be a body listed before{suggest(pname, names)}")
+            pidx = names.index(pname)
+        d = b["direction"].vector(3)
+        if np.linalg.norm(d) < 1e-9:
+            raise b["direction"].error("direction must not be zero")
+        d = d / np.linalg.norm(d)
+        L = b["length"].number(0.0, 3.0) * s
+        bone_vec = d * L
+        if "origin" in b:
+            o = _point(b["origin"], bone[pidx] if pidx >= 0 else np.zeros(3), s)
+        else:
+            o = bone[pidx].copy() if pidx >= 0 else np.zeros(3)
+        if pidx < 0:
+            A = np.eye(3)
+            slots = [-1, -1, -1]
+        else:
+            ax = b["cmu_axis"].vector(3) if "cmu_axis" in b else np.zeros(3)
+            C = euler_zyx_to_matrix(np.radians(ax[::-1]))  # ASF "axis ax ay az XYZ" = Rz Ry Rx
+            A = CMU_TO_HUMO @ C
+            slots = [-1, -1, -1]
+            if "dof" not in b:
+                raise bnode.error("missing required key 'dof' (only the root has no joint DOFs)")
+            dofs = b["dof"].mapping(_SLOTS)
+            if not dofs:
+                raise b["dof"].error("a joint needs at least one DOF")
+            for slot_name in _SLOTS:  # humo's joint order: rx, ry, rz within a joint
+                if slot_name in dofs:
+                    lo, hi = dofs[slot_name].vector(2)
+                    if lo > hi:
+                        raise dofs[slot_name].error(f"lower limit {lo} exceeds upper {hi}")
+                    slots[_SLOTS.index(slot_name)] = 6 + len(joint_names)
+                    joint_names.append(f"{name}_{slot_name}")
+                    joint_limits.append((np.radians(lo), np.radians(hi)))
+        names.append(name)
+        parent.append(pidx)
+        origin.append(o)
+        axes.append(A)
+        bone.append(bone_vec)
+        dof_slots.append(slots)
+        deleva_specs.append(b["deleva"])
+
+    if len(joint_names) != DOF - 6:
+        raise top["bodies"].error(f"the model must have exactly {DOF - 6} joint DOFs, found {len(joint_names)}")
+    # The root: slot x = roll (q5), y = pitch (q4), z = yaw (q3).
+    dof_slots[0] = [5, 4, 3]
+    bone_arr = np.array(bone)
+
+    # --- root limits ----------------------------------------------------------------------
+    rl = top["root"].mapping(["limits"], required=["limits"])["limits"].mapping(
+        ["tx", "ty", "tz", "yaw", "pitch", "roll"], required=["tx", "ty", "tz", "yaw", "pitch", "roll"])
+    lower = np.empty(DOF)
+    upper = np.empty(DOF)
+    for i, key in enumerate(["tx", "ty", "tz", "yaw", "pitch", "roll"]):
+        lo, hi = rl[key].vector(2)
+        if i >= 3:
+            lo, hi = np.radians(lo), np.radians(hi)
+        lower[i], upper[i] = lo, hi
+    lower[6:] = [lo for lo, _ in joint_limits]
+    upper[6:] = [hi for _, hi in joint_limits]
+
+    # --- inertia --------------------------------------------------------------------------
+    body_mass, body_com, body_inertia = [], [], []
+    for bi, spec in enumerate(deleva_specs):
+        dl = spec.mapping(["segment", "origin", "end", "share"], required=["segment", "origin", "end"])
+        seg = dl["segment"].string(deleva.TABLE)
+        p0 = _point(dl["origin"], bone_arr[bi], s)
+        p1 = _point(dl["end"], bone_arr[bi], s)
+        share = tuple(dl["share"].vector(2)) if "share" in dl else (0.0, 1.0)
+        try:
+            m, c, I = deleva.segment_inertia(seg, p0, p1, M, share)
+        except ValueError as exc:
+            raise dl["segment"].error(str(exc)) from None
+        body_mass.append(m)
+        body_com.append(c)
+        body_inertia.append(I)
+
+    # --- capsules -------------------------------------------------------------------------
+    cap_names, cap_body, cap_a, cap_b, cap_r = [], [], [], [], []
+    for cnode in top["capsules"].sequence():
+        c = cnode.mapping(["name", "body", "along", "a", "b", "radius"], required=["name", "body", "radius"])
+        cname = c["name"].string()
+        bname = c["body"].string(names)
+        bi = names.index(bname)
+        if "along" in c:
+            f0, f1 = c["along"].vector(2)
+            a, b_ = f0 * bone_arr[bi], f1 * bone_arr[bi]
+        elif "a" in c and "b" in c:
+            a, b_ = c["a"].vector(3) * s, c["b"].vector(3) * s
+        else:
+            raise cnode.error("a capsule needs 'along' or both 'a' and 'b'")
+        cap_names.append(cname)
+        cap_body.append(bi)
+        cap_a.append(a)
+        cap_b.append(b_)
+        cap_r.append(c["radius"].number(1e-3, 1.0) * s)
+
+    allowed = set()
+    if "allowed_self_contacts" in top:
+        for pnode in top["allowed_self_contacts"].sequence():
+            pair = pnode.sequence()
+            if len(pair) != 2:
+                raise pnode.error("expected a pair of body names")
+            i, j = (names.index(p.string(names)) for p in pair)
+            allowed.add((min(i, j), max(i, j)))
+    for bi, p in enumerate(parent):
+        if p >= 0:
+            allowed.add((min(bi, p), max(bi, p)))
+
+    # --- contacts and frames --------------------------------------------------------------
+    contacts = {}
+    for cname, cnode in top["contacts"].items():
+        c = cnode.mapping(["body", "points"], required=["body", "points"])
+        bi = names.index(c["body"].string(names))
+        contacts[cname] = (bi, _readonly(np.stack([_point(p, bone_arr[bi], s) for p in c["points"].sequence()])))
+    frames = {}
+    if "frames" in top:
+        for fname, fnode in top["frames"].items():
+            f = fnode.mapping(["body", "point"], required=["body", "point"])
+            bi = names.index(f["body"].string(names))
+            frames[fname] = (bi, _readonly(_point(f["point"], bone_arr[bi], s)))
+
+    # --- components -----------------------------------------------------------------------
+    components, labels, comp_bodies, comp_parent = {}, {}, {}, {}
+    owned = np.zeros(DOF, dtype=int)
+    for cname, cnode in top["components"].items():
+        c = cnode.mapping(["label", "bodies", "parent"], required=["bodies", "parent"])
+        bidx = [names.index(bn.string(names)) for bn in c["bodies"].sequence()]
+        idx = sorted(int(d) for bi in bidx for d in (range(6) if bi == 0 else dof_slots[bi]) if d >= 0)
+        components[cname] = _readonly(np.array(idx, dtype=int))
+        labels[cname] = c["label"].string() if "label" in c else cname
+        comp_bodies[cname] = tuple(bidx)
+        par = c["parent"].value
+        if par is not None:
+            par = c["parent"].string(list(components))  # parents come first
+        comp_parent[cname] = par
+        owned[idx] += 1
+    if not np.all(owned == 1):
+        bad = [n for n, k in zip(ROOT_DOF_NAMES + tuple(joint_names), owned) if k != 1]
+        raise top["components"].error(f"every DOF must belong to exactly one component; check {', '.join(bad[:6])}")
+
+    model = HumanModel(
+        name=top["name"].string(),
+        height=H,
+        mass=M,
+        dof_names=ROOT_DOF_NAMES + tuple(joint_names),
+        joint_names=tuple(joint_names),
+        lower=_readonly(lower),
+        upper=_readonly(upper),
+        body_names=tuple(names),
+        body_parent=_readonly(np.array(parent, dtype=int)),
+        body_origin=_readonly(np.array(origin)),
+        body_axes=_readonly(np.array(axes)),
+        body_dof=_readonly(np.array(dof_slots, dtype=int)),
+        body_bone=_readonly(bone_arr),
+        body_mass=_readonly(np.array(body_mass)),
+        body_com=_readonly(np.array(body_com)),
+        body_inertia=_readonly(np.array(body_inertia)),
+        capsule_names=tuple(cap_names),
+        capsule_body=_readonly(np.array(cap_body, dtype=int)),
+        capsule_a=_readonly(np.array(cap_a)),
+        capsule_b=_readonly(np.array(cap_b)),
+        capsule_radius=_readonly(np.array(cap_r)),
+        allowed_body_pairs=frozenset(allowed),
+        contacts=MappingProxyType(contacts),
+        frames=MappingProxyType(frames),
+        components=MappingProxyType(components),
+        component_labels=MappingProxyType(labels),
+        component_bodies=MappingProxyType(comp_bodies),
+        parent_component=MappingProxyType(comp_parent),
+        postures=MappingProxyType({}),
+        posture_support=MappingProxyType({}),
+        source=str(path),
+        sha256=hashlib.sha256(path.read_bytes()).hexdigest(),
+    )
+    postures, support = _read_postures(top["postures"], model)
+    object.__setattr__(model, "postures", MappingProxyType(postures))
+    object.__setattr__(model, "posture_support", MappingProxyType(support))
+    return model
+
+
+def joint_angles(model: HumanModel, spec: Node, q: np.ndarray) -> None:
+    """Write ``{bone: {rx: deg, ...}}`` or ``{bone_rx: deg}`` from a YAML node into ``q``."""
+    for key, node in spec.items():
+        if key in model.dof_names:
+            q[model.dof_names.index(key)] = np.radians(node.number())
+            continue
+        if key not in model.body_names or key == "root":
+            raise node.error(f"no joint {key!r}{suggest(key, [n for n in model.body_names[1:]] + list(model.joint_names))}")
+        bi = model.body_names.index(key)
+        present = [sl for sl, d in zip(_SLOTS, model.body_dof[bi]) if d >= 0]
+        vals = node.mapping(present)
+        for sl, vnode in vals.items():
+            q[model.body_dof[bi, _SLOTS.index(sl)]] = np.radians(vnode.number())
+
+
+def place_on_floor(model: HumanModel, q: np.ndarray, support: tuple[str, ...], floor: float = 0.0) -> np.ndarray:
+    """Shift q's root height so that the lowest ``support`` contact point touches ``floor``."""
+    from humo.model.kinematics import contact_points  # local: kinematics imports this module
+
+    q = np.array(q, dtype=float)
+    pts = np.concatenate([contact_points(model, q, name) for name in support], axis=0)
+    q[2] += floor - pts[:, 2].min()
+    return q
+
+
+def _read_postures(node: Node, model: HumanModel):
+    postures, support = {}, {}
+    for pname, pnode in node.items():
+        p = pnode.mapping(["support", "root", "joints"], required=["support"])
+        sup = tuple(sn.string(list(model.contacts)) for sn in p["support"].sequence())
+        q = np.zeros(DOF)
+        auto_z = True
+        if "root" in p:
+            r = p["root"].mapping(["x", "y", "z", "yaw", "pitch", "roll"])
+            for i, key in enumerate(["x", "y", "z", "yaw", "pitch", "roll"]):
+                if key not in r:
+                    continue
+                if key == "z" and r[key].value == "auto":
+                    continue
+                v = r[key].number()
+                q[i] = np.radians(v) if i >= 3 else v * model.height / 1.75
+                if key == "z":
+                    auto_z = False
+        if "joints" in p:
+            joint_angles(model, p["joints"], q)
+        if auto_z:
+            q = place_on_floor(model, q, sup)
+        if not model.within_limits(q):
+            bad = [n for n, v, lo, hi in zip(model.dof_names, q, model.lower, model.upper) if not lo - 1e-9 <= v <= hi + 1e-9]
+            raise pnode.error(f"posture outside joint limits at {', '.join(bad)}")
+        postures[pname] = _readonly(q)
+        support[pname] = sup
+    return postures, support
+
+
+def _is_scalar(node: Node) -> bool:
+    return not isinstance(node.value, list)
+
+
+def _point(node: Node, bone_vec: np.ndarray, scale: float = 1.0) -> np.ndarray:
+    """A YAML point: [x, y, z] (scaled by ``scale``) or a number f meaning f * bone vector."""
+    if _is_scalar(node):
+        return node.number() * bone_vec
+    return node.vector(3) * scale
+
+
+def _readonly(a: np.ndarray) -> np.ndarray:
+    a = np.asarray(a)
+    a.setflags(write=False)
+    return a

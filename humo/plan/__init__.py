@@ -1,0 +1,1 @@
+"""Planning: the decomposition planner, RRT-Connect, balance."""
