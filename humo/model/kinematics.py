@@ -30,12 +30,35 @@ def _flat(Q: np.ndarray) -> tuple[np.ndarray, tuple[int, ...]]:
     return Q.reshape(-1, DOF), lead
 
 
-def _conj_kron(model: HumanModel) -> np.ndarray:
-    """(B, 9, 9) linear maps vec(M) -> vec(A M A^T), row-major vec."""
-    if "kron" not in model._cache:
-        A = model.body_axes
-        model._cache["kron"] = np.einsum("bik,bjl->bijkl", A, A).reshape(-1, 9, 9)
-    return model._cache["kron"]
+def _plan(model: HumanModel) -> dict:
+    """Precomputed, per model: bodies grouped by how many DOFs their joint keeps, so that each
+    group's local rotations come from one closed-form expression over (bodies, N) arrays."""
+    if "plan" in model._cache:
+        return model._cache["plan"]
+    slots = model.body_dof
+    full = [b for b in range(model.n_bodies) if np.all(slots[b] >= 0)]
+    xz = [b for b in range(model.n_bodies) if slots[b, 0] >= 0 and slots[b, 1] < 0 and slots[b, 2] >= 0]
+    single = [b for b in range(model.n_bodies) if (slots[b] >= 0).sum() == 1]
+    other = set(range(model.n_bodies)) - set(full) - set(xz) - set(single)
+    if other:
+        raise ValueError(f"unsupported joint DOF pattern on bodies {sorted(other)}")
+    A = model.body_axes
+    kron = np.einsum("bik,bjl->bijkl", A, A).reshape(-1, 9, 9)  # vec(M) -> vec(A M A^T)
+    s_axis = np.array([np.flatnonzero(slots[b] >= 0)[0] for b in single], dtype=int)
+    w = np.stack([A[b][:, k] for b, k in zip(single, s_axis)]) if single else np.zeros((0, 3))
+    K = np.stack([_skew(v) for v in w]) if single else np.zeros((0, 3, 3))
+    plan = {
+        "full": np.array(full), "xz": np.array(xz), "single": np.array(single),
+        "kron_full": kron[full], "kron_xz": kron[xz],
+        "dof_full": slots[full], "dof_xz": slots[xz], "dof_single": slots[single, s_axis] if single else np.zeros(0, int),
+        "K1": K.reshape(-1, 9, 1), "K2": (K @ K).reshape(-1, 9, 1),
+    }
+    model._cache["plan"] = plan
+    return plan
+
+
+def _skew(v: np.ndarray) -> np.ndarray:
+    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
 
 
 def _angles(model: HumanModel, Qf: np.ndarray) -> np.ndarray:
@@ -45,34 +68,54 @@ def _angles(model: HumanModel, Qf: np.ndarray) -> np.ndarray:
     return np.where((idx >= 0)[..., None], ang, 0.0)
 
 
-def _euler_soa(ax: np.ndarray, ay: np.ndarray, az: np.ndarray) -> np.ndarray:
-    """Rz(az) Ry(ay) Rx(ax) for arrays of any shape S -> (9,) + S, row-major."""
-    cx, sx, cy, sy, cz, sz = np.cos(ax), np.sin(ax), np.cos(ay), np.sin(ay), np.cos(az), np.sin(az)
-    return np.stack([
-        cz * cy, cz * sy * sx - sz * cx, cz * sy * cx + sz * sx,
-        sz * cy, sz * sy * sx + cz * cx, sz * sy * cx - cz * sx,
-        -sy, cy * sx, cy * cx,
-    ])
+def _local_rotations(model: HumanModel, Qf: np.ndarray) -> np.ndarray:
+    """Joint rotations ``A Rz Ry Rx A^T`` of every body, (B, 3, 3, N)."""
+    pl = _plan(model)
+    n = Qf.shape[0]
+    ang = np.ascontiguousarray(Qf[:, 3:].T)  # (35, N): the rotational DOFs only
+    S = np.empty((DOF, n))
+    C = np.empty((DOF, n))
+    np.sin(ang, out=S[3:])
+    np.cos(ang, out=C[3:])
+    L = np.empty((model.n_bodies, 9, n))
+    d = pl["dof_full"]
+    if len(d):
+        sx, sy, sz, cx, cy, cz = S[d[:, 0]], S[d[:, 1]], S[d[:, 2]], C[d[:, 0]], C[d[:, 1]], C[d[:, 2]]
+        szsy, czsy = sz * sy, cz * sy
+        M = np.stack([cz * cy, czsy * sx - sz * cx, czsy * cx + sz * sx,
+                      sz * cy, szsy * sx + cz * cx, szsy * cx - cz * sx,
+                      -sy, cy * sx, cy * cx], axis=1)  # (g, 9, N)
+        L[pl["full"]] = np.matmul(pl["kron_full"], M)
+    d = pl["dof_xz"]
+    if len(d):
+        sx, sz, cx, cz = S[d[:, 0]], S[d[:, 2]], C[d[:, 0]], C[d[:, 2]]
+        z = np.zeros_like(sx)
+        M = np.stack([cz, -sz * cx, sz * sx, sz, cz * cx, -cz * sx, z, sx, cx], axis=1)
+        L[pl["xz"]] = np.matmul(pl["kron_xz"], M)
+    d = pl["dof_single"]
+    if len(d):
+        L[pl["single"]] = (np.eye(3).reshape(1, 9, 1) + pl["K1"] * S[d][:, None, :]
+                           + pl["K2"] * (1.0 - C[d])[:, None, :])
+    # The root (body 0) uses yaw/pitch/roll as its z/y/x slots with A = I: covered by "full".
+    return L.reshape(model.n_bodies, 3, 3, n)
 
 
 def _mul(A: np.ndarray, B: np.ndarray) -> np.ndarray:
     """(3, 3, N) @ (3, 3, N) -> (3, 3, N)."""
-    return (A[:, :, None, :] * B[None, :, :, :]).sum(1)
+    return np.einsum("ijn,jkn->ikn", A, B)
 
 
 def _mulv(A: np.ndarray, v: np.ndarray) -> np.ndarray:
     """(3, 3, N) @ (3,) or (3, N) -> (3, N)."""
     if v.ndim == 1:
-        v = v[:, None]
-    return (A * v[None, :, :]).sum(1)
+        return A[:, 0] * v[0] + A[:, 1] * v[1] + A[:, 2] * v[2]
+    return np.einsum("ijn,jn->in", A, v)
 
 
 def pose_soa(model: HumanModel, Qf: np.ndarray) -> Pose:
     """World rotation and position of every body for (N, 38) configurations, batch last."""
     n = Qf.shape[0]
-    ang = _angles(model, Qf)
-    M = _euler_soa(ang[0], ang[1], ang[2])  # (9, B, N)
-    L = np.einsum("bpq,qbn->bpn", _conj_kron(model), M).reshape(model.n_bodies, 3, 3, n)
+    L = _local_rotations(model, Qf)
     R = np.empty((model.n_bodies, 3, 3, n))
     p = np.empty((model.n_bodies, 3, n))
     R[0] = L[0]
@@ -98,8 +141,12 @@ def fk(model: HumanModel, Q: np.ndarray) -> np.ndarray:
 
 def points_soa(pose: Pose, body: np.ndarray, local: np.ndarray) -> np.ndarray:
     """World positions of body-fixed points: body (K,), local (K, 3) -> (K, 3, N)."""
-    R = pose.R[body]  # (K, 3, 3, N)
-    return pose.p[body] + (R * local[:, None, :, None]).sum(2)
+    body = np.asarray(body)
+    out = np.empty((len(body), 3, pose.p.shape[-1]))
+    for b in np.unique(body):  # a loop over bodies (<= 17), each one BLAS product
+        k = np.flatnonzero(body == b)
+        out[k] = pose.p[b][None] + np.einsum("kj,ijn->kin", local[k], pose.R[b])
+    return out
 
 
 def capsules_soa(model: HumanModel, pose: Pose) -> tuple[np.ndarray, np.ndarray]:

@@ -1,0 +1,46 @@
+"""Shared benchmark helpers: one-core pinning, timing, a table printer with the machine."""
+from __future__ import annotations
+
+import os
+
+for _v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_v, "1")  # targets are per core
+
+import platform
+import time
+
+
+def machine() -> str:
+    cpu = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo") as fh:
+            for line in fh:
+                if line.startswith("model name"):
+                    cpu = line.split(":", 1)[1].strip()
+                    break
+    except OSError:
+        pass
+    return f"{cpu}, {os.cpu_count()} cores, Python {platform.python_version()}"
+
+
+def best_of(fn, repeat: int = 5, warmup: int = 1) -> float:
+    """Best wall time [s] of ``repeat`` calls after ``warmup`` calls."""
+    for _ in range(warmup):
+        fn()
+    best = float("inf")
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def table(title: str, rows: list[tuple[str, str, str, str]]) -> None:
+    """rows: (what, measured, target, verdict)."""
+    print(f"\n## {title}\nmachine: {machine()} (one core)\n")
+    w = [max(len(r[i]) for r in rows + [("what", "measured", "target", "ok")]) for i in range(4)]
+    head = ("what", "measured", "target", "ok")
+    print(" | ".join(h.ljust(w[i]) for i, h in enumerate(head)))
+    print("-|-".join("-" * x for x in w))
+    for r in rows:
+        print(" | ".join(c.ljust(w[i]) for i, c in enumerate(r)))

@@ -1,0 +1,24 @@
+"""Run every benchmarks/bench_*.py in its own process (so thread pinning holds) and print
+their tables.  ``python benchmarks/run_all.py [name ...]`` runs a subset."""
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+
+
+def main(argv: list[str]) -> int:
+    scripts = sorted(HERE.glob("bench_*.py"))
+    if argv:
+        scripts = [s for s in scripts if any(a in s.stem for a in argv)]
+    rc = 0
+    for s in scripts:
+        r = subprocess.run([sys.executable, str(s)], cwd=HERE)
+        rc = rc or r.returncode
+    return rc
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

@@ -1,0 +1,87 @@
+"""Entry point: ``humo [--debug] [-v|-q] COMMAND ...``.
+
+Errors become one line ``error: ...`` on stderr and an exit code (0 success, 1 no answer
+within the limits, 2 bad input or usage); ``--debug`` shows the traceback instead.
+"""
+from __future__ import annotations
+
+import logging
+import sys
+
+import click
+
+import humo
+from humo.errors import HumoError
+from humo.progress import Progress
+
+_DEBUG = {"on": False}
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(humo.__version__, prog_name="humo")
+@click.option("--debug", is_flag=True, help="Show tracebacks instead of one-line errors.")
+@click.option("-v", "--verbose", count=True, help="More log output (-vv for debug).")
+@click.option("-q", "--quiet", is_flag=True, help="Only errors; no progress bars.")
+def cli(debug: bool, verbose: int, quiet: bool) -> None:
+    """humo: human motion in constrained environments.
+
+    Pipeline: plan -> map -> criteria -> blend -> replan, each reading and writing .npz
+    artifacts.
+    """
+    _DEBUG["on"] = debug
+    level = logging.ERROR if quiet else (logging.WARNING, logging.INFO, logging.DEBUG)[min(verbose, 2)]
+    logging.basicConfig(level=level, format="%(levelname)s %(name)s: %(message)s", stream=sys.stderr, force=True)
+    Progress.enabled_default = not quiet
+
+
+def _register() -> None:
+    # One module per command family; each exposes COMMANDS.  A family that is not built yet
+    # registers commands that say so and exit 2.
+    from humo.cli import export_cmd, mocap_cmd, model_cmd, scene_cmd, stages
+
+    cli.add_command(model_cmd.model)
+    for module in (scene_cmd, mocap_cmd, stages, export_cmd):
+        for cmd in module.COMMANDS:
+            cli.add_command(cmd)
+
+
+_register()
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the CLI; returns the exit code (also used by the tests)."""
+    argv = sys.argv[1:] if argv is None else list(argv)
+    debug = "--debug" in argv
+    try:
+        rv = cli.main(args=argv, prog_name="humo", standalone_mode=False)
+        return int(rv or 0)
+    except HumoError as exc:
+        if debug:
+            raise
+        click.echo(f"error: {exc}", err=True)
+        return exc.exit_code
+    except click.exceptions.Exit as exc:
+        return int(exc.exit_code)
+    except click.Abort:
+        click.echo("error: aborted", err=True)
+        return 130
+    except click.UsageError as exc:
+        if debug:
+            raise
+        hint = f" (see 'humo {exc.ctx.command_path.split(' ', 1)[1]} --help')" if exc.ctx and " " in exc.ctx.command_path else " (see 'humo --help')"
+        click.echo(f"error: {exc.format_message()}{hint}", err=True)
+        return 2
+    except click.ClickException as exc:
+        click.echo(f"error: {exc.format_message()}", err=True)
+        return exc.exit_code
+    except KeyboardInterrupt:
+        click.echo("error: interrupted", err=True)
+        return 130
+
+
+def entry() -> None:  # pragma: no cover - console script
+    sys.exit(main())
+
+
+if __name__ == "__main__":  # pragma: no cover
+    entry()

@@ -1,0 +1,38 @@
+"""Shared fixtures: the model (once per session), a seeded generator, random configurations,
+and the location of the real CMU data in ../shared (tests that need it skip without it)."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from helpers import random_configurations
+from humo import model as model_mod
+
+REPO = Path(__file__).resolve().parents[1]
+SHARED = REPO.parent / "shared"
+if not SHARED.exists():  # a clean clone next to the checkout: ../shared relative to it
+    SHARED = Path.cwd().parent / "shared"
+
+
+@pytest.fixture(scope="session")
+def model():
+    return model_mod.load()
+
+
+@pytest.fixture
+def rng():
+    return np.random.default_rng(20261213)
+
+
+@pytest.fixture
+def random_q(model, rng):
+    return random_configurations(model, rng, 64)
+
+
+@pytest.fixture(scope="session")
+def shared_dir():
+    if not SHARED.exists():
+        pytest.skip("../shared (the CMU clips) is not present")
+    return SHARED
