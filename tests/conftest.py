@@ -2,6 +2,7 @@
 and the location of the real CMU data in ../shared (tests that need it skip without it)."""
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import numpy as np
@@ -11,9 +12,8 @@ from helpers import random_configurations
 from humo import model as model_mod
 
 REPO = Path(__file__).resolve().parents[1]
-SHARED = REPO.parent / "shared"
-if not SHARED.exists():  # a clean clone next to the checkout: ../shared relative to it
-    SHARED = Path.cwd().parent / "shared"
+# The CMU clips live in ../shared next to the checkout (CI has them); HUMO_SHARED overrides.
+SHARED = Path(os.environ.get("HUMO_SHARED", REPO.parent / "shared"))
 
 
 @pytest.fixture(scope="session")

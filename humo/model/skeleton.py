@@ -433,3 +433,54 @@ def _readonly(a: np.ndarray) -> np.ndarray:
     a = np.asarray(a)
     a.setflags(write=False)
     return a
+
+
+def attach(model: HumanModel, body: str, *, mass: float, com: np.ndarray,
+           capsules: list[tuple[str, np.ndarray, np.ndarray, float]] = (),
+           inertia: np.ndarray | None = None, label: str = "held") -> HumanModel:
+    """A copy of ``model`` holding an object rigidly on ``body`` (a hand's ``lwrist``/``rwrist``).
+
+    The object's ``mass`` [kg] at ``com`` (3,) [m, body frame] is merged into the body's mass,
+    CoM and inertia (parallel-axis), so CoM, balance and torques count it; its ``capsules``
+    ((name, a (3,), b (3,), radius) in the body frame) join the model's capsules, so collision
+    checking covers it.  The object may touch the holding body and that body's parent (the
+    hand and forearm), nothing else.  ``inertia``: about the object's own CoM (default: a
+    point mass).
+    """
+    import dataclasses
+
+    bi = model.body(body)
+    com = np.asarray(com, float)
+    I_obj = np.zeros((3, 3)) if inertia is None else np.asarray(inertia, float)
+    m0, c0, I0 = model.body_mass[bi], model.body_com[bi], model.body_inertia[bi]
+    m1 = m0 + mass
+    c1 = (m0 * c0 + mass * com) / m1
+
+    def shift(I, m, c):  # inertia about c1 of a body with inertia I about c
+        d = c - c1
+        return I + m * (np.dot(d, d) * np.eye(3) - np.outer(d, d))
+
+    masses, coms, inertias = (np.array(a) for a in (model.body_mass, model.body_com, model.body_inertia))
+    masses[bi], coms[bi], inertias[bi] = m1, c1, shift(I0, m0, c0) + shift(I_obj, mass, com)
+    names = list(model.capsule_names)
+    cb, ca, cbb, cr = list(model.capsule_body), list(model.capsule_a), list(model.capsule_b), list(model.capsule_radius)
+    for name, a, b, r in capsules:
+        names.append(f"{label}:{name}")
+        cb.append(bi)
+        ca.append(np.asarray(a, float))
+        cbb.append(np.asarray(b, float))
+        cr.append(float(r))
+    allowed = set(model.allowed_body_pairs)
+    par = int(model.body_parent[bi])
+    if par >= 0:
+        allowed.add((min(bi, par), max(bi, par)))
+    new = dataclasses.replace(
+        model,
+        mass=float(masses.sum()),
+        body_mass=_readonly(masses), body_com=_readonly(coms), body_inertia=_readonly(inertias),
+        capsule_names=tuple(names), capsule_body=_readonly(np.array(cb, dtype=int)),
+        capsule_a=_readonly(np.array(ca)), capsule_b=_readonly(np.array(cbb)),
+        capsule_radius=_readonly(np.array(cr)), allowed_body_pairs=frozenset(allowed),
+        _cache={},
+    )
+    return new

@@ -84,3 +84,26 @@ def test_bad_yaml_names_file_and_key(tmp_path):
         model_mod.load(bad)
     with pytest.raises(ConfigError, match="no such file"):
         model_mod.load(tmp_path / "missing.yaml")
+
+
+def test_attach_held_object(model):
+    from humo import dynamics as dyn
+    from humo.model.skeleton import attach
+
+    q = model.posture("t-pose")
+    held = attach(model, "rwrist", mass=2.0, com=np.array([0.0, -0.2, 0.0]),
+                  capsules=[("box", np.array([0.0, -0.15, 0.0]), np.array([0.0, -0.25, 0.0]), 0.04)])
+    assert held.mass == pytest.approx(77.0) and len(held.capsule_names) == len(model.capsule_names) + 1
+    assert held.capsule_names[-1] == "held:box"
+    # the whole-body CoM moves exactly as a 2 kg point at the object's CoM would move it
+    T = kin.fk(model, q)
+    b = model.body("rwrist")
+    obj = T[b, :3, :3] @ np.array([0.0, -0.2, 0.0]) + T[b, :3, 3]
+    want = (75.0 * kin.com(model, q) + 2.0 * obj) / 77.0
+    np.testing.assert_allclose(kin.com(held, q), want, atol=1e-12)
+    # and Pinocchio, built from the held model, agrees on torques
+    z = np.zeros((1, 38))
+    a = dyn.inverse_dynamics(held, q[None], z, z)
+    p = dyn.inverse_dynamics(held, q[None], z, z, backend="pinocchio")
+    np.testing.assert_allclose(a.tau, p.tau, atol=1e-8)
+    assert np.abs(a.tau).max() > np.abs(dyn.inverse_dynamics(model, q[None], z, z).tau).max()
