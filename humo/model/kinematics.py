@@ -300,7 +300,22 @@ def com_jacobian(model: HumanModel, Q: np.ndarray) -> np.ndarray:
     return Jc.transpose(2, 1, 0).reshape(lead + (3, DOF))
 
 
-def com_jacobian_soa(model: HumanModel, Qf: np.ndarray, pose: Pose | None = None) -> np.ndarray:
+def point_jacobian_soa(model: HumanModel, axes: Axes, body: int, x: np.ndarray) -> np.ndarray:
+    """Jacobian (38, 3, N) of world points x (3, N) rigidly attached to ``body``."""
+    J = np.cross(axes.w, x[None] - axes.p, axis=1)
+    J[0:3] = np.eye(3)[:, :, None]
+    return J * _ancestor_mask(model)[body][:, None, None]
+
+
+def rotation_jacobian_soa(model: HumanModel, axes: Axes, body: int) -> np.ndarray:
+    """Angular-velocity Jacobian (38, 3, N) of ``body`` in world axes."""
+    J = axes.w.copy()
+    J[0:3] = 0.0
+    return J * _ancestor_mask(model)[body][:, None, None]
+
+
+def com_jacobian_soa(model: HumanModel, Qf: np.ndarray, pose: Pose | None = None,
+                     axes: Axes | None = None) -> np.ndarray:
     """CoM Jacobian, batch last: (38, 3, N).  Uses subtree mass moments so the cost is
     O(38 + B) vector operations rather than O(38 * B)."""
     pose = pose if pose is not None else pose_soa(model, Qf)
@@ -310,7 +325,7 @@ def com_jacobian_soa(model: HumanModel, Qf: np.ndarray, pose: Pose | None = None
     mc = anc.T @ (m[:, None] * c.reshape(len(m), -1))  # (38, 3N): sum over moved bodies
     mc = mc.reshape(DOF, 3, -1)
     msub = anc.T @ m  # (38,)
-    w, pt = dof_axes_soa(model, Qf, pose)
+    w, pt = axes if axes is not None else dof_axes_soa(model, Qf, pose)
     J = np.cross(w, mc - msub[:, None, None] * pt, axis=1) / m.sum()
     J[0:3] = np.eye(3)[:, :, None]
     return J

@@ -12,7 +12,6 @@ from typing import NamedTuple, Sequence
 import numpy as np
 
 from humo.model import kinematics as kin
-from humo.model.rotations import rotation_angle
 from humo.model.skeleton import DOF, HumanModel
 
 
@@ -50,14 +49,44 @@ def polygon_margin(points_xy: np.ndarray, x: np.ndarray) -> np.ndarray:
     return dist.min(axis=-1)
 
 
-def com_margin(model: HumanModel, Q: np.ndarray, support: Sequence[str]) -> np.ndarray:
+class Hull(NamedTuple):
+    """One convex polygon as edge lines: ``normals`` (E, 2) inward, ``offsets`` (E,)."""
+
+    normals: np.ndarray
+    offsets: np.ndarray
+    vertices: np.ndarray  # (V, 2) hull vertices
+
+
+def hull_of(points_xy: np.ndarray) -> Hull:
+    """The convex hull (P, 2) -> :class:`Hull` of one point set."""
+    n, off = hull_edges(np.asarray(points_xy, float)[None])
+    keep = np.isfinite(off[0])
+    P = len(points_xy)
+    i, _ = np.where(~np.eye(P, dtype=bool))
+    verts = np.asarray(points_xy)[np.unique(i[keep])]
+    return Hull(n[0][keep], off[0][keep], verts)
+
+
+def hull_margin(hull: Hull, x: np.ndarray) -> np.ndarray:
+    """Signed distance (N,) of points x (N, 2) to a fixed hull's boundary (positive inside)."""
+    return (x @ hull.normals.T - hull.offsets).min(axis=-1)
+
+
+def support_hull(model: HumanModel, q: np.ndarray, support: Sequence[str]) -> Hull:
+    """The support polygon of one configuration (38,) as a :class:`Hull`."""
+    return hull_of(support_points(model, np.asarray(q)[None], support)[0, :, :2])
+
+
+def com_margin(model: HumanModel, Q: np.ndarray, support: Sequence[str], hull: Hull | None = None) -> np.ndarray:
     """Static balance margin [m]: (..., 38) -> (...,), positive when the CoM's ground
     projection is inside the support polygon, equal to its distance to the boundary."""
     Q = np.asarray(Q, float)
     lead = Q.shape[:-1]
     Qf = Q.reshape(-1, DOF)
-    pts = support_points(model, Qf, support)[..., :2]
     c = kin.com(model, Qf)[:, :2]
+    if hull is not None:  # feet known to be held: one polygon for all
+        return hull_margin(hull, c).reshape(lead)
+    pts = support_points(model, Qf, support)[..., :2]
     return polygon_margin(pts, c).reshape(lead)
 
 
@@ -73,9 +102,9 @@ def polygon_centre(points_xy: np.ndarray) -> np.ndarray:
 
 
 class BalanceResult(NamedTuple):
-    q: np.ndarray          # (N, 38) projected configurations
-    ok: np.ndarray         # (N,) bool: margin reached and feet held
-    margin: np.ndarray     # (N,) final CoM margin [m]
+    q: np.ndarray           # (N, 38) projected configurations
+    ok: np.ndarray          # (N,) bool: margin reached and feet held
+    margin: np.ndarray      # (N,) final CoM margin [m]
     foot_error: np.ndarray  # (N,) largest contact-point displacement [m]
 
 
@@ -87,86 +116,21 @@ def balance_ik(
     margin: float = 0.02,
     movable: np.ndarray | None = None,
     anchors: np.ndarray | None = None,
+    com_offset: np.ndarray | None = None,
     iterations: int = 30,
-    damping: float = 1e-3,
     foot_tol: float = 1e-3,
 ) -> BalanceResult:
     """Push the CoM inside the support polygon with the contact feet held fixed.
 
-    Damped least squares on the stacked Jacobian [contact frames (6 per support group: the
-    group body's point position and orientation); CoM xy].  The CoM target is the polygon
-    centre, reached as far as needed: iteration stops for a configuration once its margin is
-    at least ``margin`` [m] with every contact point within ``foot_tol`` [m] of its anchor.
-
-    Q: (N, 38).  movable: (38,) bool mask of DOFs the IK may change (default: all).
-    anchors: (N, 38) configurations whose contact placements are to be held (default: Q).
-    Joint limits always hold.  Vectorised over N; ``iterations`` small fixed steps.
+    Damped least squares on the stacked Jacobian of the contact frames (extra end-effectors
+    whose position and orientation must not change) and the CoM's ground projection, moved
+    towards the polygon centre until its margin is at least ``margin`` [m] (the paper's
+    IK-based CoM perturbation).  ``com_offset`` (N, 2) shifts the balance point, e.g. by
+    ZMP - CoM for dynamic balance.  Q: (N, 38); movable: (38,) bool DOF mask; anchors: (N, 38)
+    configurations whose contact placements are held (default: Q).  Joint limits hold.
     """
-    Q = np.array(np.atleast_2d(Q), dtype=float)
-    N = Q.shape[0]
-    movable = np.ones(DOF, bool) if movable is None else np.asarray(movable, bool)
-    anchors = Q.copy() if anchors is None else np.atleast_2d(anchors)
-    groups = [model.contacts[s] for s in support]
-    bodies = [g[0] for g in groups]
-    # Hold each support group by the position of its first point and its body orientation
-    # (a group with one point, a knee, is held by position only).
-    anchor_pts = [kin.points_soa(kin.pose_soa(model, anchors), np.array([b]), g[1][:1])[0].T for b, g in zip(bodies, groups)]
-    anchor_R = kin.pose_soa(model, anchors).R
-    target_xy = polygon_centre(support_points(model, anchors, support)[..., :2])
-    active = np.ones(N, bool)
-    for _ in range(iterations):
-        m = com_margin(model, Q, support)
-        err_feet = _contact_error(model, Q, support, anchors)
-        active = ~((m >= margin) & (err_feet <= foot_tol))
-        if not active.any():
-            break
-        Qa = Q[active]
-        pose = kin.pose_soa(model, Qa)
-        rows_J, rows_e = [], []
-        for gi, (b, pts) in enumerate(groups):
-            x = kin.points_soa(pose, np.array([b]), pts[:1])[0]  # (3, n)
-            Jp = kin.point_jacobian(model, Qa, b, pts[0])  # (n, 3, 38)
-            rows_J.append(Jp * 10.0)  # feet first: weight 10 on position
-            rows_e.append((anchor_pts[gi][active] - x.T) * 10.0)
-            if len(pts) > 1:
-                Jf = kin.frame_jacobian(model, Qa, model.body_names[b])[:, 3:]  # (n, 3, 38)
-                Rc = pose.R[b].transpose(2, 0, 1)
-                Ra = anchor_R[b].transpose(2, 0, 1)[active]
-                rows_J.append(Jf * 3.0)
-                rows_e.append(_rot_error(Ra, Rc) * 3.0)
-        Jc = kin.com_jacobian(model, Qa)[:, :2]
-        c = kin.com(model, Qa)[:, :2]
-        # Move the CoM towards the polygon centre only as far as the margin needs (plus 5 mm),
-        # so that the projection stays a local perturbation.
-        to_c = target_xy[active] - c
-        dist = np.linalg.norm(to_c, axis=-1, keepdims=True)
-        need = np.clip(margin + 0.005 - m[active][:, None], 0.0, dist)
-        e_c = to_c / np.maximum(dist, 1e-12) * need
-        rows_J.append(Jc)
-        rows_e.append(e_c)
-        J = np.concatenate(rows_J, axis=1) * movable[None, None, :]
-        e = np.concatenate(rows_e, axis=1)
-        JT = J.transpose(0, 2, 1)
-        H = JT @ J + damping * np.eye(DOF)
-        dq = np.linalg.solve(H, (JT @ e[..., None]))[..., 0]
-        step = np.linalg.norm(dq, axis=-1, keepdims=True)
-        dq *= np.minimum(1.0, 0.2 / np.maximum(step, 1e-12))  # trust region: 0.2 rad
-        Q[active] = model.clip(Qa + dq)
-    m = com_margin(model, Q, support)
-    err_feet = _contact_error(model, Q, support, anchors)
-    return BalanceResult(Q, (m >= margin - 1e-9) & (err_feet <= foot_tol), m, err_feet)
+    from humo.plan.ik import solve
 
-
-def _contact_error(model: HumanModel, Q: np.ndarray, support: Sequence[str], anchors: np.ndarray) -> np.ndarray:
-    """Largest displacement [m] of any support contact point from its anchor placement."""
-    return np.linalg.norm(support_points(model, Q, support) - support_points(model, anchors, support), axis=-1).max(-1)
-
-
-def _rot_error(Ra: np.ndarray, Rc: np.ndarray) -> np.ndarray:
-    """World-frame rotation vector (n, 3) that turns Rc into Ra (small-angle log map)."""
-    E = Ra @ Rc.transpose(0, 2, 1)
-    v = 0.5 * np.stack([E[:, 2, 1] - E[:, 1, 2], E[:, 0, 2] - E[:, 2, 0], E[:, 1, 0] - E[:, 0, 1]], -1)
-    ang = rotation_angle(Ra, Rc)
-    s = np.sin(ang)
-    scale = np.where(s > 1e-9, ang / np.maximum(s, 1e-12), 1.0)
-    return v * scale[:, None]
+    r = solve(model, Q, hold=support, anchors=anchors, support=support, margin=margin,
+              com_offset=com_offset, movable=movable, iterations=iterations, contact_tol=foot_tol)
+    return BalanceResult(r.q, r.ok, r.com_margin, r.contact_error)

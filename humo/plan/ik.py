@@ -1,0 +1,183 @@
+"""Batched damped-least-squares IK for the planner: hold contacts, place the CoM, reach targets.
+
+One solver serves three jobs of the paper's "Motion Constraints": the static-balance
+projection (CoM towards the support polygon with the contact feet as extra end-effectors), the
+dynamic-balance perturbation (the same with the ZMP-CoM offset of a timed motion), and goals
+given as end-effector targets.  Every call works on a batch of N configurations at once; the
+iteration count is small and fixed, each iteration one stacked least-squares solve per
+configuration (numpy batched ``solve``).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import NamedTuple, Sequence
+
+import numpy as np
+
+from humo.model import kinematics as kin
+from humo.model.rotations import rotation_angle
+from humo.model.skeleton import DOF, HumanModel
+
+#: Task weights: contacts dominate (feet must not slide), then targets, then the CoM.
+W_CONTACT_POS, W_CONTACT_ROT, W_TARGET_POS, W_TARGET_ROT = 10.0, 3.0, 3.0, 1.0
+
+
+@dataclass(frozen=True)
+class FrameTarget:
+    """A named frame (``model.frames``: lhand, rhand, lfoot, rfoot, head) to bring to a world
+    ``position`` (3,) [m] and, optionally, an ``orientation`` (3, 3) of its body."""
+
+    frame: str
+    position: np.ndarray
+    orientation: np.ndarray | None = None
+
+
+class IKResult(NamedTuple):
+    q: np.ndarray              # (N, 38)
+    ok: np.ndarray             # (N,) every requested task within tolerance
+    com_margin: np.ndarray     # (N,) [m] margin of CoM (+ offset) in the support polygon, nan if unused
+    contact_error: np.ndarray  # (N,) [m] largest contact-point displacement from its anchor
+    target_error: np.ndarray   # (N,) [m] largest target position error
+
+
+def solve(
+    model: HumanModel,
+    Q: np.ndarray,
+    *,
+    hold: Sequence[str] = (),
+    anchors: np.ndarray | None = None,
+    support: Sequence[str] | None = None,
+    margin: float | None = None,
+    com_offset: np.ndarray | None = None,
+    targets: Sequence[FrameTarget] = (),
+    movable: np.ndarray | None = None,
+    iterations: int = 30,
+    damping: float = 1e-3,
+    contact_tol: float = 1e-3,
+    target_tol: float = 5e-3,
+    max_step: float = 0.2,
+) -> IKResult:
+    """Project configurations onto the constraints.
+
+    Q: (N, 38) start configurations.
+    hold: contact groups (``model.contacts``) whose placement must stay where it is in
+      ``anchors`` (N, 38) (default: Q): position of the group's first point, and orientation
+      of its body when the group has more than one point (a foot; a knee is a point).
+    support, margin: when ``margin`` [m] is given, the CoM ground projection (plus
+      ``com_offset`` (N, 2), e.g. ZMP - CoM of a timed motion) is moved into the support
+      polygon of ``support`` (default: ``hold``) of the anchors until its margin is reached.
+    targets: frame targets.  movable: (38,) bool mask of DOFs the solver may change.
+    Joint limits always hold.  Stops per configuration when every task is within tolerance.
+    """
+    from humo.plan.balance import hull_margin, hull_of, polygon_centre, polygon_margin, support_points
+
+    Q = np.array(np.atleast_2d(Q), dtype=float)
+    N = Q.shape[0]
+    movable = np.ones(DOF, bool) if movable is None else np.asarray(movable, bool)
+    anchors = Q.copy() if anchors is None else np.array(np.atleast_2d(anchors), dtype=float)
+    support = tuple(hold) if support is None else tuple(support)
+    offset = np.zeros((N, 2)) if com_offset is None else np.asarray(com_offset, float).reshape(N, 2)
+    groups = [(model.contacts[h][0], model.contacts[h][1]) for h in hold]
+    pose_a = kin.pose_soa(model, anchors)
+    anchor_x = [kin.points_soa(pose_a, np.array([b]), pts[:1])[0] for b, pts in groups]  # (3, N)
+    anchor_R = [pose_a.R[b] for b, _ in groups]  # (3, 3, N)
+    anchor_all = [kin.points_soa(pose_a, np.full(len(pts), b), pts) for b, pts in groups]  # (K, 3, N)
+    single = bool(np.all(anchors == anchors[0]))  # one foot placement for the whole batch
+    if margin is not None:
+        poly = support_points(model, anchors[:1] if single else anchors, support)[..., :2]
+        hull = hull_of(poly[0]) if single else None
+        centre = np.broadcast_to(polygon_centre(poly), (N, 2))
+    frame_specs = []
+    for t in targets:
+        b, pt = model.frames[t.frame] if t.frame in model.frames else (model.body(t.frame), np.zeros(3))
+        pos = np.broadcast_to(np.asarray(t.position, float), (N, 3))
+        ori = None if t.orientation is None else np.broadcast_to(np.asarray(t.orientation, float), (N, 3, 3))
+        frame_specs.append((b, pt, pos, ori))
+
+    def evaluate(Qx, idx):
+        pose = kin.pose_soa(model, Qx)
+        c_err = np.zeros(len(Qx))
+        for gi, (b, pts) in enumerate(groups):
+            x = kin.points_soa(pose, np.full(len(pts), b), pts)  # (K, 3, n)
+            c_err = np.maximum(c_err, np.linalg.norm(x - anchor_all[gi][:, :, idx], axis=1).max(0))
+        if margin is not None:
+            c = _com_xy(model, pose) + offset[idx]
+            m = hull_margin(hull, c) if single else polygon_margin(poly[idx], c)
+        else:
+            m = np.full(len(Qx), np.nan)
+        t_err = np.zeros(len(Qx))
+        for b, pt, pos, _ in frame_specs:
+            x = kin.points_soa(pose, np.array([b]), pt[None])[0].T
+            t_err = np.maximum(t_err, np.linalg.norm(x - pos[idx], axis=-1))
+        return pose, c_err, m, t_err
+
+    def satisfied(c_err, m, t_err):
+        ok = c_err <= contact_tol
+        if margin is not None:
+            ok &= m >= margin - 1e-9
+        return ok & (t_err <= target_tol)
+
+    idx_all = np.arange(N)
+    for _ in range(iterations):
+        pose, c_err, m, t_err = evaluate(Q, idx_all)
+        active = ~satisfied(c_err, m, t_err)
+        if not active.any():
+            break
+        idx = np.flatnonzero(active)
+        Qa = Q[idx]
+        pose = kin.pose_soa(model, Qa)
+        axes = kin.dof_axes_soa(model, Qa, pose)
+        rows_J, rows_e = [], []
+        for gi, (b, pts) in enumerate(groups):
+            x = kin.points_soa(pose, np.array([b]), pts[:1])[0]
+            rows_J.append(kin.point_jacobian_soa(model, axes, b, x) * W_CONTACT_POS)
+            rows_e.append((anchor_x[gi][:, idx] - x) * W_CONTACT_POS)
+            if len(pts) > 1:
+                rows_J.append(kin.rotation_jacobian_soa(model, axes, b) * W_CONTACT_ROT)
+                rows_e.append(_rot_error(anchor_R[gi][..., idx], pose.R[b]) * W_CONTACT_ROT)
+        for b, pt, pos, ori in frame_specs:
+            x = kin.points_soa(pose, np.array([b]), pt[None])[0]
+            rows_J.append(kin.point_jacobian_soa(model, axes, b, x) * W_TARGET_POS)
+            rows_e.append((pos[idx].T - x) * W_TARGET_POS)
+            if ori is not None:
+                rows_J.append(kin.rotation_jacobian_soa(model, axes, b) * W_TARGET_ROT)
+                rows_e.append(_rot_error(ori[idx].transpose(1, 2, 0), pose.R[b]) * W_TARGET_ROT)
+        if margin is not None:
+            # Move the CoM towards the polygon centre only as far as the margin needs (+5 mm),
+            # so that the projection stays a local perturbation.
+            c = _com_xy(model, pose) + offset[idx]
+            to_c = centre[idx] - c
+            dist = np.linalg.norm(to_c, axis=-1, keepdims=True)
+            need = np.clip(margin + 0.005 - m[idx][:, None], 0.0, dist)
+            e_c = (to_c / np.maximum(dist, 1e-12) * need).T  # (2, n)
+            Jc = kin.com_jacobian_soa(model, Qa, pose, axes)[:, :2]  # (38, 2, n)
+            rows_J.append(Jc)
+            rows_e.append(e_c)
+        if not rows_J:
+            break
+        J = np.concatenate(rows_J, axis=1).transpose(2, 1, 0) * movable  # (n, m, 38)
+        e = np.concatenate(rows_e, axis=0).T  # (n, m)
+        JT = J.transpose(0, 2, 1)
+        H = JT @ J + damping * np.eye(DOF)
+        dq = np.linalg.solve(H, (JT @ e[..., None]))[..., 0]
+        step = np.linalg.norm(dq, axis=-1, keepdims=True)
+        dq *= np.minimum(1.0, max_step / np.maximum(step, 1e-12))  # trust region [rad]
+        Q[idx] = model.clip(Qa + dq)
+    _, c_err, m, t_err = evaluate(Q, idx_all)
+    return IKResult(Q, satisfied(c_err, m, t_err), m, c_err, t_err)
+
+
+def _com_xy(model: HumanModel, pose: kin.Pose) -> np.ndarray:
+    c = kin.points_soa(pose, np.arange(model.n_bodies), model.body_com)  # (B, 3, n)
+    return (np.tensordot(model.body_mass, c, axes=(0, 0)) / model.body_mass.sum())[:2].T
+
+
+def _rot_error(Ra: np.ndarray, Rc: np.ndarray) -> np.ndarray:
+    """World rotation vector (3, n) turning Rc (3, 3, n) into Ra (3, 3, n) (log map)."""
+    Ra_, Rc_ = Ra.transpose(2, 0, 1), Rc.transpose(2, 0, 1)
+    E = Ra_ @ Rc_.transpose(0, 2, 1)
+    v = 0.5 * np.stack([E[:, 2, 1] - E[:, 1, 2], E[:, 0, 2] - E[:, 2, 0], E[:, 1, 0] - E[:, 0, 1]], -1)
+    ang = rotation_angle(Ra_, Rc_)
+    s = np.sin(ang)
+    scale = np.where(s > 1e-9, ang / np.maximum(s, 1e-12), 1.0)
+    return (v * scale[:, None]).T

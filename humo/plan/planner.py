@@ -1,0 +1,197 @@
+"""``humo plan``: from a scene to a Human Motion Path (HMP).
+
+A task has one or two phases.  When the feet stay where they are (Picking, Placing, More
+Bending) it is one *act* phase planned by the decomposition planner with the feet held and
+static balance kept.  When the root must travel (``locomotion: walk`` in the scene, or start
+and goal feet in different places: Walk & Bend) a *walk* phase comes first: the root's path
+(x, y, yaw) through the passage with the lower body in a walkable envelope, the torso, head and
+arms planned along it as usual (e.g. ducking under a head-height obstacle), up to a stance
+whose feet are the goal's; then the act phase from that stance to the goal.  The gait itself
+is not planned: the blend stage replaces the walking legs by a mocap gait that follows the
+root path.
+
+After planning, the act phase is timed (default velocity profile) and made dynamically
+balanced (:mod:`humo.plan.timing`).
+"""
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from humo.errors import PlanningFailed
+from humo.model import kinematics as kin
+from humo.model.skeleton import DOF, HumanModel
+from humo.plan import ik
+from humo.plan.balance import com_margin
+from humo.plan.decomposition import DecompositionConfig, plan_phase, validate_configurations
+from humo.plan.metric import travel_weights
+from humo.plan.path import Path
+from humo.plan.spaces import StepContext, WalkSpace, gait_envelope
+from humo.plan.timing import TimingConfig, default_duration, dynamic_balance, retime
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    margin: float = 0.01                 # static CoM margin in the support polygon [m]
+    resolution: float | None = None      # body travel between checks [m]; default: the checker's
+    decomposition: DecompositionConfig = field(default_factory=DecompositionConfig)
+    timing: TimingConfig = field(default_factory=TimingConfig)
+    feet_tolerance: float = 0.01         # start and goal feet closer than this: no walking [m]
+
+
+@dataclass(frozen=True)
+class PlanResult:
+    q: np.ndarray        # (T, 38) frames
+    s: np.ndarray        # (T,) path parameter in [0, 1] over the whole motion
+    t: np.ndarray        # (T,) seconds of the default timing
+    phase: np.ndarray    # (T,) int: 0 walk, 1 act
+    stats: dict          # per phase and step statistics, ZMP report, seconds per module
+
+
+def plan(scene, base_model: HumanModel, *, seed: int = 0, time_limit: float = 60.0,
+         config: PlannerConfig | None = None, checker=None, progress=None) -> PlanResult:
+    """Plan a collision-free, balanced path for ``scene``.  Raises PlanningFailed (exit 1)
+    when no path is found within ``time_limit`` seconds or the task has no answer."""
+    cfg = config or PlannerConfig()
+    seconds: dict[str, float] = {}
+    t0 = time.perf_counter()
+    deadline = t0 + time_limit
+    model = scene.model(base_model)
+    if checker is None:
+        from humo.collision import Checker
+
+        checker = Checker(scene, model)
+    seconds["collision_setup"] = time.perf_counter() - t0
+    rng = np.random.default_rng(seed)
+    res = cfg.resolution or float(getattr(checker, "resolution", 0.02))
+    weights = travel_weights(model)
+
+    q_start = np.asarray(scene.start, float)
+    q_goal = np.asarray(scene.goal, float)
+    t1 = time.perf_counter()
+    if getattr(scene, "goal_targets", ()):
+        q_goal = solve_goal(model, q_goal, scene.goal_targets, scene.goal_support, cfg.margin)
+    _check_endpoint(model, checker, "start", q_start, scene.start_support, cfg.margin)
+    _check_endpoint(model, checker, "goal", q_goal, scene.goal_support, cfg.margin)
+    seconds["endpoints"] = time.perf_counter() - t1
+
+    walking = getattr(scene, "locomotion", None) == "walk" or _feet_moved(model, q_start, q_goal, scene, cfg)
+    phases = []
+    stats: dict = {"seed": seed, "time_limit": time_limit, "resolution": res, "margin": cfg.margin,
+                   "phases": []}
+    t2 = time.perf_counter()
+    if walking:
+        q_stance = stance(model, q_goal, q_start, scene.goal_support, cfg.margin)
+        _check_endpoint(model, checker, "walk-end stance", q_stance, scene.goal_support, cfg.margin)
+        # support: the feet may touch the floor while walking; balance is left to the gait.
+        ctx_w = StepContext(model, checker, tuple(scene.start_support), q_start, cfg.margin, res, weights,
+                            balance=False)
+        box = _walk_box(scene, q_start, q_stance)
+        gait = gait_envelope(model)
+        result = plan_phase(ctx_w, q_start, q_stance, cfg.decomposition, rng, deadline,
+                            _phase_progress(progress, "walk"),
+                            first_space=lambda c, a, b: WalkSpace(c, a, b, gait, box))
+        Qw, sw, tw = retime(result.path, default_duration(result.path, cfg.timing), cfg.timing.fps)
+        phases.append((Qw, tw, 0))
+        stats["phases"].append({"name": "walk", **result.stats(), "duration": float(tw[-1]),
+                                "checked": ctx_w.counters.checked})
+        q_act_start = q_stance
+    else:
+        q_act_start = q_start
+    ctx = StepContext(model, checker, tuple(scene.goal_support), q_act_start if walking else q_start,
+                      cfg.margin, res, weights)
+    result = plan_phase(ctx, q_act_start, q_goal, cfg.decomposition, rng, deadline, _phase_progress(progress, "act"))
+    seconds["planning"] = time.perf_counter() - t2
+    t3 = time.perf_counter()
+    Qa, sa, ta, zmp = dynamic_balance(ctx, result.path, cfg.timing)
+    seconds["dynamic_balance"] = time.perf_counter() - t3
+    phases.append((Qa, ta, 1))
+    stats["phases"].append({"name": "act", **result.stats(), "duration": float(ta[-1]), "zmp": zmp.as_dict(),
+                            "checked": ctx.counters.checked, "projected": ctx.counters.projected})
+
+    Q = np.concatenate([p[0] if i == 0 else p[0][1:] for i, p in enumerate(phases)])
+    t_parts, offset = [], 0.0
+    for i, (_, tp, _) in enumerate(phases):
+        t_parts.append((tp if i == 0 else tp[1:]) + offset)
+        offset += tp[-1]
+    t = np.concatenate(t_parts)
+    phase = np.concatenate([np.full(len(p[0]) - (i > 0), p[2]) for i, p in enumerate(phases)])
+    full = Path.from_nodes(Q, weights)
+    seconds["total"] = time.perf_counter() - t0
+    stats["seconds"] = seconds
+    stats["frames"] = len(Q)
+    stats["walking"] = bool(walking)
+    return PlanResult(Q, full.s if len(full.s) == len(Q) else np.linspace(0, 1, len(Q)), t, phase, stats)
+
+
+def solve_goal(model: HumanModel, seed_q: np.ndarray, targets, support, margin: float) -> np.ndarray:
+    """The goal configuration from end-effector targets: IK from the goal's named posture with
+    the contact feet fixed and balance kept."""
+    r = ik.solve(model, seed_q[None], hold=tuple(support), support=tuple(support), margin=margin,
+                 targets=[ik.FrameTarget(t.frame, t.position, t.orientation) for t in targets], iterations=80)
+    if not r.ok[0]:
+        raise PlanningFailed(f"goal targets cannot be reached with the feet fixed and balance kept "
+                             f"(target error {1000 * r.target_error[0]:.0f} mm, CoM margin "
+                             f"{1000 * r.com_margin[0]:.0f} mm)")
+    return r.q[0]
+
+
+def stance(model: HumanModel, q_goal: np.ndarray, q_start: np.ndarray, support, margin: float) -> np.ndarray:
+    """The configuration where walking ends: the goal's feet, upright, legs and upper body as
+    at the start of the task; the IK puts root and legs on the goal's feet, balanced."""
+    q = q_start.copy()
+    q[[0, 1, 3]] = q_goal[[0, 1, 3]]
+    movable = np.zeros(DOF, bool)
+    movable[model.components["A1"]] = True
+    r = ik.solve(model, q[None], hold=tuple(support), anchors=q_goal[None], support=tuple(support),
+                 margin=margin, movable=movable, iterations=80)
+    if not r.ok[0]:
+        raise PlanningFailed("no balanced upright stance on the goal's feet to end the walk")
+    return r.q[0]
+
+
+def _check_endpoint(model, checker, label, q, support, margin):
+    if not model.within_limits(q):
+        bad = [n for n, v, lo, hi in zip(model.dof_names, q, model.lower, model.upper) if not lo - 1e-9 <= v <= hi + 1e-9]
+        raise PlanningFailed(f"the {label} configuration is outside the joint limits at {', '.join(bad[:4])}")
+    if support:
+        m = float(com_margin(model, q, tuple(support)))
+        if m < margin - 1e-6:
+            raise PlanningFailed(f"the {label} configuration is not statically balanced "
+                                 f"(CoM margin {1000 * m:.0f} mm, need {1000 * margin:.0f} mm)")
+    if bool(np.asarray(checker.in_collision(q[None], support=tuple(support)))[0]):
+        hits = checker.explain(q) if hasattr(checker, "explain") else []
+        what = "; ".join(f"{a} meets {b}" + (f" ({1000 * d:.0f} mm deep)" if d else "") for a, b, d in hits[:3])
+        raise PlanningFailed(f"the {label} configuration is in collision" + (f": {what}" if what else ""))
+
+
+def _feet_moved(model, q_start, q_goal, scene, cfg) -> bool:
+    if tuple(scene.start_support) != tuple(scene.goal_support):
+        return True
+    a = np.concatenate([kin.contact_points(model, q_start, s) for s in scene.start_support])
+    b = np.concatenate([kin.contact_points(model, q_goal, s) for s in scene.goal_support])
+    return float(np.linalg.norm(a - b, axis=-1).max()) > cfg.feet_tolerance
+
+
+def _walk_box(scene, q_start, q_end):
+    lo = np.full(DOF, -np.inf)
+    hi = np.full(DOF, np.inf)
+    b_lo, b_hi = getattr(scene, "bounds", (None, None))
+    if b_lo is None:
+        b_lo = np.minimum(q_start[:3], q_end[:3]) - 1.0
+        b_hi = np.maximum(q_start[:3], q_end[:3]) + 1.0
+    lo[:3], hi[:3] = b_lo, b_hi
+    yaw = sorted([q_start[3], q_end[3]])
+    lo[3], hi[3] = yaw[0] - np.pi / 2, yaw[1] + np.pi / 2
+    return lo, hi
+
+
+def _phase_progress(progress, name):
+    if progress is None:
+        return None
+    return lambda k, n, nodes: progress(name, k, n, nodes)

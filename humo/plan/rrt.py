@@ -1,0 +1,153 @@
+"""Bidirectional RRT-Connect and path shortcutting over a :class:`Space`.
+
+The space hides what a state is (18 lower-body DOFs with the feet held, or a path parameter
+plus one component's joints) and how a straight move between two states is checked: its
+``check_line`` discretises the move at the collision resolution, projects the points onto the
+constraints (feet, balance) and returns the valid prefix, all in one batched call.  The tree
+search itself is sequential, but each extension costs a handful of vectorised calls.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+
+
+class Space(Protocol):
+    dim: int
+    weights: np.ndarray  # (d,) metric weights: distance = weights . |dx|
+
+    def sample(self, rng: np.random.Generator, n: int) -> np.ndarray:
+        """(n, d) states drawn from the space (already projected and valid where possible)."""
+
+    def check_line(self, xa: np.ndarray, xb: np.ndarray, max_len: float) -> tuple[np.ndarray, bool]:
+        """Valid states (m, d) along the move from xa towards xb (xa excluded), at most
+        ``max_len`` long; and whether xb itself was reached."""
+
+
+@dataclass
+class Tree:
+    X: np.ndarray
+    parent: np.ndarray
+    n: int = 1
+
+    @classmethod
+    def rooted(cls, x: np.ndarray, capacity: int = 1024) -> "Tree":
+        X = np.empty((capacity, len(x)))
+        X[0] = x
+        return cls(X, np.full(capacity, -1, dtype=np.int64))
+
+    def add_chain(self, start: int, states: np.ndarray) -> int:
+        """Append states as a chain hanging from node ``start``; returns the last index."""
+        m = len(states)
+        if self.n + m > len(self.X):
+            cap = max(2 * len(self.X), self.n + m)
+            self.X = np.concatenate([self.X, np.empty((cap - len(self.X), self.X.shape[1]))])
+            self.parent = np.concatenate([self.parent, np.full(cap - len(self.parent), -1, dtype=np.int64)])
+        idx = np.arange(self.n, self.n + m)
+        self.X[idx] = states
+        self.parent[idx] = np.concatenate([[start], idx[:-1]])
+        self.n += m
+        return int(idx[-1])
+
+    def nearest(self, x: np.ndarray, weights: np.ndarray) -> int:
+        return int(np.argmin(np.abs(self.X[: self.n] - x) @ weights))
+
+    def path_to(self, i: int) -> np.ndarray:
+        out = []
+        while i >= 0:
+            out.append(i)
+            i = int(self.parent[i])
+        return self.X[out[::-1]]
+
+
+@dataclass
+class SearchStats:
+    iterations: int = 0
+    samples: int = 0
+    nodes: int = 0
+    seconds: float = 0.0
+    extras: dict = field(default_factory=dict)
+
+
+def rrt_connect(space: Space, x_start: np.ndarray, x_goal: np.ndarray, rng: np.random.Generator, *,
+                deadline: float, step: float, goal_bias: float = 0.05, batch: int = 32,
+                progress=None) -> tuple[np.ndarray | None, SearchStats]:
+    """Search a path from x_start to x_goal (both (d,), valid).  Returns (path (m, d) or None
+    when the deadline (a ``time.perf_counter()`` value) passes, stats).  ``step``: the longest
+    extension towards a random sample, in the space's metric [m]."""
+    t0 = time.perf_counter()
+    stats = SearchStats()
+    # Try the straight line first: many sub-problems are that easy.
+    states, reached = space.check_line(x_start, x_goal, np.inf)
+    if reached:
+        stats.nodes = len(states) + 1
+        stats.seconds = time.perf_counter() - t0
+        return np.concatenate([x_start[None], states]), stats
+    ta, tb = Tree.rooted(x_start), Tree.rooted(x_goal)
+    a_is_start = True
+    pool = np.empty((0, len(x_start)))
+    while time.perf_counter() < deadline:
+        stats.iterations += 1
+        if rng.random() < goal_bias:
+            target = tb.X[0]
+        else:
+            if len(pool) == 0:
+                pool = space.sample(rng, batch)
+                stats.samples += len(pool)
+                if len(pool) == 0:
+                    continue
+            target, pool = pool[0], pool[1:]
+        i = ta.nearest(target, space.weights)
+        states, _ = space.check_line(ta.X[i], target, step)
+        if len(states):
+            last = ta.add_chain(i, states)
+            x_new = ta.X[last]
+            j = tb.nearest(x_new, space.weights)
+            states2, reached2 = space.check_line(tb.X[j], x_new, np.inf)
+            if len(states2):
+                tb.add_chain(j, states2[:-1] if reached2 else states2)
+            if reached2:
+                pa = ta.path_to(last)
+                pb = tb.path_to(j if len(states2) <= 1 else tb.n - 1)[::-1]
+                path = np.concatenate([pa, pb])
+                if not a_is_start:
+                    path = path[::-1]
+                stats.nodes = ta.n + tb.n
+                stats.seconds = time.perf_counter() - t0
+                return path, stats
+        ta, tb = tb, ta
+        a_is_start = not a_is_start
+        if progress is not None and stats.iterations % 20 == 0:
+            progress(ta.n + tb.n)
+    stats.nodes = ta.n + tb.n
+    stats.seconds = time.perf_counter() - t0
+    return None, stats
+
+
+def path_length(path: np.ndarray, weights: np.ndarray) -> float:
+    return float((np.abs(np.diff(path, axis=0)) @ weights).sum())
+
+
+def shortcut(space: Space, path: np.ndarray, rng: np.random.Generator, *, deadline: float,
+             attempts: int = 60) -> tuple[np.ndarray, int]:
+    """Random shortcutting: replace the piece between two random path states by the direct
+    move when the space accepts it (same checks as planning) and it is shorter.  Returns the
+    new path and the number of shortcuts taken."""
+    taken = 0
+    for _ in range(attempts):
+        if len(path) < 3 or time.perf_counter() > deadline:
+            break
+        i, j = np.sort(rng.choice(len(path), size=2, replace=False))
+        if j - i < 2:
+            continue
+        states, reached = space.check_line(path[i], path[j], np.inf)
+        if not reached:
+            continue
+        new = np.concatenate([path[: i + 1], states, path[j + 1:]])
+        if path_length(new, space.weights) < path_length(path, space.weights) - 1e-9:
+            path = new
+            taken += 1
+    return path, taken

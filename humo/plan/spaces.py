@@ -1,0 +1,287 @@
+"""The planning spaces of the decomposition planner.
+
+- :class:`LowerBodySpace` (step 1): the 18 DOFs of A1 (root + legs).  A state is projected onto
+  the constraint set "contact feet fixed, CoM inside the support polygon" by the IK of
+  :mod:`humo.plan.ik`; the components not planned yet follow the documented rule: linear
+  interpolation between their start and goal values by the A1 progress ratio
+  ``lambda = d(start, x) / (d(start, x) + d(x, goal))``.
+- :class:`ConstrainedSpace` (step k): the path parameter s along M_(k-1) plus A_k's joints
+  (constrained sampling: only A_k samples freely; every DOF planned before comes from
+  M_(k-1)(s), and the unplanned ones keep the values M_(k-1) carries).
+
+Both check a straight move at the collision resolution: points every ``resolution`` metres
+of body travel (:mod:`humo.plan.metric`), projected, then tested for collision (sub-model
+capsules only: the components planned so far), joint limits, feet and static balance.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from humo.model import kinematics as kin
+from humo.model.skeleton import DOF, HumanModel
+from humo.plan import ik
+from humo.plan.balance import com_margin, support_hull
+from humo.plan.path import Path
+
+
+@dataclass
+class Counters:
+    checked: int = 0       # configurations collision-checked
+    projected: int = 0     # configurations sent through the balance/feet IK
+
+
+@dataclass(frozen=True)
+class StepContext:
+    """What every space of one planning phase shares."""
+
+    model: HumanModel
+    checker: Any                     # humo.collision.Checker
+    support: tuple[str, ...]         # contact groups on the ground (held fixed)
+    anchor: np.ndarray               # (38,) a configuration with the contact placements to hold
+    margin: float                    # required static CoM margin [m]
+    resolution: float                # body-point travel between checked points [m]
+    weights: np.ndarray              # (38,) travel weights
+    balance: bool = True             # False in the walking phase (the gait comes from mocap)
+    counters: Counters = field(default_factory=Counters)
+    hull: Any = None                 # the support polygon at the anchor (set in __post_init__)
+
+    def __post_init__(self):
+        if self.support and self.hull is None:
+            object.__setattr__(self, "hull", support_hull(self.model, self.anchor, self.support))
+
+    def capsule_mask(self, dofs: np.ndarray) -> np.ndarray:
+        """Capsules of the components that own the given DOFs (the sub-model), held objects
+        included (they ride on a hand body)."""
+        m = self.model
+        names = list(m.components)
+        comps = {names[i] for i in np.unique(m.component_of_dof()[np.asarray(dofs)])}
+        bodies = sorted({b for c in comps for b in m.component_bodies[c]})
+        return np.isin(m.capsule_body, bodies)
+
+
+def check_configurations(ctx: StepContext, Q: np.ndarray, mask: np.ndarray | None) -> np.ndarray:
+    """(n,) bool for full configurations (n, 38): joint limits, contact feet held at the
+    anchor (2 mm), static balance, and no collision of the capsules in ``mask`` (all when
+    None) with the scene, the floor (support bodies excepted) or each other."""
+    ok = ctx.model.within_limits(Q)
+    if ctx.balance and ctx.support:
+        ok &= com_margin(ctx.model, Q, ctx.support, ctx.hull) >= ctx.margin - 1e-6
+        ok &= _contact_error(ctx.model, Q, ctx.support, ctx.anchor) <= 2e-3
+    idx = np.flatnonzero(ok)
+    if len(idx):
+        ctx.counters.checked += len(idx)
+        hit = ctx.checker.in_collision(Q[idx], support=ctx.support, capsules=mask)
+        ok[idx[np.asarray(hit, bool)]] = False
+    return ok
+
+
+def _line(xa: np.ndarray, xb: np.ndarray, w: np.ndarray, max_len: float, res: float):
+    """Points (m, d) from xa towards xb every ``res`` of metric, at most ``max_len`` long,
+    and whether the last point is xb."""
+    d = float(np.abs(xb - xa) @ w)
+    if d <= 1e-12:
+        return xb[None].copy(), True
+    L = min(d, max_len)
+    n = max(int(np.ceil(L / res)), 1)
+    f = (np.arange(1, n + 1) / n) * (L / d)
+    return xa + f[:, None] * (xb - xa), L >= d
+
+
+def _prefix(valid: np.ndarray) -> int:
+    bad = np.flatnonzero(~valid)
+    return int(bad[0]) if len(bad) else len(valid)
+
+
+class _Base:
+    ctx: StepContext
+    dim: int
+    weights: np.ndarray
+    dofs: np.ndarray        # DOFs this space moves
+    mask: np.ndarray        # capsules checked
+
+    def full(self, X: np.ndarray) -> np.ndarray:
+        raise NotImplementedError
+
+    def project(self, X: np.ndarray) -> np.ndarray:
+        """Projected states (n, d); the default moves the space's own DOFs only."""
+        return X
+
+    def validate(self, Q: np.ndarray) -> np.ndarray:
+        return check_configurations(self.ctx, Q, self.mask)
+
+    def check_line(self, xa: np.ndarray, xb: np.ndarray, max_len: float):
+        pts, reached = _line(xa, xb, self.weights, max_len, self.ctx.resolution)
+        X = self.project(pts)
+        ok = self.validate(self.full(X))
+        # Continuity: a projected point may not jump away from its predecessor.
+        prev = np.concatenate([xa[None], X[:-1]])
+        ok &= (np.abs(X - prev) @ self.weights) <= 2.5 * self.ctx.resolution
+        k = _prefix(ok)
+        return X[:k], bool(reached and k == len(X))
+
+    def states_valid(self, X: np.ndarray) -> np.ndarray:
+        return self.validate(self.full(X))
+
+
+class LowerBodySpace(_Base):
+    """Step 1: A1's 18 DOFs, feet held by IK, the rest interpolated by A1 progress."""
+
+    def __init__(self, ctx: StepContext, q_start: np.ndarray, q_goal: np.ndarray,
+                 dofs: np.ndarray, root_box: tuple[np.ndarray, np.ndarray]):
+        self.ctx = ctx
+        self.q_start, self.q_goal = np.asarray(q_start, float), np.asarray(q_goal, float)
+        self.dofs = np.asarray(dofs)
+        self.dim = len(self.dofs)
+        self.weights = ctx.weights[self.dofs]
+        self.mask = ctx.capsule_mask(self.dofs)
+        self.root_box = root_box
+        self.movable = np.zeros(DOF, bool)
+        self.movable[self.dofs] = True
+
+    def progress(self, X: np.ndarray) -> np.ndarray:
+        a = np.abs(X - self.q_start[self.dofs]) @ self.weights
+        b = np.abs(X - self.q_goal[self.dofs]) @ self.weights
+        return np.where(a + b > 0, a / np.maximum(a + b, 1e-12), 0.0)
+
+    def full(self, X: np.ndarray) -> np.ndarray:
+        lam = self.progress(X)[:, None]
+        Q = (1 - lam) * self.q_start + lam * self.q_goal
+        Q[:, self.dofs] = X
+        return Q
+
+    def project(self, X: np.ndarray) -> np.ndarray:
+        c = self.ctx
+        if not c.balance and not c.support:
+            return X
+        Q = self.full(X)
+        c.counters.projected += len(Q)
+        r = ik.solve(c.model, Q, hold=c.support if c.balance else (), anchors=np.broadcast_to(c.anchor, Q.shape),
+                     support=c.support, margin=c.margin if c.balance else None, movable=self.movable,
+                     iterations=25)
+        return r.q[:, self.dofs]
+
+    def sample(self, rng: np.random.Generator, n: int) -> np.ndarray:
+        lo, hi = self.root_box
+        X = np.empty((n, self.dim))
+        u = rng.random((n, 1))
+        base = (1 - u) * self.q_start[self.dofs] + u * self.q_goal[self.dofs]
+        # The root samples its whole box; the legs stay near the start-goal blend, where the
+        # feet can still be reached (the IK then holds them exactly).
+        X[:] = base + rng.normal(0.0, 0.35, size=base.shape)
+        X[:, :6] = rng.uniform(lo, hi, size=(n, 6))
+        m = self.ctx.model
+        X = np.clip(X, m.lower[self.dofs], m.upper[self.dofs])
+        X = self.project(X)
+        return X[self.states_valid(X)]
+
+
+class ConstrainedSpace(_Base):
+    """Step k: (s along M_(k-1), A_k's joints)."""
+
+    def __init__(self, ctx: StepContext, prev: Path, dofs: np.ndarray, planned: np.ndarray,
+                 q_start: np.ndarray, q_goal: np.ndarray):
+        self.ctx = ctx
+        self.prev = prev
+        self.dofs = np.asarray(dofs)
+        self.dim = 1 + len(self.dofs)
+        self.weights = np.concatenate([[max(prev.length, 1e-6)], ctx.weights[self.dofs]])
+        self.mask = ctx.capsule_mask(np.concatenate([planned, self.dofs]))
+        self.theta_start = np.asarray(q_start, float)[self.dofs]
+        self.theta_goal = np.asarray(q_goal, float)[self.dofs]
+        self.movable = np.zeros(DOF, bool)
+        self.movable[self.dofs] = True
+
+    def full(self, X: np.ndarray) -> np.ndarray:
+        Q = self.prev.at(X[:, 0])
+        Q[:, self.dofs] = X[:, 1:]
+        return Q
+
+    def project(self, X: np.ndarray) -> np.ndarray:
+        c = self.ctx
+        if not c.balance:
+            return X
+        Q = self.full(X)
+        bad = com_margin(c.model, Q, c.support, c.hull) < c.margin
+        if not bad.any():
+            return X
+        c.counters.projected += int(bad.sum())
+        r = ik.solve(c.model, Q[bad], hold=(), anchors=np.broadcast_to(c.anchor, Q[bad].shape),
+                     support=c.support, margin=c.margin, movable=self.movable, iterations=15)
+        X = X.copy()
+        X[bad, 1:] = r.q[:, self.dofs]
+        return X
+
+    def sample(self, rng: np.random.Generator, n: int) -> np.ndarray:
+        m = self.ctx.model
+        s = rng.random(n)
+        lo, hi = m.lower[self.dofs], m.upper[self.dofs]
+        uniform = rng.uniform(lo, hi, size=(n, len(self.dofs)))
+        near = (1 - s[:, None]) * self.theta_start + s[:, None] * self.theta_goal
+        near = near + rng.normal(0.0, 0.4, size=near.shape)
+        pick = rng.random(n) < 0.5
+        theta = np.clip(np.where(pick[:, None], uniform, near), lo, hi)
+        X = self.project(np.concatenate([s[:, None], theta], axis=1))
+        return X[self.states_valid(X)]
+
+    def endpoints(self) -> tuple[np.ndarray, np.ndarray]:
+        return (np.concatenate([[0.0], self.theta_start]), np.concatenate([[1.0], self.theta_goal]))
+
+
+def _contact_error(model: HumanModel, Q: np.ndarray, support, anchor: np.ndarray) -> np.ndarray:
+    if not support:
+        return np.zeros(len(Q))
+    cur = np.concatenate([kin.contact_points(model, Q, s) for s in support], axis=-2)
+    ref = np.concatenate([kin.contact_points(model, anchor, s) for s in support], axis=-2)
+    return np.linalg.norm(cur - ref, axis=-1).max(-1)
+
+
+class WalkSpace(LowerBodySpace):
+    """Step 1 of a walking phase: the root's x, y and yaw.  The rest of A1 (height, pitch,
+    roll, legs) blends from the phase's start to its end by progress, and the lower body is
+    checked in a walkable envelope: at every gait pose of ``gait`` (G, 38) offsets added to the
+    legs, so that a mocap gait of similar stride fits where the plan passed.  The stride
+    shrinks to nothing within ``ramp`` metres of the walk's start and end (starting and
+    stopping steps are short).  Balance is not checked here: the gait, and with it the
+    dynamic balance of walking, comes from mocap."""
+
+    ramp = 0.6  # [m] about one stride
+
+    def __init__(self, ctx: StepContext, q_start: np.ndarray, q_end: np.ndarray, gait: np.ndarray,
+                 box: tuple[np.ndarray, np.ndarray]):
+        dofs = np.array([0, 1, 3])
+        super().__init__(ctx, q_start, q_end, dofs, root_box=box)
+        self.mask = ctx.capsule_mask(ctx.model.components["A1"])
+        self.gait = np.asarray(gait, float)
+        self.blend_dofs = np.setdiff1d(ctx.model.components["A1"], dofs)
+
+    def project(self, X: np.ndarray) -> np.ndarray:
+        return X
+
+    def validate(self, Q: np.ndarray) -> np.ndarray:
+        d0 = np.linalg.norm(Q[:, :2] - self.q_start[:2], axis=-1)
+        d1 = np.linalg.norm(Q[:, :2] - self.q_goal[:2], axis=-1)
+        stride = np.clip(np.minimum(d0, d1) / self.ramp, 0.0, 1.0)[:, None]
+        ok = np.ones(len(Q), bool)
+        for offset in self.gait:
+            ok &= check_configurations(self.ctx, self.ctx.model.clip(Q + stride * offset), self.mask)
+        return ok
+
+    def sample(self, rng: np.random.Generator, n: int) -> np.ndarray:
+        lo, hi = self.root_box
+        X = rng.uniform(lo[[0, 1, 3]], hi[[0, 1, 3]], size=(n, 3))
+        return X[self.states_valid(X)]
+
+
+def gait_envelope(model: HumanModel) -> np.ndarray:
+    """(3, 38) leg offsets of a walking stride: neutral, left leg forward, right leg forward
+    (hip flexion 25 deg, the trailing hip extended 15 deg, knees bent 20 and 5 deg)."""
+    g = np.zeros((3, DOF))
+    for row, (lead, trail) in ((1, ("l", "r")), (2, ("r", "l"))):
+        g[row, model.dof_index(f"{lead}femur_rx")] = -np.radians(25)
+        g[row, model.dof_index(f"{trail}femur_rx")] = np.radians(15)
+        g[row, model.dof_index(f"{lead}tibia_rx")] = np.radians(20)
+        g[row, model.dof_index(f"{trail}tibia_rx")] = np.radians(5)
+    return g
