@@ -9,7 +9,6 @@ import click
 from humo.errors import NotBuiltYet
 
 _PENDING = {
-    "plan": "the decomposition planner (HMP)",
     "map": "search and mapping onto mocap clips (MAP)",
     "criteria": "the blend criteria CLR, PS and TV (CRITERIA)",
     "blend": "the motion blender (HMT-I)",

@@ -1,0 +1,64 @@
+"""``humo plan SCENE -o hmp.npz``: the decomposition planner."""
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import click
+
+from humo import model as model_mod
+from humo.io import artifacts
+from humo.progress import Progress
+
+
+@click.command("plan")
+@click.argument("scene_path", metavar="SCENE", type=click.Path(dir_okay=False))
+@click.option("-o", "--output", type=click.Path(dir_okay=False), default="hmp.npz", show_default=True,
+              help="The HMP artifact to write.")
+@click.option("--seed", type=int, default=None, help="Random seed (default: the scene's).")
+@click.option("--time-limit", type=float, default=None, help="Seconds to search (default: the scene's).")
+@click.option("--model", "model_path", type=click.Path(dir_okay=False), default=None,
+              help="Model YAML (default: configs/human38.yaml).")
+def plan(scene_path: str, output: str, seed: int | None, time_limit: float | None, model_path: str | None) -> None:
+    """Plan a collision-free, balanced path (HMP) for SCENE.
+
+    Exit 0 when solved, 1 when no path was found within the time limit (no artifact is
+    written), 2 for bad input.
+    """
+    from humo import scene as scene_mod
+    from humo.plan.planner import plan as run_plan
+
+    t0 = time.perf_counter()
+    sc = scene_mod.load(scene_path)
+    base = model_mod.load(model_path)
+    seed = sc.seed if seed is None else seed
+    limit = sc.time_limit if time_limit is None else time_limit
+    if limit <= 0:
+        raise click.BadParameter("must be positive", param_hint="--time-limit")
+    load_s = time.perf_counter() - t0
+    bar = Progress(f"plan {Path(scene_path).name}")
+    start = time.perf_counter()
+
+    def progress(phase, k, n, nodes):
+        bar.update(time.perf_counter() - start, limit, f"{phase} step {k}/{n}, {nodes} nodes")
+
+    try:
+        result = run_plan(sc, base, seed=seed, time_limit=limit, progress=progress)
+    finally:
+        bar.close()
+    seconds = {"load": load_s, **result.stats["seconds"]}
+    meta = artifacts.make_meta(scene_path=scene_path, model=base, seed=seed, seconds=seconds,
+                               planner=result.stats, timing="default min-jerk profile (humo.plan.timing)")
+    art = artifacts.Artifact("HMP", result.q, result.t, meta, {"s": result.s, "phase": result.phase})
+    artifacts.save(output, art)
+    click.echo(summary_line(output, art, seconds))
+
+
+def summary_line(path: str, art: artifacts.Artifact, seconds: dict) -> str:
+    dur = f", {art.t[-1]:.2f} s of motion" if art.t is not None and len(art.t) else ""
+    parts = ", ".join(f"{k} {v:.2f}" for k, v in seconds.items() if k != "total")
+    total = seconds.get("total", sum(seconds.values()))
+    return f"wrote {path}: {art.kind}, {len(art.q)} frames{dur}; seconds: {parts}; total {total:.2f}"
+
+
+COMMANDS = [plan]
