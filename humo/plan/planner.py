@@ -26,9 +26,10 @@ from humo.model import kinematics as kin
 from humo.model.skeleton import DOF, HumanModel
 from humo.plan import ik
 from humo.plan.balance import com_margin
-from humo.plan.decomposition import DecompositionConfig, plan_phase, validate_configurations
+from humo.plan.decomposition import DecompositionConfig, plan_phase
 from humo.plan.metric import travel_weights
 from humo.plan.path import Path
+from humo.plan.smoothing import smooth_path
 from humo.plan.spaces import StepContext, WalkSpace, gait_envelope
 from humo.plan.timing import TimingConfig, default_duration, dynamic_balance, retime
 
@@ -96,10 +97,11 @@ def plan(scene, base_model: HumanModel, *, seed: int = 0, time_limit: float = 60
         result = plan_phase(ctx_w, q_start, q_stance, cfg.decomposition, rng, deadline,
                             _phase_progress(progress, "walk"),
                             first_space=lambda c, a, b: WalkSpace(c, a, b, gait, box))
-        Qw, sw, tw = retime(result.path, default_duration(result.path, cfg.timing), cfg.timing.fps)
+        walk_path, kept_w = smooth_path(ctx_w, result.path)
+        Qw, sw, tw = retime(walk_path, default_duration(walk_path, cfg.timing), cfg.timing.fps)
         phases.append((Qw, tw, 0))
         stats["phases"].append({"name": "walk", **result.stats(), "duration": float(tw[-1]),
-                                "checked": ctx_w.counters.checked})
+                                "smoothing_moves": kept_w, "checked": ctx_w.counters.checked})
         q_act_start = q_stance
     else:
         q_act_start = q_start
@@ -107,11 +109,15 @@ def plan(scene, base_model: HumanModel, *, seed: int = 0, time_limit: float = 60
                       cfg.margin, res, weights)
     result = plan_phase(ctx, q_act_start, q_goal, cfg.decomposition, rng, deadline, _phase_progress(progress, "act"))
     seconds["planning"] = time.perf_counter() - t2
+    t4 = time.perf_counter()
+    act_path, kept = smooth_path(ctx, result.path)
+    seconds["smoothing"] = time.perf_counter() - t4
     t3 = time.perf_counter()
-    Qa, sa, ta, zmp = dynamic_balance(ctx, result.path, cfg.timing)
+    Qa, sa, ta, zmp = dynamic_balance(ctx, act_path, cfg.timing)
     seconds["dynamic_balance"] = time.perf_counter() - t3
     phases.append((Qa, ta, 1))
     stats["phases"].append({"name": "act", **result.stats(), "duration": float(ta[-1]), "zmp": zmp.as_dict(),
+                            "smoothing_moves": kept,
                             "checked": ctx.counters.checked, "projected": ctx.counters.projected})
 
     Q = np.concatenate([p[0] if i == 0 else p[0][1:] for i, p in enumerate(phases)])

@@ -1,0 +1,83 @@
+"""Planning success over seeds and median planning time per benchmark scene, beside the
+paper's Table 2 planning column.
+
+    python benchmarks/bench_plan.py [--seeds 20] [--time-limit 60] [--jobs 2] [scene ...]
+
+Each (scene, seed) runs in a worker process (``--jobs`` at a time, one thread each).  The
+planning time is ``humo.plan.planner.plan``'s own total (scene loading and the collision
+scene build excluded, reported separately).  Targets: success >= 95 %; median at or below the
+paper's time (ambition: 10x below).
+"""
+from __future__ import annotations
+
+import common  # noqa: F401  (one thread per process)
+import argparse
+import statistics
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+SCENES = ["picking", "placing", "walk_bend", "more_bending"]
+PAPER = {"picking": 0.339, "placing": 2.402, "walk_bend": 9.765}  # Table 2, planning [s]
+
+
+def _run(args):
+    scene_name, seed, limit = args
+    import numpy as np  # noqa: F401
+
+    from humo import model as model_mod
+    from humo import scene as scene_mod
+    from humo.collision import Checker
+    from humo.errors import PlanningFailed
+    from humo.plan.planner import plan
+
+    sc = scene_mod.load(REPO / "scenes" / f"{scene_name}.yaml")
+    base = model_mod.load()
+    model = sc.model(base)
+    t0 = time.perf_counter()
+    checker = Checker(sc, model)
+    build = time.perf_counter() - t0
+    t1 = time.perf_counter()
+    try:
+        r = plan(sc, base, seed=seed, time_limit=limit, checker=checker)
+        ok, frames = True, len(r.q)
+    except PlanningFailed:
+        ok, frames = False, 0
+    return scene_name, seed, ok, time.perf_counter() - t1, build, frames
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("scenes", nargs="*", default=SCENES)
+    ap.add_argument("--seeds", type=int, default=20)
+    ap.add_argument("--time-limit", type=float, default=60.0)
+    ap.add_argument("--jobs", type=int, default=2)
+    a = ap.parse_args()
+    jobs = [(s, seed, a.time_limit) for s in a.scenes for seed in range(a.seeds)]
+    results = {}
+    with ProcessPoolExecutor(max_workers=a.jobs) as ex:
+        for name, seed, ok, secs, build, frames in ex.map(_run, jobs):
+            results.setdefault(name, []).append((ok, secs, build))
+    rows = []
+    for name in a.scenes:
+        rs = results[name]
+        succ = [r for r in rs if r[0]]
+        rate = len(succ) / len(rs)
+        med = statistics.median([r[1] for r in succ]) if succ else float("nan")
+        paper = PAPER.get(name)
+        ratio = f"{paper / med:.1f}x faster" if paper and succ else "-"
+        rows.append((name, f"{100 * rate:.0f}% ({len(succ)}/{len(rs)})", f"{med:.3f} s",
+                     f"{paper:.3f} s" if paper else "-", ratio,
+                     f"{statistics.median([r[2] for r in rs]):.2f} s"))
+    print(f"\n## planning: {a.seeds} seeds per scene, {a.time_limit:.0f} s limit each, {a.jobs} processes")
+    print(f"machine: {common.machine()}\n")
+    head = ("scene", "success (target >= 95%)", "median time", "paper Table 2", "vs paper", "collision build")
+    print(" | ".join(head))
+    print("|".join("---" for _ in head))
+    for r in rows:
+        print(" | ".join(r))
+
+
+if __name__ == "__main__":
+    main()

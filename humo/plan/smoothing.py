@@ -1,0 +1,51 @@
+"""Local smoothing of a planned path (the paper's post-processing after shortcutting).
+
+Shortcut paths are polylines with corners.  Each round moves every interior node of the
+densely resampled path a fraction ``alpha`` towards the mean of its neighbours (a discrete
+Laplacian step, which shortens the path and rounds corners), puts the feet and the CoM back
+by IK, and keeps the moved nodes that pass every check; nodes that fail keep their old value.
+The final path is checked again at the collision resolution and the whole pass is undone if
+anything fails, so smoothing never breaks a constraint.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from humo.plan import ik
+from humo.plan.path import Path
+from humo.plan.spaces import StepContext, check_configurations
+
+
+def smooth_path(ctx: StepContext, path: Path, *, rounds: int = 12, alpha: float = 0.5,
+                mask: np.ndarray | None = None) -> tuple[Path, int]:
+    """Smooth ``path``; returns the new path and the number of node moves kept."""
+    dense = path.resample(2.0 * ctx.resolution)
+    Q = dense.q.copy()
+    if len(Q) < 3:
+        return path, 0
+    weights = np.where(np.abs(np.diff(path.q, axis=0)).sum(0) > 0, ctx.weights, 0.0)
+    kept = 0
+    for _ in range(rounds):
+        moved = 0
+        for parity in (1, 0):  # red-black: a node moves while both its neighbours stay put
+            idx = np.arange(1, len(Q) - 1)
+            idx = idx[idx % 2 == parity]
+            target = Q[idx] + alpha * (0.5 * (Q[idx - 1] + Q[idx + 1]) - Q[idx])
+            if ctx.balance and ctx.support:
+                target = ik.solve(ctx.model, target, hold=ctx.support,
+                                  anchors=np.broadcast_to(ctx.anchor, target.shape),
+                                  support=ctx.support, margin=ctx.margin, iterations=10).q
+            # nodes are 2 resolutions apart: the midpoints of the new pieces complete the check
+            ok = (check_configurations(ctx, target, mask)
+                  & check_configurations(ctx, 0.5 * (target + Q[idx - 1]), mask)
+                  & check_configurations(ctx, 0.5 * (target + Q[idx + 1]), mask))
+            Q[idx[ok]] = target[ok]
+            moved += int(ok.sum())
+        kept += moved
+        if moved == 0:
+            break
+    new = Path.from_nodes(Q, weights if weights.any() else ctx.weights)
+    fine = new.resample(ctx.resolution).q
+    if not check_configurations(ctx, fine, mask).all():
+        return path, 0
+    return new, kept
