@@ -1,0 +1,75 @@
+"""The horizontal-translation and vertical-rotation invariant posture metric of Kovar,
+Gleicher and Pighin ("Motion Graphs", 2002), in closed form and in batches.
+
+A posture is a point cloud: the 17 body origins plus the named frames (hands, feet, head).
+The distance between postures a and b is the smallest sum of squared point distances over
+all rotations of b about the vertical axis and horizontal translations of b.  With the
+horizontal coordinates centred (weighted), the optimal angle is
+``atan2(S2, S1)`` with ``S1 = Σ w (ax bx + ay by)`` and ``S2 = Σ w (ay bx - ax by)``, and the
+minimum is ``Σ w |a_h|² + Σ w |b_h|² - 2 sqrt(S1² + S2²) + Σ w (az - bz)²`` — so a whole
+distance matrix is a handful of matrix products.
+"""
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from humo.model import kinematics as kin
+from humo.model.skeleton import HumanModel
+
+
+def point_clouds(model: HumanModel, Q: np.ndarray) -> np.ndarray:
+    """(N, K, 3) points of postures Q (N, 38): body origins and named frames [m]."""
+    Q = np.atleast_2d(Q)
+    pose = kin.pose_soa(model, Q)
+    frames = list(model.frames.values())
+    extra = kin.points_soa(pose, np.array([b for b, _ in frames]), np.stack([p for _, p in frames]))
+    return np.concatenate([pose.p, extra], axis=0).transpose(2, 0, 1)
+
+
+class Centred(NamedTuple):
+    h: np.ndarray        # (N, K, 2) centred horizontal coordinates
+    z: np.ndarray        # (N, K) heights
+    centre: np.ndarray   # (N, 2) horizontal centroid
+    sq: np.ndarray       # (N,) sum of |h|^2 + z^2
+
+
+def centre(points: np.ndarray) -> Centred:
+    c = points[..., :2].mean(axis=1)
+    h = points[..., :2] - c[:, None, :]
+    z = points[..., 2]
+    return Centred(h, z, c, (h ** 2).sum((1, 2)) + (z ** 2).sum(1))
+
+
+def distance_matrix(a: Centred, b: Centred) -> np.ndarray:
+    """(Na, Nb) mean squared point distance [m²] after optimal planar alignment of b onto a."""
+    ax, ay, bx, by = a.h[..., 0], a.h[..., 1], b.h[..., 0], b.h[..., 1]
+    S1 = ax @ bx.T + ay @ by.T
+    S2 = ay @ bx.T - ax @ by.T
+    d = a.sq[:, None] + b.sq[None, :] - 2.0 * np.sqrt(S1 ** 2 + S2 ** 2) - 2.0 * (a.z @ b.z.T)
+    return np.maximum(d, 0.0) / a.h.shape[1]
+
+
+def paired_distance(a: Centred, b: Centred) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Row-wise: (N,) mean squared distances, (N,) angles [rad] and (N, 2) translations that
+    map each b onto its a (``x_a = R(theta) x_b + t``)."""
+    ax, ay, bx, by = a.h[..., 0], a.h[..., 1], b.h[..., 0], b.h[..., 1]
+    S1 = (ax * bx + ay * by).sum(1)
+    S2 = (ay * bx - ax * by).sum(1)
+    theta = np.arctan2(S2, S1)
+    d = a.sq + b.sq - 2.0 * np.sqrt(S1 ** 2 + S2 ** 2) - 2.0 * (a.z * b.z).sum(1)
+    c, s = np.cos(theta), np.sin(theta)
+    t = a.centre - np.stack([c * b.centre[:, 0] - s * b.centre[:, 1], s * b.centre[:, 0] + c * b.centre[:, 1]], -1)
+    return np.maximum(d, 0.0) / a.h.shape[1], theta, t
+
+
+def apply_planar(Q: np.ndarray, theta: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Move postures Q (N, 38) by a rotation theta (N,) about z and a translation t (N, 2)."""
+    Q = np.array(Q, dtype=float)
+    c, s = np.cos(theta), np.sin(theta)
+    x, y = Q[:, 0].copy(), Q[:, 1].copy()
+    Q[:, 0] = c * x - s * y + t[:, 0]
+    Q[:, 1] = s * x + c * y + t[:, 1]
+    Q[:, 3] = Q[:, 3] + theta
+    return Q
