@@ -1,0 +1,345 @@
+"""``Checker(scene, model)``: exact batched collision checking of the capsule human.
+
+A configuration is in collision when (1) a capsule meets an obstacle (touches a surface, or
+lies in a solid), (2) a capsule not on a support body reaches below the floor, or (3) two
+capsules that may not touch (:mod:`humo.collision.body`) meet.
+
+How a batch is decided, cheapest first, each stage only on what is still open:
+  1. forward kinematics of all capsules, batch last;
+  2. floor: the lowest point of each capsule, min(a_z, b_z) - r;
+  3. the distance field (:mod:`humo.collision.field`), per capsule: one lookup at the
+     segment's midpoint with the bounding sphere, then lookups at samples along the axis;
+     from the field's proven lower and upper bounds a capsule is certainly free, certainly
+     hitting, or open;
+  4. self-collision: bounding spheres, then exact segment-segment distances;
+  5. the open capsules: an Embree ray along the axis (a crossing is a hit), then the exact
+     segment-triangle distance to the triangles within the radius (:mod:`humo.collision.narrow`),
+     then, for solids, an Embree inside test of one end point.
+Every answer is therefore exact up to floating point: the field only ever skips work whose
+outcome it has proven.
+"""
+from __future__ import annotations
+
+import logging
+import time
+
+import numpy as np
+import trimesh
+
+from humo.collision import field as fieldmod
+from humo.collision.body import tables
+from humo.collision.geometry import seg_seg_sq
+from humo.collision.inside import Solids
+from humo.collision.narrow import TriangleSet
+from humo.model.kinematics import capsules_soa, pose_soa
+from humo.model.skeleton import DOF, HumanModel
+
+log = logging.getLogger(__name__)
+
+
+class Checker:
+    """Collision checking of ``model`` (the scene's held model, ``scene.model(base)``) in
+    ``scene``.  Builds the Embree BVH, the triangle grid and the distance field once.
+
+    resolution [m]: the edge-check bound: between two checked configurations of an edge no
+    body point moves more than this (see :meth:`edge_free`).
+    """
+
+    def __init__(self, scene, model: HumanModel, *, resolution: float = 0.01, h_min: float = 0.01,
+                 cache_dir=None, sample_spacing: float = 0.03):
+        t0 = time.perf_counter()
+        self.scene = scene
+        self.model = model
+        self.resolution = float(resolution)
+        self.floor_z = float(scene.floor_z)
+        self.names = tuple(o.name for o in scene.obstacles)
+        tris = np.concatenate([np.asarray(o.mesh.triangles, float) for o in scene.obstacles])
+        owner = np.concatenate([np.full(len(o.mesh.faces), k) for k, o in enumerate(scene.obstacles)])
+        self.tri = TriangleSet(tris, owner)
+        everything = trimesh.util.concatenate([o.mesh for o in scene.obstacles])
+        from trimesh.ray.ray_pyembree import RayMeshIntersector
+
+        self._rays = RayMeshIntersector(everything)  # the Embree BVH over every obstacle
+        solid_parts = [p for o in scene.obstacles if o.watertight for p in o.parts]
+        self.solids = Solids(solid_parts) if solid_parts else None
+        self.body = tables(model, sample_spacing)
+        lo_b, hi_b = (np.asarray(x, float) for x in scene.bounds)
+        reach = self.body.reach + 0.05
+        lo = np.maximum(lo_b - reach, self.tri.lo - 0.3)
+        hi = np.minimum(hi_b + reach, self.tri.hi + 0.3)
+        lo[2] = max(lo[2], self.floor_z - 0.1)
+        hi = np.maximum(hi, lo + 1e-3)
+        self.field = fieldmod.build(tris, self.solids, lo, hi, h_min=h_min, cache_dir=cache_dir)
+        self.build_seconds = time.perf_counter() - t0
+        log.info("collision scene %s: %d triangles, field %s h=%.4f m (%s, %.2f s), build %.2f s",
+                 scene.name, len(tris), self.field.shape, self.field.h,
+                 "cached" if self.field.cached else "built", self.field.seconds, self.build_seconds)
+
+    # -- helpers ---------------------------------------------------------------------------
+    def _flat(self, Q):
+        Q = np.asarray(Q, float)
+        if Q.shape[-1] != DOF:
+            raise ValueError(f"configurations must have {DOF} values in the last axis, got {Q.shape}")
+        return Q.reshape(-1, DOF), Q.shape[:-1]
+
+    def _mask(self, capsules) -> np.ndarray:
+        C = len(self.model.capsule_names)
+        if capsules is None:
+            return np.ones(C, bool)
+        m = np.asarray(capsules, bool)
+        if m.shape != (C,):
+            raise ValueError(f"capsules mask must have shape ({C},), got {m.shape}")
+        return m
+
+    def _outside_lower(self, P: np.ndarray) -> np.ndarray:
+        """Lower bound of the obstacle distance for points (3, ...) off the field's grid:
+        the distance to the box holding every triangle and solid."""
+        lo = self.tri.lo.reshape((3,) + (1,) * (P.ndim - 1))
+        hi = self.tri.hi.reshape((3,) + (1,) * (P.ndim - 1))
+        g = np.maximum(np.maximum(lo - P, P - hi), 0.0)
+        return np.sqrt((g * g).sum(0))
+
+    def _field_bounds(self, a: np.ndarray, b: np.ndarray, c: int, rr: float):
+        """Lower and upper bounds of (axis distance - rr) for capsule c's segments a, b (3, n)."""
+        t = self.body.samples[c]
+        P = a[:, None, :] + t[None, :, None] * (b - a)[:, None, :]  # (3, K, n)
+        e, ok = self.field.lookup(P)
+        lo_pt = np.where(ok, e - self.field.slack_lo, self._outside_lower(P) if not ok.all() else 0.0)
+        hi_pt = np.where(ok, e + self.field.slack_hi, np.inf)
+        lower = lo_pt.min(0) - 0.5 * self.body.spacing[c] - rr
+        upper = hi_pt.min(0) - rr
+        return lower, upper
+
+    # -- the public checks -----------------------------------------------------------------
+    def in_collision(self, Q, support=None, capsules=None, *, margin: float = 0.0) -> np.ndarray:
+        """(..., 38) -> (...) bool.  ``support``: contact group names whose bodies may touch
+        the floor (default ``scene.start_support``); ``capsules``: (C,) bool mask of capsules
+        to test (self-collision pairs with at least one of them are tested); ``margin`` [m]:
+        inflate every capsule by this much (edges use it)."""
+        Qf, lead = self._flat(Q)
+        return self._in_collision(Qf, support, self._mask(capsules), margin).reshape(lead)
+
+    def _in_collision(self, Qf, support, mask, margin) -> np.ndarray:
+        m = self.model
+        N = len(Qf)
+        hit = np.zeros(N, bool)
+        if N == 0:
+            return hit
+        A, B = capsules_soa(m, pose_soa(m, Qf))          # (C, 3, N)
+        r = self.body.radius
+        support = self.scene.start_support if support is None else tuple(support)
+        # 2. floor
+        fl = mask & ~self.body.support_capsules(m, support)
+        if fl.any():
+            low = np.minimum(A[fl, 2], B[fl, 2]) - (r[fl] + margin)[:, None]
+            hit |= (low < self.floor_z).any(0)
+        # 3. obstacles through the field
+        open_items = []
+        for c in np.flatnonzero(mask):
+            live = np.flatnonzero(~hit)
+            if len(live) == 0:
+                break
+            a, b = A[c][:, live], B[c][:, live]
+            rr = r[c] + margin
+            e, ok = self.field.lookup(0.5 * (a + b))
+            sure_free = ok & (e - self.field.slack_lo > self.body.half_length[c] + rr)
+            rest = live[~sure_free]
+            if len(rest) == 0:
+                continue
+            sel = ~sure_free
+            lower, upper = self._field_bounds(a[:, sel], b[:, sel], c, rr)
+            hit[rest[upper < 0.0]] = True
+            amb = (lower <= 0.0) & (upper >= 0.0)
+            if amb.any():
+                open_items.append((c, rest[amb]))
+        # 4. self-collision
+        live = np.flatnonzero(~hit)
+        pairs = self.body.pairs
+        pairs = pairs[mask[pairs[:, 0]] | mask[pairs[:, 1]]]
+        if len(live) and len(pairs):
+            hit[live[self._self_hits(A[:, :, live], B[:, :, live], pairs, 2.0 * margin)]] = True
+        # 5. the exact narrow phase for what the field left open
+        if open_items:
+            self._narrow(A, B, open_items, hit, margin)
+        return hit
+
+    def _self_hits(self, A, B, pairs, margin) -> np.ndarray:
+        """(n,) bool for segments A, B (C, 3, n)."""
+        r, hl = self.body.radius, self.body.half_length
+        M = 0.5 * (A + B)
+        i, j = pairs[:, 0], pairs[:, 1]
+        d = M[i] - M[j]                                          # (P, 3, n)
+        reach = (hl[i] + hl[j] + r[i] + r[j] + margin)[:, None]
+        near = (d * d).sum(1) < reach * reach                    # (P, n)
+        out = np.zeros(A.shape[2], bool)
+        pk, nk = np.nonzero(near)
+        if len(pk) == 0:
+            return out
+        ci, cj = i[pk], j[pk]
+        p1 = tuple(A[ci, k, nk] for k in range(3))
+        d1 = tuple(B[ci, k, nk] - A[ci, k, nk] for k in range(3))
+        p2 = tuple(A[cj, k, nk] for k in range(3))
+        d2 = tuple(B[cj, k, nk] - A[cj, k, nk] for k in range(3))
+        rs = r[ci] + r[cj] + margin
+        touch = seg_seg_sq(p1, d1, p2, d2) <= rs * rs
+        out[nk[touch]] = True
+        return out
+
+    def _narrow(self, A, B, open_items, hit, margin) -> None:
+        cs = np.concatenate([np.full(len(n), c) for c, n in open_items])
+        ns = np.concatenate([n for _, n in open_items])
+        keep = ~hit[ns]
+        cs, ns = cs[keep], ns[keep]
+        if len(cs) == 0:
+            return
+        a = A[cs, :, ns]                                          # (K, 3)
+        b = B[cs, :, ns]
+        # Embree: an axis that crosses a surface is a hit (distance 0 < radius).
+        d = b - a
+        L = np.linalg.norm(d, axis=1)
+        crossing = np.zeros(len(cs), bool)
+        good = L > 1e-9
+        if good.any():
+            tri, ray, loc = self._rays.intersects_id(a[good], d[good] / L[good, None], multiple_hits=False, return_locations=True)
+            gi = np.flatnonzero(good)
+            dist = np.linalg.norm(loc - a[good][ray], axis=1)
+            crossing[gi[ray[dist <= L[good][ray]]]] = True
+        hit[ns[crossing]] = True
+        r = self.body.radius
+        left = []
+        for k in np.flatnonzero(~crossing):
+            if hit[ns[k]]:
+                continue
+            rr = r[cs[k]] + margin
+            dk, _ = self.tri.segment_distance(a[k], b[k], rr)
+            if dk <= rr:
+                hit[ns[k]] = True
+            else:
+                left.append(k)
+        if left and self.solids is not None:
+            left = np.array(left)
+            left = left[~hit[ns[left]]]
+            inside = self.solids.points_inside(a[left])
+            hit[ns[left[inside]]] = True
+
+    def clearance(self, Q, capsules=None) -> np.ndarray:
+        """Signed distance [m] from the body's capsules to the nearest obstacle: (..., 38) -> (...).
+
+        Exact (floating point) when the body is outside every obstacle.  When a capsule's
+        skin penetrates a surface but its axis does not, the value is exact too (axis
+        distance minus radius, in (-r, 0)).  When the axis itself touches a surface the
+        value is -r; when it lies inside a solid, -(r + the distance from its first end point
+        to the surface).  The floor is not an obstacle here (in_collision and explain
+        enforce it); held objects count as body.
+        """
+        Qf, lead = self._flat(Q)
+        mask = self._mask(capsules)
+        m = self.model
+        N = len(Qf)
+        A, B = capsules_soa(m, pose_soa(m, Qf))
+        caps = np.flatnonzero(mask)
+        r = self.body.radius
+        lower = np.empty((len(caps), N))
+        upper = np.empty((len(caps), N))
+        for k, c in enumerate(caps):
+            lower[k], upper[k] = self._field_bounds(A[c], B[c], c, r[c])
+        best = upper.min(0)  # an upper bound of the answer (inf where nothing is known)
+        out = np.full(N, np.inf)
+        order = np.argsort(lower, axis=0)
+        for n in range(N):  # exact work only on the capsules the field cannot rule out
+            for k in order[:, n]:
+                if lower[k, n] > min(out[n], best[n]):
+                    break
+                c = caps[k]
+                out[n] = min(out[n], self._capsule_clearance(A[c, :, n], B[c, :, n], r[c], min(out[n], best[n]) + r[c]))
+        return out.reshape(lead)
+
+    def _capsule_clearance(self, a, b, r, R) -> float:
+        R = R if np.isfinite(R) else 1e3
+        d, _ = self.tri.segment_distance(a, b, R)
+        if not np.isfinite(d):
+            # No surface within the field's upper bound: only possible deep inside a solid.
+            if self.solids is not None and self.solids.points_inside(a[None])[0]:
+                dd, _ = self.tri.segment_distance(a, a, 1e3)
+                return -(r + dd)
+            return np.inf
+        if d <= 0.0:
+            return -r
+        if self.solids is not None and self.solids.points_inside(a[None])[0]:
+            dd, _ = self.tri.segment_distance(a, a, 1e3)
+            return -(r + dd)
+        return d - r
+
+    def edge_free(self, Qa, Qb, support=None, capsules=None) -> np.ndarray:
+        """(N, 38) x (N, 38) -> (N,) bool: the straight line from Qa to Qb is free.
+
+        Each edge is checked at n + 1 evenly spaced configurations, n = ceil(travel /
+        resolution), travel = sum_j lipschitz_j |qb_j - qa_j| a bound on how far any body
+        point moves (``body.tables``).  So between two checks no body point moves more than
+        ``resolution``; the checks inflate every capsule by resolution / 2, which makes the
+        answer conservative for the whole continuous edge (every intermediate capsule lies in
+        the inflated capsule of its nearer check)."""
+        Qa, lead = self._flat(Qa)
+        Qb, _ = self._flat(np.broadcast_to(Qb, Qa.shape[:-1] + (DOF,)) if np.ndim(Qb) == 1 else Qb)
+        if Qa.shape != Qb.shape:
+            raise ValueError(f"edge end points differ in shape: {Qa.shape} vs {Qb.shape}")
+        travel = np.abs(Qb - Qa) @ self.body.lipschitz
+        steps = np.maximum(1, np.ceil(travel / self.resolution).astype(np.int64))
+        mask = self._mask(capsules)
+        free = np.ones(len(Qa), bool)
+        budget = 20000  # configurations per batch
+        e0 = 0
+        while e0 < len(Qa):
+            e1 = e0 + 1
+            tot = steps[e0] + 1
+            while e1 < len(Qa) and tot + steps[e1] + 1 <= budget:
+                tot += steps[e1] + 1
+                e1 += 1
+            st = steps[e0:e1]
+            edge = np.repeat(np.arange(e0, e1), st + 1)
+            first = np.repeat(np.cumsum(st + 1) - (st + 1), st + 1)
+            t = (np.arange(len(edge)) - first) / np.repeat(st, st + 1)
+            Q = Qa[edge] + t[:, None] * (Qb[edge] - Qa[edge])
+            h = self._in_collision(Q, support, mask, 0.5 * self.resolution)
+            bad = np.zeros(e1 - e0, bool)
+            np.logical_or.at(bad, edge - e0, h)
+            free[e0:e1] = ~bad
+            e0 = e1
+        return free.reshape(lead)
+
+    def explain(self, q, support=None) -> list[tuple[str, str, float]]:
+        """Every contact of one configuration (38,): (capsule, obstacle name | "floor" |
+        other capsule, depth [m] > 0), deepest first."""
+        q = np.asarray(q, float).reshape(1, DOF)
+        m = self.model
+        A, B = capsules_soa(m, pose_soa(m, q))
+        A, B = A[:, :, 0], B[:, :, 0]
+        r = self.body.radius
+        names = m.capsule_names
+        support = self.scene.start_support if support is None else tuple(support)
+        sup = self.body.support_capsules(m, support)
+        out = []
+        for c in range(len(names)):
+            low = min(A[c, 2], B[c, 2]) - r[c]
+            if not sup[c] and low < self.floor_z:
+                out.append((names[c], "floor", float(self.floor_z - low)))
+            per = self.tri.nearest_obstacles(A[c], B[c], r[c], len(self.names))
+            for k in np.flatnonzero(per <= r[c]):
+                out.append((names[c], self.names[k], float(r[c] - per[k])))
+            if self.solids is not None and not np.isfinite(per).any():
+                if self.solids.points_inside(A[c][None])[0]:
+                    owner = self._solid_owner(A[c])
+                    dd, _ = self.tri.segment_distance(A[c], A[c], 1e3)
+                    out.append((names[c], owner, float(r[c] + dd)))
+        for i, j in self.body.pairs:
+            d = float(np.sqrt(seg_seg_sq(*(tuple(x[:, None]) for x in (A[i], B[i] - A[i], A[j], B[j] - A[j]))))[0])
+            if d <= r[i] + r[j]:
+                out.append((names[i], names[j], float(r[i] + r[j] - d)))
+        out.sort(key=lambda x: -x[2])
+        return out
+
+    def _solid_owner(self, p) -> str:
+        for o in self.scene.obstacles:
+            if o.watertight and Solids(list(o.parts)).points_inside(p[None])[0]:
+                return o.name
+        return "solid"

@@ -1,0 +1,194 @@
+"""A conservative distance field over the workspace, cached on disk by content hash.
+
+The field stores, at the centre of every voxel of a regular grid (spacing ``h``), the
+Euclidean distance ``e`` from that centre to the nearest *marked* voxel centre, where a voxel
+is marked when it holds a sample of an obstacle surface or its centre lies inside a solid
+(watertight) obstacle.  Surface samples cover every triangle with a covering radius
+``rho <= h/2`` (a lattice on each triangle whose cells have diagonals <= h/2, see
+:func:`surface_samples`).  For the true distance ``d``
+from a point ``p`` to the obstacle set (0 inside a solid), with ``c`` the voxel centre
+nearest to ``p``:
+
+    d(p) >= e(c) - (rho + sqrt(3)/2 h) - |p - c|      (lower bound, used to prove "free")
+    d(p) <= e(c) + sqrt(3)/2 h + |p - c|              (upper bound, used to prove "hit")
+
+``|p - c| <= sqrt(3)/2 h``.  Both follow from d being 1-Lipschitz; the checker decides what
+the bounds leave open with the exact narrow phase.  Solids are filled by casting one ray per
+voxel column with Embree and counting signed crossings (a winding number, right for unions
+of overlapping closed parts).  Distances are stored as uint16 in units of 0.1 mm.
+"""
+from __future__ import annotations
+
+import hashlib
+import logging
+import os
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from scipy import ndimage
+
+log = logging.getLogger(__name__)
+
+UNIT = 1e-4            # [m] per stored count
+FORMAT_VERSION = 3
+MAX_VOXELS = 9_000_000
+
+
+@dataclass(frozen=True, eq=False)
+class DistanceField:
+    """origin (3,) centre of voxel (0, 0, 0) [m]; h spacing [m]; counts (nx, ny, nz) uint16."""
+
+    origin: np.ndarray
+    h: float
+    counts: np.ndarray
+    rho: float                 # covering radius of the surface samples [m]
+    seconds: float = 0.0       # build (or load) time
+    cached: bool = False
+
+    @property
+    def shape(self) -> tuple[int, int, int]:
+        return self.counts.shape
+
+    @property
+    def slack_lo(self) -> float:
+        """What to subtract from e(c) for a lower bound at any point of c's voxel [m]."""
+        return self.rho + np.sqrt(3.0) * self.h + UNIT
+
+    @property
+    def slack_hi(self) -> float:
+        return np.sqrt(3.0) * self.h + UNIT
+
+    def lookup(self, P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Nearest-centre values for points P (3, ...) [m]: (e [m], inside-grid bool), same
+        trailing shape.  Points outside the grid get e = 0 and False."""
+        f = (P - self.origin.reshape((3,) + (1,) * (P.ndim - 1))) * (1.0 / self.h)
+        idx = np.rint(f).astype(np.intp)
+        nx, ny, nz = self.counts.shape
+        ok = (idx[0] >= 0) & (idx[0] < nx) & (idx[1] >= 0) & (idx[1] < ny) & (idx[2] >= 0) & (idx[2] < nz)
+        flat = (np.clip(idx[0], 0, nx - 1) * ny + np.clip(idx[1], 0, ny - 1)) * nz + np.clip(idx[2], 0, nz - 1)
+        e = self.counts.reshape(-1)[flat] * UNIT
+        return np.where(ok, e, 0.0), ok
+
+
+def surface_samples(tris: np.ndarray, spacing: float) -> tuple[np.ndarray, float]:
+    """Points covering triangles (T, 3, 3): every triangle point lies within ``rho`` of one.
+
+    Each triangle gets a lattice a + (i/n) (b - a) + (j/m) (c - a) spanned by its two edges
+    at the vertex a of its largest angle, with n, m chosen so that both lattice steps are at
+    most ``spacing``.  Every point of the triangle lies in a lattice cell whose first corner
+    is a kept point, so rho is the longest cell diagonal; the steps are chosen so that it is
+    at most ``spacing`` (and it is computed, not assumed).  Returns (points (S, 3), rho [m])."""
+    t = np.asarray(tris, float)
+    if len(t) == 0:
+        return np.zeros((0, 3)), 0.0
+    e = np.stack([t[:, 2] - t[:, 1], t[:, 0] - t[:, 2], t[:, 1] - t[:, 0]], 1)  # edge opposite vertex k
+    k = np.einsum("tek,tek->te", e, e).argmax(1)  # the largest angle faces the longest edge
+    i = np.arange(len(t))
+    a, b, c = t[i, k], t[i, (k + 1) % 3], t[i, (k + 2) % 3]
+    ab, ac = b - a, c - a
+    lb, lc = np.linalg.norm(ab, axis=1), np.linalg.norm(ac, axis=1)
+    cosang = np.einsum("tk,tk->t", ab, ac) / np.maximum(lb * lc, 1e-300)
+    step = spacing / np.sqrt(2.0 + 2.0 * np.abs(cosang))  # so that a cell diagonal <= spacing
+    n = np.maximum(1, np.ceil(lb / step)).astype(np.int64)
+    m = np.maximum(1, np.ceil(lc / step)).astype(np.int64)
+    s1, s2 = lb / n, lc / m
+    rho = float(np.sqrt(s1 * s1 + s2 * s2 + 2.0 * s1 * s2 * np.abs(cosang)).max())
+    cnt = (n + 1) * (m + 1)
+    tri = np.repeat(i, cnt)
+    local = np.arange(cnt.sum()) - np.repeat(np.cumsum(cnt) - cnt, cnt)
+    mm = m[tri] + 1
+    ii, jj = local // mm, local % mm
+    keep = ii * m[tri] + jj * n[tri] <= n[tri] * m[tri]
+    tri, u, v = tri[keep], ii[keep] / n[tri[keep]], jj[keep] / m[tri[keep]]
+    pts = a[tri] + u[:, None] * ab[tri] + v[:, None] * ac[tri]
+    return pts, rho
+
+
+def grid_box(lo: np.ndarray, hi: np.ndarray, h_min: float) -> tuple[np.ndarray, float, tuple[int, int, int]]:
+    """Voxel grid covering [lo, hi]: (origin, h, shape) with h >= h_min and at most
+    MAX_VOXELS voxels."""
+    ext = np.maximum(hi - lo, 1e-3)
+    h = max(h_min, float((np.prod(ext) / MAX_VOXELS) ** (1.0 / 3.0)))
+    shape = tuple(int(np.ceil(x / h)) + 1 for x in ext)
+    return lo.astype(float), h, shape
+
+
+def build(tris: np.ndarray, solids, lo: np.ndarray, hi: np.ndarray, h_min: float = 0.01,
+          cache_dir: Path | None = None) -> DistanceField:
+    """The field of triangles (T, 3, 3) [m] over the box [lo, hi].
+
+    ``solids``: an object with ``column_winding(x (M,), y (M,), z0, nz, h) -> (M, nz) int``
+    (the Embree winding counter, see :mod:`humo.collision.inside`) or None.  Cached in
+    ``cache_dir`` (default ``$HUMO_CACHE`` or ``~/.cache/humo``) by the hash of the inputs."""
+    t0 = time.perf_counter()
+    origin, h, shape = grid_box(np.asarray(lo, float), np.asarray(hi, float), h_min)
+    key = hashlib.sha256()
+    key.update(f"field v{FORMAT_VERSION} {shape} {h:.9f} {origin.tolist()}".encode())
+    key.update(np.ascontiguousarray(tris, dtype=np.float64).tobytes())
+    key.update(b"solids" if solids is not None else b"surfaces")
+    if solids is not None:
+        key.update(solids.digest().encode())
+    digest = key.hexdigest()
+    folder = _cache_folder(cache_dir)
+    fpath = folder / f"field-{digest[:32]}.npz" if folder is not None else None
+    if fpath is not None and fpath.is_file():
+        try:
+            with np.load(fpath) as z:
+                counts, rho = z["counts"], float(z["rho"])
+            if counts.shape == shape:
+                counts.setflags(write=False)
+                return DistanceField(origin, h, counts, rho, time.perf_counter() - t0, cached=True)
+        except (OSError, KeyError, ValueError) as exc:
+            log.warning("ignoring unreadable field cache %s: %s", fpath, exc)
+
+    pts, rho = surface_samples(tris, 0.5 * h)
+    marked = np.zeros(shape, bool)
+    idx = np.floor((pts - origin) / h + 0.5).astype(np.intp)  # nearest voxel centre
+    ok = np.all((idx >= 0) & (idx < np.array(shape)), axis=1)
+    idx = idx[ok]
+    marked[idx[:, 0], idx[:, 1], idx[:, 2]] = True
+    if solids is not None:
+        _fill_solids(marked, origin, h, solids)
+    if marked.any():
+        e = ndimage.distance_transform_edt(~marked, sampling=h)
+    else:
+        e = np.full(shape, 65535 * UNIT)
+    counts = np.minimum(np.floor(e / UNIT), 65535).astype(np.uint16)  # floor keeps it a lower value
+    del e
+    if fpath is not None:
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+            tmp = fpath.with_suffix(f".tmp{os.getpid()}.npz")
+            np.savez(tmp, counts=counts, rho=np.float64(rho))
+            os.replace(tmp, fpath)
+        except OSError as exc:
+            log.warning("cannot write the field cache %s: %s", fpath, exc)
+    counts.setflags(write=False)
+    return DistanceField(origin, h, counts, rho, time.perf_counter() - t0, cached=False)
+
+
+def _fill_solids(marked: np.ndarray, origin: np.ndarray, h: float, solids) -> None:
+    """Mark voxel centres inside solid obstacles, one Embree ray per voxel column."""
+    lo, hi = solids.bounds
+    nx, ny, nz = marked.shape
+    i0, j0 = (np.maximum(0, np.floor((lo[:2] - origin[:2]) / h)).astype(int))
+    i1, j1 = (np.minimum([nx - 1, ny - 1], np.ceil((hi[:2] - origin[:2]) / h)).astype(int))
+    if i1 < i0 or j1 < j0:
+        return
+    I, J = np.meshgrid(np.arange(i0, i1 + 1), np.arange(j0, j1 + 1), indexing="ij")
+    I, J = I.ravel(), J.ravel()
+    x = origin[0] + I * h
+    y = origin[1] + J * h
+    inside = solids.column_inside(x, y, origin[2], nz, h)  # (M, nz) bool
+    marked[I[:, None], J[:, None], np.arange(nz)[None, :]] |= inside
+
+
+def _cache_folder(cache_dir: Path | None) -> Path | None:
+    if cache_dir is not None:
+        return Path(cache_dir) if str(cache_dir) else None  # "" turns the cache off
+    env = os.environ.get("HUMO_CACHE")
+    if env is not None:
+        return Path(env) if env else None  # HUMO_CACHE="" turns the cache off
+    return Path.home() / ".cache" / "humo"

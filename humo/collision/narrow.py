@@ -1,0 +1,130 @@
+"""The exact narrow phase: segment-to-triangle-soup distances through a uniform cell grid.
+
+Each triangle is registered in every cell of a grid that its bounding box overlaps (two
+grids, fine and coarse, so that long-range queries enumerate few cells).  A query (segment,
+radius R) gathers the triangles of the cells its R-inflated bounding box overlaps, culls them
+by bounding spheres against min(R, the best vertex distance), and runs the exact
+segment-triangle kernel on what is left.  The answer is exact (floating point) for every
+triangle within R of the segment.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from humo.collision import geometry as geo
+
+
+class _Grid:
+    """Triangles binned by cell: CSR ``start`` (cells + 1,), ``ids`` (pairs,)."""
+
+    def __init__(self, lo: np.ndarray, hi: np.ndarray, tlo: np.ndarray, thi: np.ndarray, g: float):
+        self.g = g
+        self.origin = lo
+        self.shape = np.maximum(1, np.ceil((hi - lo) / g).astype(np.int64))
+        i0 = np.clip(np.floor((tlo - lo) / g).astype(np.int64), 0, self.shape - 1)
+        i1 = np.clip(np.floor((thi - lo) / g).astype(np.int64), 0, self.shape - 1)
+        n = i1 - i0 + 1
+        cnt = n.prod(1)
+        T = len(tlo)
+        tri = np.repeat(np.arange(T), cnt)
+        first = np.repeat(np.cumsum(cnt) - cnt, cnt)
+        local = np.arange(cnt.sum()) - first
+        nj, nk = np.repeat(n[:, 1], cnt), np.repeat(n[:, 2], cnt)
+        li, lj, lk = local // (nj * nk), (local // nk) % nj, local % nk
+        ci = np.repeat(i0[:, 0], cnt) + li
+        cj = np.repeat(i0[:, 1], cnt) + lj
+        ck = np.repeat(i0[:, 2], cnt) + lk
+        cell = (ci * self.shape[1] + cj) * self.shape[2] + ck
+        order = np.argsort(cell, kind="stable")
+        self.ids = tri[order].astype(np.int32)
+        self.start = np.searchsorted(cell[order], np.arange(int(self.shape.prod()) + 1)).astype(np.int64)
+
+    def cells(self, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, int]:
+        """Flat ids of the cells overlapping the box [lo, hi], and their count."""
+        a = np.clip(np.floor((lo - self.origin) / self.g).astype(np.int64), 0, self.shape - 1)
+        b = np.clip(np.floor((hi - self.origin) / self.g).astype(np.int64), 0, self.shape - 1)
+        if np.any(hi < self.origin) or np.any(lo > self.origin + self.shape * self.g):
+            return np.zeros(0, np.int64), 0
+        I, J, K = np.meshgrid(np.arange(a[0], b[0] + 1), np.arange(a[1], b[1] + 1), np.arange(a[2], b[2] + 1), indexing="ij")
+        flat = ((I * self.shape[1] + J) * self.shape[2] + K).ravel()
+        return flat, flat.size
+
+    def gather(self, cells: np.ndarray) -> np.ndarray:
+        s, e = self.start[cells], self.start[cells + 1]
+        n = e - s
+        tot = int(n.sum())
+        if tot == 0:
+            return np.zeros(0, np.int64)
+        offs = np.repeat(s - (np.cumsum(n) - n), n) + np.arange(tot)
+        return np.unique(self.ids[offs])
+
+
+class TriangleSet:
+    """All obstacle triangles (T, 3, 3) [m] with ``owner`` (T,) obstacle index."""
+
+    def __init__(self, tris: np.ndarray, owner: np.ndarray, fine: float = 0.04, coarse: float = 0.16):
+        tris = np.asarray(tris, float)
+        self.tris = tris
+        self.owner = np.asarray(owner, np.int64)
+        self.a = tuple(np.ascontiguousarray(tris[:, 0, k]) for k in range(3))
+        self.ab = tuple(np.ascontiguousarray(tris[:, 1, k] - tris[:, 0, k]) for k in range(3))
+        self.ac = tuple(np.ascontiguousarray(tris[:, 2, k] - tris[:, 0, k]) for k in range(3))
+        c = tris.mean(1)
+        self.center = c
+        self.radius = np.linalg.norm(tris - c[:, None], axis=-1).max(1)
+        tlo, thi = tris.min(1), tris.max(1)
+        lo, hi = tlo.min(0) - 1e-6, thi.max(0) + 1e-6
+        self.lo, self.hi = lo, hi
+        self.grids = [_Grid(lo, hi, tlo, thi, fine), _Grid(lo, hi, tlo, thi, coarse)]
+
+    def __len__(self) -> int:
+        return len(self.tris)
+
+    def candidates(self, p: np.ndarray, q: np.ndarray, R: float) -> np.ndarray:
+        """Triangle ids that may lie within R of segment [p, q] (a superset)."""
+        lo = np.minimum(p, q) - R
+        hi = np.maximum(p, q) + R
+        if np.any(hi < self.lo) or np.any(lo > self.hi):
+            return np.zeros(0, np.int64)
+        for grid in self.grids:
+            n = np.prod(np.clip(np.floor((np.minimum(hi, self.hi) - np.maximum(lo, self.lo)) / grid.g) + 1, 1, None))
+            if n <= 800 or grid is self.grids[-1]:
+                cells, _ = grid.cells(lo, hi)
+                return grid.gather(cells)
+        raise AssertionError("unreachable")
+
+    def segment_distance(self, p: np.ndarray, q: np.ndarray, R: float) -> tuple[float, int]:
+        """Exact distance [m] from segment [p, q] (3,) to the nearest triangle within R, and
+        that triangle's id; (inf, -1) when no triangle is within R."""
+        ids = self.candidates(p, q, R)
+        if len(ids) == 0:
+            return np.inf, -1
+        c = self.center[ids]
+        d = q - p
+        L2 = float(d @ d)
+        t = np.clip(((c - p) @ d) / L2, 0.0, 1.0) if L2 > 0 else np.zeros(len(ids))
+        dc = np.linalg.norm(c - p - t[:, None] * d, axis=1)
+        lb = dc - self.radius[ids]
+        ub = dc.min()  # a centroid is a point of its triangle: an upper bound
+        keep = lb <= min(R, ub)
+        ids = ids[keep]
+        if len(ids) == 0:
+            return np.inf, -1
+        sq = geo.seg_tri_sq(tuple(p[k] for k in range(3)), tuple(d[k] for k in range(3)),
+                            tuple(x[ids] for x in self.a), tuple(x[ids] for x in self.ab), tuple(x[ids] for x in self.ac))
+        k = int(np.argmin(sq))
+        dist = float(np.sqrt(sq[k]))
+        return (dist, int(ids[k])) if dist <= R else (np.inf, -1)
+
+    def nearest_obstacles(self, p: np.ndarray, q: np.ndarray, R: float, n_obstacles: int) -> np.ndarray:
+        """Exact distance from segment [p, q] to every obstacle (n_obstacles,), inf beyond R."""
+        out = np.full(n_obstacles, np.inf)
+        ids = self.candidates(p, q, R)
+        if len(ids) == 0:
+            return out
+        d = q - p
+        sq = geo.seg_tri_sq(tuple(p[k] for k in range(3)), tuple(d[k] for k in range(3)),
+                            tuple(x[ids] for x in self.a), tuple(x[ids] for x in self.ab), tuple(x[ids] for x in self.ac))
+        np.minimum.at(out, self.owner[ids], np.sqrt(sq))
+        out[out > R] = np.inf
+        return out

@@ -1,0 +1,293 @@
+"""Read a scene YAML once into a checked, frozen :class:`~humo.scene.schema.Scene`.
+
+Every value goes through :class:`humo.io.config.Node`, so a bad file fails with one line
+naming the file, the key path and what was expected (unknown keys get a "did you mean").
+The schema is documented in ``docs/readme/collision.md`` and by ``scenes/*.yaml``.
+"""
+from __future__ import annotations
+
+import hashlib
+import logging
+from pathlib import Path
+
+import numpy as np
+import trimesh
+
+from humo.errors import ConfigError
+from humo.io.config import Node, read_yaml
+from humo.model.rotations import euler_zyx_to_matrix
+from humo.model.skeleton import DOF, HumanModel, joint_angles, place_on_floor
+from humo.scene import primitives as prim
+from humo.scene.schema import FRAMES, Held, Obstacle, Scene, Target
+
+log = logging.getLogger(__name__)
+
+DEFAULT_TIME_LIMIT = 60.0   # [s] when neither the scene nor configs/ give one
+DEFAULT_SEED = 0
+MESH_SUFFIXES = (".obj", ".stl", ".ply", ".glb", ".gltf", ".off")
+
+# Primitive parameters: name -> (kind of value, default or None when required).
+_V3, _NUM, _INT, _AXIS = "vec3", "number", "integer", "axis"
+PRIMITIVES = {
+    "box": (lambda size: [prim.box(size)], {"size": (_V3, None)}),
+    "rounded_box": (lambda size, radius, detail=4, flat=1: [prim.rounded_box(size, radius, detail=detail, flat=flat)],
+                    {"size": (_V3, None), "radius": (_NUM, None), "detail": (_INT, 4), "flat": (_INT, 1)}),
+    "cylinder": (lambda radius, height, axis="z", sections=24: [prim.cylinder(radius, height, axis=axis, sections=sections)],
+                 {"radius": (_NUM, None), "height": (_NUM, None), "axis": (_AXIS, "z"), "sections": (_INT, 24)}),
+    "capsule": (lambda radius, height, axis="z", count=16: [prim.capsule(radius, height, axis=axis, count=(count, count))],
+                {"radius": (_NUM, None), "height": (_NUM, None), "axis": (_AXIS, "z"), "count": (_INT, 16)}),
+    "sphere": (lambda radius, subdivisions=3: [prim.sphere(radius, subdivisions=subdivisions)],
+               {"radius": (_NUM, None), "subdivisions": (_INT, 3)}),
+}
+
+
+def _composite_spec(fn) -> dict:
+    import inspect
+
+    spec = {}
+    for name, p in inspect.signature(fn).parameters.items():
+        d = p.default
+        kind = _INT if isinstance(d, int) and not isinstance(d, bool) else _NUM
+        spec[name] = (kind, None if d is inspect.Parameter.empty else d)
+    return spec
+
+
+for _name, _fn in prim.GENERATORS.items():
+    PRIMITIVES[_name] = (_fn, _composite_spec(_fn))
+KINDS = tuple(PRIMITIVES) + ("mesh",)
+
+
+# ------------------------------------------------------------------------------------------
+def load(path: str | Path, model: HumanModel | None = None) -> Scene:
+    """Read ``path`` into a :class:`Scene`.  ``model``: the human used to resolve postures
+    (default ``configs/human38.yaml``).  Raises ConfigError naming file and key path."""
+    from humo import model as model_mod
+
+    path = Path(path)
+    base = model if model is not None else model_mod.load()
+    root = read_yaml(path)
+    top = root.mapping(
+        ["name", "description", "floor", "bounds", "obstacles", "held", "start", "goal", "locomotion", "task"],
+        required=["name", "obstacles", "start", "goal"],
+    )
+    digest = hashlib.sha256(path.read_bytes())
+    floor_z = 0.0
+    if "floor" in top:
+        floor_z = top["floor"].mapping(["height"], required=["height"])["height"].number(-10.0, 10.0)
+
+    obstacles = []
+    names = set()
+    for onode in top["obstacles"].sequence():
+        ob = _obstacle(onode, path.parent, digest)
+        if ob.name in names:
+            raise onode.error(f"duplicate obstacle name {ob.name!r}")
+        names.add(ob.name)
+        obstacles.append(ob)
+    if not obstacles:
+        raise top["obstacles"].error("a scene needs at least one obstacle")
+
+    held = tuple(_held(h, base) for h in top["held"].sequence()) if "held" in top else ()
+    start, start_sup, _ = _configuration(top["start"], base, floor_z, targets_allowed=False)
+    goal, goal_sup, targets = _configuration(top["goal"], base, floor_z, targets_allowed=True)
+
+    if "bounds" in top:
+        b = top["bounds"].mapping(["lo", "hi"], required=["lo", "hi"])
+        lo, hi = b["lo"].vector(3), b["hi"].vector(3)
+        if np.any(lo >= hi):
+            raise b["hi"].error(f"every upper bound must exceed its lower bound, got lo {lo.tolist()} hi {hi.tolist()}")
+    else:
+        pts = np.stack([start[:3], goal[:3]])
+        lo, hi = pts.min(0) - 0.5, pts.max(0) + 0.5
+    for q, key in ((start, "start"), (goal, "goal")):
+        if np.any(q[:3] < lo - 1e-9) or np.any(q[:3] > hi + 1e-9):
+            raise top[key].error(f"root position {np.round(q[:3], 3).tolist()} is outside bounds {lo.tolist()}..{hi.tolist()}")
+
+    locomotion = None
+    if "locomotion" in top and top["locomotion"].value is not None:
+        locomotion = top["locomotion"].string(["walk"])
+    time_limit, seed = DEFAULT_TIME_LIMIT, DEFAULT_SEED
+    if "task" in top:
+        t = top["task"].mapping(["time_limit", "seed"])
+        if "time_limit" in t:
+            time_limit = t["time_limit"].number(0.001, 1e6)
+        if "seed" in t:
+            seed = t["seed"].integer(0, 2**63 - 1)
+    for a in (lo, hi, start, goal):
+        a.setflags(write=False)
+    return Scene(
+        path=path, name=top["name"].string(), description=top["description"].string() if "description" in top else "",
+        obstacles=tuple(obstacles), floor_z=floor_z, start=start, goal=goal, goal_targets=targets,
+        start_support=start_sup, goal_support=goal_sup, locomotion=locomotion, held=held, bounds=(lo, hi),
+        time_limit=time_limit, seed=seed, sha256=digest.hexdigest(),
+    )
+
+
+# -- obstacles -----------------------------------------------------------------------------
+def _obstacle(node: Node, folder: Path, digest) -> Obstacle:
+    o = node.mapping(["name", "type", "file", "params", "pose", "scale"], required=["name", "type"])
+    name = o["name"].string()
+    kind = o["type"].string(KINDS)
+    if kind == "mesh":
+        if "params" in o:
+            raise o["params"].error("a mesh obstacle takes no params (give 'file', 'pose', 'scale')")
+        if "file" not in o:
+            raise node.error("missing required key 'file' (a mesh obstacle needs a mesh file)")
+        parts, source = _mesh_file(o["file"], folder, digest)
+    else:
+        if "file" in o:
+            raise o["file"].error(f"only type 'mesh' takes a file; {kind!r} is generated from params")
+        fn, spec = PRIMITIVES[kind]
+        kwargs = _params(o["params"] if "params" in o else None, spec, node)
+        try:
+            parts = fn(**kwargs)
+        except (ValueError, ZeroDivisionError) as exc:
+            raise (o["params"] if "params" in o else node).error(f"cannot build {kind}: {exc}") from None
+        source = ""
+    T = _pose(o["pose"]) if "pose" in o else np.eye(4)
+    S = np.eye(4)
+    if "scale" in o:
+        s = o["scale"].number(1e-6, 1e6) if not isinstance(o["scale"].value, list) else o["scale"].vector(3)
+        if np.any(np.asarray(s) <= 0):
+            raise o["scale"].error(f"scale must be positive, got {s}")
+        S[:3, :3] = np.diag(np.broadcast_to(s, (3,)))
+    M = T @ S
+    posed = []
+    for p in parts:
+        p = p.copy()
+        p.apply_transform(M)
+        posed.append(p)
+    watertight = all(_is_solid(p) for p in posed)
+    mesh = trimesh.util.concatenate(posed) if len(posed) > 1 else posed[0]
+    if not np.all(np.isfinite(mesh.vertices)):
+        raise node.error("mesh vertices are not finite after the pose and scale")
+    return Obstacle(name=name, kind=kind, mesh=mesh, watertight=watertight,
+                    parts=tuple(posed) if watertight else (), source=source)
+
+
+def _is_solid(m: trimesh.Trimesh) -> bool:
+    return bool(m.is_watertight and m.is_winding_consistent and m.volume > 0)
+
+
+def _mesh_file(node: Node, folder: Path, digest) -> tuple[list[trimesh.Trimesh], str]:
+    rel = node.string()
+    p = (folder / rel).resolve()
+    if p.suffix.lower() not in MESH_SUFFIXES:
+        raise node.error(f"{rel!r}: unsupported mesh format; expected one of {', '.join(MESH_SUFFIXES)}")
+    if not p.is_file():
+        raise node.error(f"mesh file {rel!r} not found (looked for {p})")
+    try:
+        m = trimesh.load(p, force="mesh", process=True)
+    except Exception as exc:  # trimesh raises many types on bad files
+        raise node.error(f"cannot read mesh {rel!r}: {exc}") from None
+    if not isinstance(m, trimesh.Trimesh) or len(m.faces) == 0:
+        raise node.error(f"mesh {rel!r} has no triangles")
+    if not np.all(np.isfinite(m.vertices)):
+        raise node.error(f"mesh {rel!r} has non-finite vertices")
+    keep = m.nondegenerate_faces(height=1e-9)
+    if not keep.all():
+        log.warning("%s: dropping %d zero-area faces", rel, int((~keep).sum()))
+        m.update_faces(keep)
+    m.update_faces(m.unique_faces())
+    m.remove_unreferenced_vertices()
+    if len(m.faces) == 0:
+        raise node.error(f"mesh {rel!r} is degenerate: every face has zero area")
+    ext = m.extents
+    if not np.all(np.isfinite(ext)) or ext.max() <= 1e-9:
+        raise node.error(f"mesh {rel!r} is degenerate: it has no extent")
+    digest.update(p.read_bytes())
+    if _is_solid(m):
+        pass
+    elif m.is_watertight and m.volume < 0:
+        m.invert()  # closed but inside-out: flip it so that it reads as a solid
+    return [m], str(p)
+
+
+def _params(node: Node | None, spec: dict, owner: Node) -> dict:
+    given = node.mapping(list(spec)) if node is not None else {}
+    out = {}
+    for key, (kind, default) in spec.items():
+        if key not in given:
+            if default is None:
+                raise (node or owner).error(f"missing required parameter {key!r}")
+            continue
+        v = given[key]
+        if kind == _V3:
+            val = v.vector(3)
+            if np.any(val <= 0):
+                raise v.error(f"expected three positive sizes, got {val.tolist()}")
+            out[key] = val
+        elif kind == _INT:
+            out[key] = v.integer(1, 512)
+        elif kind == _AXIS:
+            out[key] = v.string(["x", "y", "z"])
+        else:
+            out[key] = v.number(-100.0, 100.0)
+    return out
+
+
+def _rotation(node: Node) -> np.ndarray:
+    """{z: deg, y: deg, x: deg} -> R = Rz Ry Rx (3, 3)."""
+    r = node.mapping(["z", "y", "x"])
+    zyx = np.radians([r[k].number(-3600, 3600) if k in r else 0.0 for k in ("z", "y", "x")])
+    return euler_zyx_to_matrix(zyx)
+
+
+def _pose(node: Node) -> np.ndarray:
+    p = node.mapping(["translation", "rotation"])
+    T = np.eye(4)
+    if "translation" in p:
+        T[:3, 3] = p["translation"].vector(3)
+    if "rotation" in p:
+        T[:3, :3] = _rotation(p["rotation"])
+    return T
+
+
+# -- held objects --------------------------------------------------------------------------
+def _held(node: Node, model: HumanModel) -> Held:
+    h = node.mapping(["name", "body", "mass", "com", "capsules"], required=["name", "body", "mass", "capsules"])
+    body = h["body"].string(["lwrist", "rwrist"])
+    caps = []
+    for c in h["capsules"].sequence():
+        cm = c.mapping(["name", "a", "b", "radius"], required=["name", "a", "b", "radius"])
+        caps.append((cm["name"].string(), cm["a"].vector(3), cm["b"].vector(3), cm["radius"].number(1e-3, 1.0)))
+    if not caps:
+        raise h["capsules"].error("a held object needs at least one capsule")
+    com = h["com"].vector(3) if "com" in h else np.mean([0.5 * (a + b) for _, a, b, _ in caps], axis=0)
+    return Held(name=h["name"].string(), body=body, mass=h["mass"].number(0.0, 50.0), com=com, capsules=tuple(caps))
+
+
+# -- start / goal --------------------------------------------------------------------------
+def _configuration(node: Node, model: HumanModel, floor_z: float, targets_allowed: bool):
+    keys = ["posture", "support", "root", "joints"] + (["targets"] if targets_allowed else [])
+    c = node.mapping(keys)
+    posture = c["posture"].string(list(model.postures)) if "posture" in c else "stand"
+    q = model.posture(posture)
+    support = model.posture_support[posture]
+    if "support" in c:
+        support = tuple(s.string(list(model.contacts)) for s in c["support"].sequence())
+        if not support:
+            raise c["support"].error("at least one contact group must support the body")
+    auto_z = True
+    if "root" in c:
+        r = c["root"].mapping(["x", "y", "z", "yaw", "pitch", "roll"])
+        for i, key in enumerate(["x", "y", "z", "yaw", "pitch", "roll"]):
+            if key not in r:
+                continue
+            if key == "z" and r[key].value == "auto":
+                continue
+            v = r[key].number(-1e4, 1e4)
+            q[i] = np.radians(v) if i >= 3 else v
+            if key == "z":
+                auto_z = False
+    if "joints" in c:
+        joint_angles(model, c["joints"], q)
+    if auto_z:
+        q = place_on_floor(model, q, support, floor_z)
+    assert q.shape == (DOF,)
+    targets = []
+    if "targets" in c:
+        for tn in c["targets"].sequence():
+            t = tn.mapping(["frame", "position", "orientation"], required=["frame", "position"])
+            targets.append(Target(frame=t["frame"].string(FRAMES), position=t["position"].vector(3),
+                                  orientation=_rotation(t["orientation"]) if "orientation" in t else None))
+    return q, tuple(support), tuple(targets)

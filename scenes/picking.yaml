@@ -1,0 +1,54 @@
+# Object Picking (paper Fig 3, Table 1: 4 obstacles, 7,967 triangles).
+# The human crouches with its head and torso under a high work table whose near edge is
+# rounded, a grate close behind it, a crate under the table in front of it and a duct hanging
+# from the ceiling above where it stands up.  It holds a can in the right hand from the start
+# (it has just picked it up from the floor) and ends standing, putting the can on the table.
+# The head and torso must come out from under the rounded edge while the grate keeps the
+# hips from going back, and the duct keeps the head from rising above standing height.
+# World: x forward (towards the table), y left, z up, metres.  Angles in degrees.
+name: picking
+description: knee-bent start under a round-edged table, grate behind, duct above; put the can on the table
+floor: {height: 0.0}
+bounds: {lo: [-0.45, -0.4, 0.45], hi: [0.45, 0.4, 1.1]}
+obstacles:
+  - name: table
+    type: table
+    params: {length: 1.2, width: 1.3, height: 1.11, thickness: 0.045, edge_radius: 0.0225, leg: 0.05, inset: 0.05, detail: 9, flat: 2}
+    pose: {translation: [0.85, 0.0, 0.0]}
+  - name: grate
+    type: grate
+    params: {width: 1.6, height: 1.3, bar_radius: 0.012, spacing: 0.1, sections: 20}
+    pose: {translation: [-0.32, 0.0, 0.0]}
+  - name: duct
+    type: rounded_box
+    params: {size: [0.6, 2.0, 0.3], radius: 0.08, detail: 5, flat: 2}
+    pose: {translation: [-0.05, 0.0, 2.0]}
+  - name: crate
+    type: rounded_box
+    params: {size: [0.4, 0.6, 0.45], radius: 0.02, detail: 3}
+    pose: {translation: [0.97, 0.1, 0.225], rotation: {z: 10}}
+held:
+  - name: can
+    body: rwrist
+    mass: 0.4
+    capsules:
+      - {name: can, a: [0.0, -0.16, -0.05], b: [0.0, -0.16, 0.05], radius: 0.035}
+# Start: the foundation's crouch; the right arm holds the can out beside the right knee
+# (scenes/tools/author.py: IK of rhand to [0.30, -0.40, 0.30] on the right arm).
+start:
+  posture: crouch
+  support: [lfoot, rfoot]
+  joints:
+    rhumerus: {rx: 10.5, ry: 9.8, rz: -64.4}
+    rradius: {rx: 14.8}
+# Goal: standing on the same feet, the can on the table 22 cm in from the rounded edge
+# (author.py: IK of rhand to [0.48, -0.20, 1.21] on the right arm).
+goal:
+  posture: stand
+  support: [lfoot, rfoot]
+  joints:
+    rhumerus: {rx: 8.1, ry: 7.0, rz: -83.3}
+    rradius: {rx: 43.5}
+  targets:
+    - {frame: rhand, position: [0.48, -0.2, 1.21]}
+task: {time_limit: 60, seed: 1}

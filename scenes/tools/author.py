@@ -1,0 +1,138 @@
+"""Authoring aid for the benchmark scenes' start and goal configurations.
+
+Usage:
+    python scenes/tools/author.py check [SCENE ...]        # validate start/goal of scenes
+    python scenes/tools/author.py solve SCENE start|goal    # IK from the recipe below, print YAML
+
+How the numbers in scenes/*.yaml were derived: each start/goal is a named posture of
+configs/human38.yaml, a root pose chosen by hand from the scene layout (where the feet stand,
+which way the body faces), and joint overrides.  The overrides come from ``solve``: damped
+least-squares IK on the DOFs named in the recipe moves the listed frames (hands, head) to the
+listed target points (picked from the obstacle dimensions: e.g. "the can 6 cm above the
+table top, 20 cm in from the rounded edge"), alternating with ``balance_ik`` (CoM back inside
+the support polygon with the feet held, root and legs only), then the feet are put on the
+floor.  The printed angles are rounded to 0.1 degree and pasted into the YAML; ``check``
+re-reads the YAML and confirms: collision-free with the held object (and the clearance),
+within joint limits, CoM margin >= 2 cm, support contacts on the floor.
+"""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT))
+
+from humo import kinematics as kin  # noqa: E402
+from humo import model as model_mod  # noqa: E402
+from humo import scene as scene_mod  # noqa: E402
+from humo.collision import Checker  # noqa: E402
+from humo.model.skeleton import place_on_floor  # noqa: E402
+from humo.plan.balance import balance_ik, com_margin  # noqa: E402
+
+# Recipes: which DOFs the IK may move, and frame -> target point [m] (world).
+RECIPES = {
+    ("picking", "start"): {"dofs": ["rhumerus", "rradius", "rwrist"], "targets": {"rhand": [0.30, -0.40, 0.30]}},
+    ("picking", "goal"): {"dofs": ["rhumerus", "rradius", "rwrist"], "targets": {"rhand": [0.48, -0.2, 1.21]}},
+}
+
+
+def dof_indices(model, names):
+    out = []
+    for n in names:
+        if n in model.dof_names:
+            out.append(model.dof_names.index(n))
+        else:
+            b = model.body(n)
+            out += [int(d) for d in model.body_dof[b] if d >= 0]
+    return np.array(sorted(out))
+
+
+def ik(model, q, dofs, targets, iterations=200, damping=1e-3):
+    q = q.copy()
+    for _ in range(iterations):
+        J, e = [], []
+        for frame, x in targets.items():
+            J.append(kin.frame_jacobian(model, q, frame)[:3][:, dofs])
+            e.append(np.asarray(x) - kin.frame_points(model, q, frame))
+        J, e = np.concatenate(J), np.concatenate(e)
+        if np.linalg.norm(e) < 1e-4:
+            break
+        dq = J.T @ np.linalg.solve(J @ J.T + damping * np.eye(len(e)), e)
+        q[dofs] = np.clip(q[dofs] + np.clip(dq, -0.1, 0.1), model.lower[dofs], model.upper[dofs])
+    return q
+
+
+def solve(scene, which):
+    base = model_mod.load()
+    model = scene.model(base)
+    recipe = RECIPES[(scene.name, which)]
+    q = (scene.start if which == "start" else scene.goal).copy()
+    support = scene.start_support if which == "start" else scene.goal_support
+    dofs = dof_indices(model, recipe["dofs"])
+    legs = np.zeros(model.dof, bool)
+    legs[model.components["A1"]] = True
+    for _ in range(4):
+        q = ik(model, q, dofs, recipe["targets"])
+        q = balance_ik(model, q[None], support, movable=legs).q[0]
+        q = place_on_floor(model, q, support, scene.floor_z)
+    return model, q
+
+
+def report(scene, model, q, support, label, checker):
+    lim = bool(model.within_limits(q))
+    margin = float(com_margin(model, q, support))
+    hit = bool(checker.in_collision(q[None], support=support)[0])
+    clr = float(checker.clearance(q[None])[0])
+    feet = np.concatenate([kin.contact_points(model, q, s)[:, 2] for s in support]).min() - scene.floor_z
+    print(f"  {label}: collision-free {not hit}, clearance {clr * 100:.1f} cm, limits {lim}, "
+          f"CoM margin {margin * 100:.1f} cm, lowest support point {feet * 1000:.1f} mm above the floor")
+    for what in checker.explain(q, support=support)[:5]:
+        print(f"    contact: {what[0]} - {what[1]}: {what[2] * 100:.1f} cm deep")
+    return (not hit) and lim and margin >= 0.02 and abs(feet) < 1e-3
+
+
+def yaml_joints(model, q, ref):
+    out = {}
+    for b in range(1, model.n_bodies):
+        vals = {}
+        for s, name in zip(range(3), ("rx", "ry", "rz")):
+            d = model.body_dof[b, s]
+            if d >= 0 and abs(q[d] - ref[d]) > 1e-6:
+                vals[name] = round(float(np.degrees(q[d])), 1)
+        if vals:
+            out[model.body_names[b]] = vals
+    return out
+
+
+def main(argv):
+    if not argv or argv[0] not in ("check", "solve"):
+        print(__doc__)
+        return 2
+    base = model_mod.load()
+    if argv[0] == "solve":
+        scene = scene_mod.load(argv[1])
+        model, q = solve(scene, argv[2])
+        checker = Checker(scene, model)
+        sup = scene.start_support if argv[2] == "start" else scene.goal_support
+        report(scene, model, q, sup, argv[2], checker)
+        print("root:", {k: round(float(v), 4) for k, v in zip(["x", "y", "z"], q[:3])},
+              {k: round(float(np.degrees(v)), 1) for k, v in zip(["yaw", "pitch", "roll"], q[3:6])})
+        print("joints:", yaml_joints(model, q, np.zeros(model.dof)))
+        return 0
+    paths = argv[1:] or sorted(str(p) for p in (ROOT / "scenes").glob("*.yaml"))
+    ok = True
+    for p in paths:
+        scene = scene_mod.load(p)
+        model = scene.model(base)
+        checker = Checker(scene, model)
+        print(f"{scene.name}: {len(scene.obstacles)} obstacles, {scene.triangle_count()} triangles")
+        ok &= report(scene, model, scene.start, scene.start_support, "start", checker)
+        ok &= report(scene, model, scene.goal, scene.goal_support, "goal", checker)
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
