@@ -142,7 +142,10 @@ def fk(model: HumanModel, Q: np.ndarray) -> np.ndarray:
 def points_soa(pose: Pose, body: np.ndarray, local: np.ndarray) -> np.ndarray:
     """World positions of body-fixed points: body (K,), local (K, 3) -> (K, 3, N)."""
     body = np.asarray(body)
-    out = np.empty((len(body), 3, pose.p.shape[-1]))
+    n = pose.p.shape[-1]
+    if n * len(body) <= 4096:  # small batches: one gathered product beats a loop over bodies
+        return pose.p[body] + np.einsum("kijn,kj->kin", pose.R[body], local)
+    out = np.empty((len(body), 3, n))
     for b in np.unique(body):  # a loop over bodies (<= 17), each one BLAS product
         k = np.flatnonzero(body == b)
         out[k] = pose.p[b][None] + np.einsum("kj,ijn->kin", local[k], pose.R[b])

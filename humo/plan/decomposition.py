@@ -5,8 +5,13 @@ Step 1 plans A1 (root + legs) with RRT-Connect in :class:`LowerBodySpace`.  Step
 Ă_k = Ă_(k-1) ∪ A_k in the (1 + |A_k|)-dimensional :class:`ConstrainedSpace`.  When a step
 fails because Ă_(k-1), moving along M_(k-1), blocks A_k, M_(k-1) is perturbed in its
 neighbourhood (smooth random bumps that keep its ends, re-projected and re-checked) and the
-step retried; when that fails too, the next decomposition order is tried.  Every step's path
-is shortcut with the same checks as planning.
+step retried; when that fails too, the next decomposition is tried: another order of the
+components, or a coarser scheme that plans some components together ("A1+A2": lower body and
+torso as one 25-DOF first step), which is what a torso trapped by the path of the hips needs.
+Every step's path is shortcut with the same checks as planning.
+
+Search effort is budgeted in RRT iterations, not seconds, so that a seed gives the same path
+on any machine; the time limit only stops the whole search.
 """
 from __future__ import annotations
 
@@ -28,16 +33,20 @@ log = logging.getLogger(__name__)
 
 @dataclass(frozen=True)
 class DecompositionConfig:
+    # A decomposition is a sequence of steps; a step plans one component or several joined
+    # by "+".  The first step must contain A1.
     order: tuple[str, ...] = ("A1", "A2", "A3", "A4", "A5")
     alternative_orders: tuple[tuple[str, ...], ...] = (("A1", "A2", "A5", "A4", "A3"),
-                                                       ("A1", "A2", "A4", "A5", "A3"))
+                                                       ("A1+A2", "A3", "A4", "A5"),
+                                                       ("A1+A2+A3", "A5", "A4"))
+    first_iterations: int = 1500      # RRT iterations of step 1, per attempt
+    step_iterations: int = 600        # RRT iterations of a later step, per attempt
     step: float = 0.25                # RRT extension [m of body travel]
     goal_bias: float = 0.1
     perturbations: int = 3            # path perturbations of M_(k-1) before changing order
     perturb_sigma: float = 0.06       # [rad] (root translation: [m]) amplitude of the bumps
     shortcut_attempts: int = 40
     root_box: float = 0.35            # root samples within this distance [m] of start/goal xy
-    step_time_share: float = 0.5      # a step may use at most this share of the time left
 
 
 @dataclass
@@ -95,16 +104,17 @@ def plan_phase(ctx: StepContext, q_start: np.ndarray, q_goal: np.ndarray, cfg: D
 def _try_order(ctx, q_start, q_goal, order, cfg, rng, deadline, progress, first_space):
     m = ctx.model
     records: list[StepRecord] = []
+    first = group_dofs(m, order[0])
     if first_space is None:
-        first = np.asarray(m.components[order[0]])
         space = LowerBodySpace(ctx, q_start, q_goal, first, _root_box(q_start, q_goal, cfg.root_box, m))
     else:
         space = first_space(ctx, q_start, q_goal)
-        first = np.asarray(m.components[order[0]])  # the whole of A1 is planned by step 1
+        first = np.asarray(m.components["A1"])  # the walk space determines all of A1
     rec = StepRecord(1, order[0], len(first))
     records.append(rec)
-    X, stats = rrt_connect(space, q_start[space.dofs], q_goal[space.dofs], rng, deadline=_step_deadline(deadline, cfg),
-                           step=cfg.step, goal_bias=cfg.goal_bias, progress=_tick(progress, 1, len(order)))
+    X, stats = rrt_connect(space, q_start[space.dofs], q_goal[space.dofs], rng, deadline=deadline,
+                           max_iterations=cfg.first_iterations, step=cfg.step, goal_bias=cfg.goal_bias,
+                           progress=_tick(progress, 1, len(order)))
     rec.samples, rec.iterations, rec.nodes, rec.seconds = stats.samples, stats.iterations, stats.nodes, stats.seconds
     if X is None:
         return None, (1, order[0])
@@ -116,7 +126,7 @@ def _try_order(ctx, q_start, q_goal, order, cfg, rng, deadline, progress, first_
     M = Path.from_nodes(space.full(X), _owned(ctx.weights, planned))
     rec.path_nodes, rec.path_length = len(M.q), M.length
     for k, comp in enumerate(order[1:], start=2):
-        dofs = np.asarray(m.components[comp])
+        dofs = group_dofs(m, comp)
         rec = StepRecord(k, comp, len(dofs))
         records.append(rec)
         X = None
@@ -131,7 +141,7 @@ def _try_order(ctx, q_start, q_goal, order, cfg, rng, deadline, progress, first_
             xs, xg = space.endpoints()
             if not space.states_valid(np.stack([xs, xg])).all():
                 break  # the component's own start or goal is invalid on this sub-model
-            X, stats = rrt_connect(space, xs, xg, rng, deadline=_step_deadline(deadline, cfg),
+            X, stats = rrt_connect(space, xs, xg, rng, deadline=deadline, max_iterations=cfg.step_iterations,
                                    step=cfg.step, goal_bias=cfg.goal_bias, progress=_tick(progress, k, len(order)))
             rec.samples += stats.samples
             rec.iterations += stats.iterations
@@ -203,9 +213,9 @@ def _root_box(q_start, q_goal, margin, model):
     return np.maximum(lo, model.lower[:6]), np.minimum(hi, model.upper[:6])
 
 
-def _step_deadline(deadline: float, cfg: DecompositionConfig) -> float:
-    now = time.perf_counter()
-    return now + max(deadline - now, 0.0) * cfg.step_time_share if deadline > now else now
+def group_dofs(model, group: str) -> np.ndarray:
+    """DOF indices of a step: one component ("A2") or several joined by "+" ("A1+A2")."""
+    return np.sort(np.concatenate([np.asarray(model.components[c]) for c in group.split("+")]))
 
 
 def _tick(progress, k, n):

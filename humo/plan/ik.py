@@ -94,9 +94,11 @@ def solve(
         ori = None if t.orientation is None else np.broadcast_to(np.asarray(t.orientation, float), (N, 3, 3))
         frame_specs.append((b, pt, pos, ori))
 
-    def evaluate(Qx, idx):
-        pose = kin.pose_soa(model, Qx)
-        c_err = np.zeros(len(Qx))
+    mov = np.flatnonzero(movable)
+
+    def errors(pose, idx):
+        """Per-task errors of the configurations idx, whose pose is ``pose``."""
+        c_err = np.zeros(len(idx))
         for gi, (b, pts) in enumerate(groups):
             x = kin.points_soa(pose, np.full(len(pts), b), pts)  # (K, 3, n)
             c_err = np.maximum(c_err, np.linalg.norm(x - anchor_all[gi][:, :, idx], axis=1).max(0))
@@ -104,12 +106,12 @@ def solve(
             c = _com_xy(model, pose) + offset[idx]
             m = hull_margin(hull, c) if single else polygon_margin(poly[idx], c)
         else:
-            m = np.full(len(Qx), np.nan)
-        t_err = np.zeros(len(Qx))
+            c, m = None, np.full(len(idx), np.nan)
+        t_err = np.zeros(len(idx))
         for b, pt, pos, _ in frame_specs:
             x = kin.points_soa(pose, np.array([b]), pt[None])[0].T
             t_err = np.maximum(t_err, np.linalg.norm(x - pos[idx], axis=-1))
-        return pose, c_err, m, t_err
+        return c_err, m, t_err, c
 
     def satisfied(c_err, m, t_err):
         ok = c_err <= contact_tol
@@ -117,15 +119,22 @@ def solve(
             ok &= m >= margin - 1e-9
         return ok & (t_err <= target_tol)
 
-    idx_all = np.arange(N)
-    for _ in range(iterations):
-        pose, c_err, m, t_err = evaluate(Q, idx_all)
-        active = ~satisfied(c_err, m, t_err)
-        if not active.any():
-            break
-        idx = np.flatnonzero(active)
-        Qa = Q[idx]
+    c_all = np.zeros(N)
+    m_all = np.full(N, np.nan)
+    t_all = np.zeros(N)
+    act = np.arange(N)
+    for it in range(iterations + 1):
+        Qa = Q[act]
         pose = kin.pose_soa(model, Qa)
+        c_err, m, t_err, com = errors(pose, act)
+        c_all[act], m_all[act], t_all[act] = c_err, m, t_err
+        keep = ~satisfied(c_err, m, t_err)
+        if it == iterations or not keep.any():
+            break
+        act, Qa, c_err, m = act[keep], Qa[keep], c_err[keep], m[keep]
+        pose = kin.Pose(pose.R[..., keep], pose.p[..., keep])
+        com = None if com is None else com[keep]
+        idx = act
         axes = kin.dof_axes_soa(model, Qa, pose)
         rows_J, rows_e = [], []
         for gi, (b, pts) in enumerate(groups):
@@ -145,31 +154,30 @@ def solve(
         if margin is not None:
             # Move the CoM towards the polygon centre only as far as the margin needs (+5 mm),
             # so that the projection stays a local perturbation.
-            c = _com_xy(model, pose) + offset[idx]
-            to_c = centre[idx] - c
+            to_c = centre[idx] - com
             dist = np.linalg.norm(to_c, axis=-1, keepdims=True)
-            need = np.clip(margin + 0.005 - m[idx][:, None], 0.0, dist)
-            e_c = (to_c / np.maximum(dist, 1e-12) * need).T  # (2, n)
-            Jc = kin.com_jacobian_soa(model, Qa, pose, axes)[:, :2]  # (38, 2, n)
-            rows_J.append(Jc)
-            rows_e.append(e_c)
+            need = np.clip(margin + 0.005 - m[:, None], 0.0, dist)
+            rows_J.append(kin.com_jacobian_soa(model, Qa, pose, axes)[:, :2])  # (38, 2, n)
+            rows_e.append((to_c / np.maximum(dist, 1e-12) * need).T)
         if not rows_J:
             break
-        J = np.concatenate(rows_J, axis=1).transpose(2, 1, 0) * movable  # (n, m, 38)
+        J = np.concatenate(rows_J, axis=1)[mov].transpose(2, 1, 0)  # (n, m, d) movable DOFs only
         e = np.concatenate(rows_e, axis=0).T  # (n, m)
         JT = J.transpose(0, 2, 1)
-        H = JT @ J + damping * np.eye(DOF)
+        H = JT @ J + damping * np.eye(len(mov))
         dq = np.linalg.solve(H, (JT @ e[..., None]))[..., 0]
         step = np.linalg.norm(dq, axis=-1, keepdims=True)
         dq *= np.minimum(1.0, max_step / np.maximum(step, 1e-12))  # trust region [rad]
-        Q[idx] = model.clip(Qa + dq)
-    _, c_err, m, t_err = evaluate(Q, idx_all)
-    return IKResult(Q, satisfied(c_err, m, t_err), m, c_err, t_err)
+        Qa = Qa.copy()
+        Qa[:, mov] += dq
+        Q[act] = model.clip(Qa)
+    return IKResult(Q, satisfied(c_all, m_all, t_all), m_all, c_all, t_all)
 
 
 def _com_xy(model: HumanModel, pose: kin.Pose) -> np.ndarray:
-    c = kin.points_soa(pose, np.arange(model.n_bodies), model.body_com)  # (B, 3, n)
-    return (np.tensordot(model.body_mass, c, axes=(0, 0)) / model.body_mass.sum())[:2].T
+    """(n, 2) CoM ground projection from a pose."""
+    c = pose.p[:, :2] + np.einsum("bijn,bj->bin", pose.R[:, :2], model.body_com)  # (B, 2, n)
+    return (np.tensordot(model.body_mass, c, axes=(0, 0)) / model.body_mass.sum()).T
 
 
 def _rot_error(Ra: np.ndarray, Rc: np.ndarray) -> np.ndarray:

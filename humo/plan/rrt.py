@@ -74,10 +74,11 @@ class SearchStats:
 
 def rrt_connect(space: Space, x_start: np.ndarray, x_goal: np.ndarray, rng: np.random.Generator, *,
                 deadline: float, step: float, goal_bias: float = 0.05, batch: int = 32,
-                progress=None) -> tuple[np.ndarray | None, SearchStats]:
+                max_iterations: int | None = None, progress=None) -> tuple[np.ndarray | None, SearchStats]:
     """Search a path from x_start to x_goal (both (d,), valid).  Returns (path (m, d) or None
-    when the deadline (a ``time.perf_counter()`` value) passes, stats).  ``step``: the longest
-    extension towards a random sample, in the space's metric [m]."""
+    after ``max_iterations`` or when the deadline (a ``time.perf_counter()`` value) passes,
+    stats).  ``step``: the longest extension towards a random sample, in the space's metric [m].
+    With an iteration budget the result depends only on the generator's state."""
     t0 = time.perf_counter()
     stats = SearchStats()
     # Try the straight line first: many sub-problems are that easy.
@@ -89,7 +90,7 @@ def rrt_connect(space: Space, x_start: np.ndarray, x_goal: np.ndarray, rng: np.r
     ta, tb = Tree.rooted(x_start), Tree.rooted(x_goal)
     a_is_start = True
     pool = np.empty((0, len(x_start)))
-    while time.perf_counter() < deadline:
+    while time.perf_counter() < deadline and (max_iterations is None or stats.iterations < max_iterations):
         stats.iterations += 1
         if rng.random() < goal_bias:
             target = tb.X[0]

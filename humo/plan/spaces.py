@@ -23,7 +23,8 @@ import numpy as np
 from humo.model import kinematics as kin
 from humo.model.skeleton import DOF, HumanModel
 from humo.plan import ik
-from humo.plan.balance import com_margin, support_hull
+from humo.plan.balance import com_margin, hull_margin, support_hull
+from humo.plan.ik import _com_xy
 from humo.plan.path import Path
 
 
@@ -47,10 +48,22 @@ class StepContext:
     balance: bool = True             # False in the walking phase (the gait comes from mocap)
     counters: Counters = field(default_factory=Counters)
     hull: Any = None                 # the support polygon at the anchor (set in __post_init__)
+    anchor_points: Any = None        # (P, 3) the anchor's support contact points
 
     def __post_init__(self):
         if self.support and self.hull is None:
             object.__setattr__(self, "hull", support_hull(self.model, self.anchor, self.support))
+        if self.support and self.anchor_points is None:
+            object.__setattr__(self, "anchor_points", _support_points(self.model, kin.pose_soa(self.model, self.anchor[None]), self.support)[:, :, 0])
+
+    @property
+    def contact_body_points(self):
+        """(bodies (P,), local points (P, 3)) of the support contacts."""
+        if "_cbp" not in self.__dict__:
+            b = np.concatenate([np.full(len(self.model.contacts[s][1]), self.model.contacts[s][0]) for s in self.support])
+            p = np.concatenate([self.model.contacts[s][1] for s in self.support])
+            self.__dict__["_cbp"] = (b, p)
+        return self.__dict__["_cbp"]
 
     def capsule_mask(self, dofs: np.ndarray) -> np.ndarray:
         """Capsules of the components that own the given DOFs (the sub-model), held objects
@@ -68,8 +81,11 @@ def check_configurations(ctx: StepContext, Q: np.ndarray, mask: np.ndarray | Non
     None) with the scene, the floor (support bodies excepted) or each other."""
     ok = ctx.model.within_limits(Q)
     if ctx.balance and ctx.support:
-        ok &= com_margin(ctx.model, Q, ctx.support, ctx.hull) >= ctx.margin - 1e-6
-        ok &= _contact_error(ctx.model, Q, ctx.support, ctx.anchor) <= 2e-3
+        pose = kin.pose_soa(ctx.model, Q)  # one pose for CoM and feet
+        ok &= hull_margin(ctx.hull, _com_xy(ctx.model, pose)) >= ctx.margin - 1e-6
+        b, p = ctx.contact_body_points
+        feet = kin.points_soa(pose, b, p)  # (P, 3, n)
+        ok &= np.linalg.norm(feet - ctx.anchor_points[:, :, None], axis=1).max(0) <= 2e-3
     idx = np.flatnonzero(ok)
     if len(idx):
         ctx.counters.checked += len(idx)
@@ -112,15 +128,28 @@ class _Base:
     def validate(self, Q: np.ndarray) -> np.ndarray:
         return check_configurations(self.ctx, Q, self.mask)
 
+    chunk = 16  # points projected and checked per batch along a line
+
     def check_line(self, xa: np.ndarray, xb: np.ndarray, max_len: float):
         pts, reached = _line(xa, xb, self.weights, max_len, self.ctx.resolution)
-        X = self.project(pts)
-        ok = self.validate(self.full(X))
-        # Continuity: a projected point may not jump away from its predecessor.
-        prev = np.concatenate([xa[None], X[:-1]])
-        ok &= (np.abs(X - prev) @ self.weights) <= 2.5 * self.ctx.resolution
-        k = _prefix(ok)
-        return X[:k], bool(reached and k == len(X))
+        out = []
+        prev_x = xa
+        # Chunks that double in size: a blocked line stops costing at its first invalid
+        # chunk, a long free one takes O(log n) batched calls.
+        a, size = 0, self.chunk
+        while a < len(pts):
+            X = self.project(pts[a:a + size])
+            a, size = a + size, 2 * size
+            ok = self.validate(self.full(X))
+            # Continuity: a projected point may not jump away from its predecessor.
+            prev = np.concatenate([prev_x[None], X[:-1]])
+            ok &= (np.abs(X - prev) @ self.weights) <= 2.5 * self.ctx.resolution
+            k = _prefix(ok)
+            out.append(X[:k])
+            if k < len(X):
+                return np.concatenate(out), False
+            prev_x = X[-1]
+        return (np.concatenate(out) if out else pts[:0]), bool(reached)
 
     def states_valid(self, X: np.ndarray) -> np.ndarray:
         return self.validate(self.full(X))
@@ -230,58 +259,10 @@ class ConstrainedSpace(_Base):
         return (np.concatenate([[0.0], self.theta_start]), np.concatenate([[1.0], self.theta_goal]))
 
 
-def _contact_error(model: HumanModel, Q: np.ndarray, support, anchor: np.ndarray) -> np.ndarray:
-    if not support:
-        return np.zeros(len(Q))
-    cur = np.concatenate([kin.contact_points(model, Q, s) for s in support], axis=-2)
-    ref = np.concatenate([kin.contact_points(model, anchor, s) for s in support], axis=-2)
-    return np.linalg.norm(cur - ref, axis=-1).max(-1)
+def _support_points(model: HumanModel, pose, support) -> np.ndarray:
+    """(P, 3, n) world support contact points of a pose."""
+    b = np.concatenate([np.full(len(model.contacts[s][1]), model.contacts[s][0]) for s in support])
+    p = np.concatenate([model.contacts[s][1] for s in support])
+    return kin.points_soa(pose, b, p)
 
 
-class WalkSpace(LowerBodySpace):
-    """Step 1 of a walking phase: the root's x, y and yaw.  The rest of A1 (height, pitch,
-    roll, legs) blends from the phase's start to its end by progress, and the lower body is
-    checked in a walkable envelope: at every gait pose of ``gait`` (G, 38) offsets added to the
-    legs, so that a mocap gait of similar stride fits where the plan passed.  The stride
-    shrinks to nothing within ``ramp`` metres of the walk's start and end (starting and
-    stopping steps are short).  Balance is not checked here: the gait, and with it the
-    dynamic balance of walking, comes from mocap."""
-
-    ramp = 0.6  # [m] about one stride
-
-    def __init__(self, ctx: StepContext, q_start: np.ndarray, q_end: np.ndarray, gait: np.ndarray,
-                 box: tuple[np.ndarray, np.ndarray]):
-        dofs = np.array([0, 1, 3])
-        super().__init__(ctx, q_start, q_end, dofs, root_box=box)
-        self.mask = ctx.capsule_mask(ctx.model.components["A1"])
-        self.gait = np.asarray(gait, float)
-        self.blend_dofs = np.setdiff1d(ctx.model.components["A1"], dofs)
-
-    def project(self, X: np.ndarray) -> np.ndarray:
-        return X
-
-    def validate(self, Q: np.ndarray) -> np.ndarray:
-        d0 = np.linalg.norm(Q[:, :2] - self.q_start[:2], axis=-1)
-        d1 = np.linalg.norm(Q[:, :2] - self.q_goal[:2], axis=-1)
-        stride = np.clip(np.minimum(d0, d1) / self.ramp, 0.0, 1.0)[:, None]
-        ok = np.ones(len(Q), bool)
-        for offset in self.gait:
-            ok &= check_configurations(self.ctx, self.ctx.model.clip(Q + stride * offset), self.mask)
-        return ok
-
-    def sample(self, rng: np.random.Generator, n: int) -> np.ndarray:
-        lo, hi = self.root_box
-        X = rng.uniform(lo[[0, 1, 3]], hi[[0, 1, 3]], size=(n, 3))
-        return X[self.states_valid(X)]
-
-
-def gait_envelope(model: HumanModel) -> np.ndarray:
-    """(3, 38) leg offsets of a walking stride: neutral, left leg forward, right leg forward
-    (hip flexion 25 deg, the trailing hip extended 15 deg, knees bent 20 and 5 deg)."""
-    g = np.zeros((3, DOF))
-    for row, (lead, trail) in ((1, ("l", "r")), (2, ("r", "l"))):
-        g[row, model.dof_index(f"{lead}femur_rx")] = -np.radians(25)
-        g[row, model.dof_index(f"{trail}femur_rx")] = np.radians(15)
-        g[row, model.dof_index(f"{lead}tibia_rx")] = np.radians(20)
-        g[row, model.dof_index(f"{trail}tibia_rx")] = np.radians(5)
-    return g
