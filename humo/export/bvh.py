@@ -1,0 +1,402 @@
+"""BVH export of humo motions, and a reader for BVH files with humo's skeleton.
+
+What the file holds (a normal CMU-style BVH; Blender, MotionBuilder and any BVH tool read it):
+
+- One JOINT per body of the model, named after the CMU bones (root, lfemur, ltibia, lfoot,
+  ..., lowerneck, lhumerus, lradius, lwrist, ...), in depth-first order; each leaf has an
+  ``End Site`` at the end of its bone.  ``OFFSET`` is ``model.body_origin`` (the joint in its
+  parent's frame; the root's is 0).
+- **Y up, CMU axes**: x_bvh = y_humo (the body's left), y_bvh = z_humo (up), z_bvh = x_humo
+  (forward), so ``v_bvh = P^T v_humo`` with ``P = CMU_TO_HUMO``.  That is the axis convention
+  of the CMU BVH conversions and of Blender's BVH importer defaults (Up: Y, Forward: -Z is
+  only the mapping Blender applies; the figure stands upright with no option changed).
+- **Units: metres** by default (``unit="cm"`` or ``"in"`` on request), so Blender imports the
+  figure at 1.75 m with its default scale of 1.
+- Root channels ``Xposition Yposition Zposition Yrotation Xrotation Zrotation``: the root
+  position in BVH axes, then humo's yaw, pitch, roll in degrees, unchanged: humo's
+  ``Rz(yaw) Ry(pitch) Rx(roll)`` written in y-up axes is ``Ry(yaw) Rx(pitch) Rz(roll)``.
+- Joint channels ``Zrotation Yrotation Xrotation`` [deg]: the Z-Y-X Euler angles of the
+  joint's local rotation in its parent-aligned BVH axes.  humo's local rotation is
+  ``A Rz(rz) Ry(ry) Rx(rx) A^T``; in BVH axes that is ``C Rz Ry Rx C^T`` with ``C = P^T A``,
+  the ASF's own axis matrix.  For the spine and neck (ASF axis 0 0 0) the channels are q's
+  angles themselves; for the other joints they are the same rotation in the BVH's axes, and
+  :func:`read_humo_bvh` recovers q from them exactly (``C^T L C`` -> Euler).
+
+Frames are uniform (BVH has one ``Frame Time``): a motion whose ``t`` is not uniform is
+resampled at its median step (see :mod:`humo.export.timing`), a path without ``t`` plays at
+the default 30 fps.
+
+Shapes: ``Q`` (T, 38) [m, rad]; B = 17 bodies; angles in the file are degrees.
+"""
+from __future__ import annotations
+
+import io
+import logging
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from humo.errors import MocapError
+from humo.export.files import write_atomic
+from humo.export.timing import resample, timeline, uniform_clock
+from humo.export.geometry import joint_matrices
+from humo.model.rotations import rot_x, rot_y, rot_z
+from humo.model.skeleton import CMU_TO_HUMO, DOF, HumanModel
+
+log = logging.getLogger(__name__)
+
+P = CMU_TO_HUMO  # v_humo = P @ v_bvh
+UNITS = {"m": 1.0, "cm": 100.0, "in": 1.0 / 0.0254}
+ROOT_CHANNELS = ("Xposition", "Yposition", "Zposition", "Yrotation", "Xrotation", "Zrotation")
+JOINT_CHANNELS = ("Zrotation", "Yrotation", "Xrotation")
+_ROT = {"Xrotation": rot_x, "Yrotation": rot_y, "Zrotation": rot_z}
+_POS = {"Xposition": 0, "Yposition": 1, "Zposition": 2}
+
+
+@dataclass(frozen=True)
+class BvhInfo:
+    """What :func:`write_bvh` wrote: frame count, frame time [s], and whether the motion was
+    resampled onto a uniform clock."""
+
+    path: Path
+    frames: int
+    frame_time: float
+    resampled: bool
+
+
+# ------------------------------------------------------------------------------------------
+# writing
+# ------------------------------------------------------------------------------------------
+def dfs_order(model: HumanModel) -> list[int]:
+    """Bodies in depth-first order from the root, children in model order: the order of the
+    BVH hierarchy and of the channels in each frame line."""
+    children = {b: [] for b in range(model.n_bodies)}
+    for b in range(1, model.n_bodies):
+        children[int(model.body_parent[b])].append(b)
+    out: list[int] = []
+
+    def visit(b: int) -> None:
+        out.append(b)
+        for c in children[b]:
+            visit(c)
+
+    visit(0)
+    return out
+
+
+def _axis_frames(model: HumanModel) -> np.ndarray:
+    """(B, 3, 3) ``C = P^T A``: each joint's DOF axes in BVH (CMU) axes."""
+    return np.einsum("ji,bjk->bik", P, model.body_axes)
+
+
+def bvh_channels(model: HumanModel, Q: np.ndarray, unit: str = "m") -> np.ndarray:
+    """The frame values of a humo BVH: (T, 38) -> (T, 6 + 3 (B - 1)) in :func:`dfs_order`;
+    positions in ``unit``, angles in degrees."""
+    scale = _scale(unit)
+    Qf = np.asarray(Q, dtype=float).reshape(-1, DOF)
+    C = _axis_frames(model)
+    L = np.einsum("bij,nbjk,blk->nbil", C, joint_matrices(model, Qf), C)  # C M C^T
+    zyx = np.degrees(_matrix_to_zyx(L))  # (N, B, 3)
+    order = dfs_order(model)
+    cols = [(Qf[:, 0:3] @ P) * scale, np.degrees(Qf[:, 3:6])]  # p_bvh = P^T p; yaw, pitch, roll
+    cols += [zyx[:, b] for b in order[1:]]
+    return np.concatenate(cols, axis=1)
+
+
+def bvh_text(model: HumanModel, Q: np.ndarray, frame_time: float, unit: str = "m") -> str:
+    """A complete BVH file for (T, 38) configurations played every ``frame_time`` seconds."""
+    scale = _scale(unit)
+    order = dfs_order(model)
+    children = {b: [c for c in order if model.body_parent[c] == b] for b in order}
+    lines = ["HIERARCHY"]
+
+    def vec(v: np.ndarray) -> str:
+        return " ".join(f"{x:.8f}" for x in (P.T @ v) * scale)
+
+    def joint(b: int, depth: int) -> None:
+        pad = "\t" * depth
+        head = "ROOT" if b == 0 else "JOINT"
+        lines.append(f"{pad}{head} {model.body_names[b]}")
+        lines.append(f"{pad}{{")
+        lines.append(f"{pad}\tOFFSET {vec(model.body_origin[b])}")
+        ch = ROOT_CHANNELS if b == 0 else JOINT_CHANNELS
+        lines.append(f"{pad}\tCHANNELS {len(ch)} {' '.join(ch)}")
+        for c in children[b]:
+            joint(c, depth + 1)
+        if not children[b]:
+            lines.append(f"{pad}\tEnd Site")
+            lines.append(f"{pad}\t{{")
+            lines.append(f"{pad}\t\tOFFSET {vec(model.body_bone[b])}")
+            lines.append(f"{pad}\t}}")
+        lines.append(f"{pad}}}")
+
+    joint(0, 0)
+    values = bvh_channels(model, Q, unit)
+    lines += ["MOTION", f"Frames: {len(values)}", f"Frame Time: {frame_time:.10f}"]
+    buf = io.StringIO()
+    np.savetxt(buf, values, fmt="%.8f", delimiter=" ")
+    return "\n".join(lines) + "\n" + buf.getvalue()
+
+
+def write_bvh(path: str | Path, model: HumanModel, Q: np.ndarray, t: np.ndarray | None = None, *,
+              fps: float | None = None, unit: str = "m") -> BvhInfo:
+    """Write (T, 38) configurations timed by ``t`` (T,) [s] (None: ``fps``, default 30) as a
+    BVH file, atomically.  A non-uniform ``t`` (or an explicit ``fps`` with ``t``) is
+    resampled onto a uniform clock."""
+    Q = np.asarray(Q, dtype=float)
+    times = timeline(len(Q), t, fps if t is None else None)
+    clock, step = uniform_clock(times, fps if t is not None else None)
+    resampled = not (len(clock) == len(times) and np.allclose(clock, times, rtol=0, atol=1e-9))
+    Qu = resample(Q, times, clock) if resampled else Q
+    if resampled:
+        log.info("BVH: resampled %d frames onto %d at %.4f s", len(Q), len(Qu), step)
+    path = write_atomic(path, bvh_text(model, Qu, step, unit).encode())
+    return BvhInfo(path, len(Qu), step, resampled)
+
+
+# ------------------------------------------------------------------------------------------
+# reading
+# ------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class BvhFile:
+    """A parsed BVH file.  J joints in file order; ``motion`` (F, sum of channel counts)."""
+
+    names: tuple[str, ...]
+    parents: np.ndarray                  # (J,) int, -1 for the root
+    offsets: np.ndarray                  # (J, 3) file units
+    channels: tuple[tuple[str, ...], ...]
+    end_sites: dict                      # joint index -> (3,) offset
+    frame_time: float                    # [s]
+    motion: np.ndarray                   # (F, n_channels) file units and degrees
+
+    def columns(self, j: int) -> slice:
+        """The motion columns of joint ``j``."""
+        start = sum(len(c) for c in self.channels[:j])
+        return slice(start, start + len(self.channels[j]))
+
+
+def parse_bvh(text: str, source: str = "<bvh>") -> BvhFile:
+    """Parse BVH text.  Errors are MocapError naming ``source`` and the line."""
+    lines = text.splitlines()
+    toks: list[tuple[str, int]] = []
+    motion_line = None
+    for ln, line in enumerate(lines, 1):
+        s = line.strip()
+        if s.upper() == "MOTION":
+            motion_line = ln
+            break
+        toks += [(w, ln) for w in s.split()]
+    if not toks or toks[0][0] != "HIERARCHY":
+        raise MocapError(f"{source}: line 1: expected HIERARCHY; is this a BVH file?")
+    if motion_line is None:
+        raise MocapError(f"{source}: no MOTION section")
+
+    names, parents, offsets, channels, ends = [], [], [], [], {}
+    stack: list[int] = []
+    i = 1
+
+    def take(what: str) -> tuple[str, int]:
+        nonlocal i
+        if i >= len(toks):
+            raise MocapError(f"{source}: line {toks[-1][1]}: unexpected end of HIERARCHY, expected {what}")
+        tok = toks[i]
+        i += 1
+        return tok
+
+    def numbers(k: int, ln: int) -> list[float]:
+        vals = []
+        for _ in range(k):
+            w, wl = take("a number")
+            try:
+                vals.append(float(w))
+            except ValueError:
+                raise MocapError(f"{source}: line {wl}: expected a number, got {w!r}") from None
+        return vals
+
+    while i < len(toks):
+        w, ln = take("ROOT, JOINT, End Site or }")
+        if w in ("ROOT", "JOINT"):
+            if (w == "ROOT") != (not stack):
+                raise MocapError(f"{source}: line {ln}: {w} {'outside' if w == 'JOINT' else 'inside'} a joint")
+            name, _ = take("a joint name")
+            if take("{")[0] != "{":
+                raise MocapError(f"{source}: line {ln}: expected '{{' after {w} {name}")
+            if take("OFFSET")[0] != "OFFSET":
+                raise MocapError(f"{source}: line {ln}: joint {name} has no OFFSET")
+            off = numbers(3, ln)
+            cw, cl = take("CHANNELS")
+            if cw != "CHANNELS":
+                raise MocapError(f"{source}: line {cl}: joint {name} has no CHANNELS")
+            n = numbers(1, cl)[0]
+            ch = tuple(take("a channel name")[0] for _ in range(int(n)))
+            bad = [c for c in ch if c not in _ROT and c not in _POS]
+            if bad:
+                raise MocapError(f"{source}: line {cl}: unknown channel {bad[0]!r}")
+            names.append(name)
+            parents.append(stack[-1] if stack else -1)
+            offsets.append(off)
+            channels.append(ch)
+            stack.append(len(names) - 1)
+        elif w == "End":
+            site, sl = take("Site")
+            if site != "Site" or not stack:
+                raise MocapError(f"{source}: line {sl}: misplaced End Site")
+            if take("{")[0] != "{" or take("OFFSET")[0] != "OFFSET":
+                raise MocapError(f"{source}: line {sl}: End Site needs {{ OFFSET x y z }}")
+            ends[stack[-1]] = np.array(numbers(3, sl))
+            if take("}")[0] != "}":
+                raise MocapError(f"{source}: line {sl}: End Site not closed")
+        elif w == "}":
+            if not stack:
+                raise MocapError(f"{source}: line {ln}: unbalanced '}}'")
+            stack.pop()
+        else:
+            raise MocapError(f"{source}: line {ln}: unexpected {w!r} in HIERARCHY")
+    if stack:
+        raise MocapError(f"{source}: HIERARCHY not closed before MOTION (line {motion_line})")
+    if not names:
+        raise MocapError(f"{source}: no joints in HIERARCHY")
+
+    head = [(ln, lines[ln - 1].strip()) for ln in range(motion_line + 1, min(motion_line + 3, len(lines)) + 1)]
+    if len(head) < 2 or not head[0][1].startswith("Frames:") or not head[1][1].startswith("Frame Time:"):
+        raise MocapError(f"{source}: line {motion_line + 1}: expected 'Frames: N' and 'Frame Time: s'")
+    try:
+        n_frames = int(head[0][1].split(":", 1)[1])
+        frame_time = float(head[1][1].split(":", 1)[1])
+    except ValueError:
+        raise MocapError(f"{source}: line {motion_line + 1}: bad frame count or frame time") from None
+    if not (frame_time > 0 and np.isfinite(frame_time)):
+        raise MocapError(f"{source}: line {motion_line + 2}: frame time must be positive")
+    n_ch = sum(len(c) for c in channels)
+    rows = [(ln, s) for ln, s in ((k, lines[k - 1].strip()) for k in range(motion_line + 3, len(lines) + 1)) if s]
+    if len(rows) != n_frames:
+        raise MocapError(f"{source}: header says {n_frames} frames, found {len(rows)}")
+    data = np.empty((n_frames, n_ch))
+    for r, (ln, s) in enumerate(rows):  # one split per line; a BVH has thousands, not millions
+        vals = s.split()
+        if len(vals) != n_ch:
+            raise MocapError(f"{source}: line {ln}: {len(vals)} values, expected {n_ch}")
+        try:
+            data[r] = np.array(vals, dtype=float)
+        except ValueError:
+            raise MocapError(f"{source}: line {ln}: not a number") from None
+    if not np.all(np.isfinite(data)):
+        bad = rows[int(np.flatnonzero(~np.isfinite(data).all(axis=1))[0])][0]
+        raise MocapError(f"{source}: line {bad}: NaN or inf")
+    return BvhFile(tuple(names), np.array(parents, dtype=int), np.array(offsets, dtype=float),
+                   tuple(channels), ends, frame_time, data)
+
+
+def local_rotations(bvh: BvhFile, j: int) -> np.ndarray:
+    """Joint ``j``'s local rotation in every frame, channels composed in file order:
+    (F, 3, 3)."""
+    cols = bvh.motion[:, bvh.columns(j)]
+    R = np.broadcast_to(np.eye(3), (len(cols), 3, 3))
+    for k, ch in enumerate(bvh.channels[j]):
+        if ch in _ROT:
+            R = R @ _ROT[ch](np.radians(cols[:, k]))
+    return R
+
+
+def read_humo_bvh(path: str | Path, model: HumanModel | None = None, unit: str = "m") -> tuple[np.ndarray, np.ndarray]:
+    """Read a BVH file with humo's skeleton (as :func:`write_bvh` writes it) back into
+    configurations: -> ``Q`` (F, 38) [m, rad], ``t`` (F,) [s].
+
+    Any channel order is accepted; angles come back inside the joint limits where a 2π shift
+    puts them there.  Rotation about a DOF the model drops is lost (logged).  For BVH files
+    with other skeletons (the CMU conversions), use the mocap readers.
+    """
+    from humo import model as model_mod
+
+    model = model if model is not None else model_mod.load()
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise MocapError(f"{path}: cannot read ({exc})") from None
+    bvh = parse_bvh(text, str(path))
+    index = {n: j for j, n in enumerate(bvh.names)}
+    missing = [n for n in model.body_names if n not in index]
+    if missing:
+        raise MocapError(f"{path}: joint {missing[0]!r} missing: not a humo-skeleton BVH "
+                         f"(joints: {', '.join(bvh.names[:6])}...)")
+    for b, name in enumerate(model.body_names):
+        par = int(model.body_parent[b])
+        fpar = int(bvh.parents[index[name]])
+        if (par < 0) != (fpar < 0) or (par >= 0 and bvh.names[fpar] != model.body_names[par]):
+            raise MocapError(f"{path}: joint {name!r} has the wrong parent for humo's skeleton")
+
+    F = len(bvh.motion)
+    Q = np.zeros((F, DOF))
+    r = index["root"]
+    cols, ch = bvh.motion[:, bvh.columns(r)], bvh.channels[r]
+    for k, c in enumerate(ch):
+        if c in _POS:
+            Q[:, _POS[c]] = cols[:, k] / _scale(unit)
+    Q[:, 0:3] = Q[:, 0:3] @ P.T  # p_humo = P p_bvh
+    if tuple(c for c in ch if c in _ROT) == ROOT_CHANNELS[3:]:
+        rot = [c for c in ch if c in _ROT]
+        Q[:, 3:6] = np.radians(cols[:, [ch.index(c) for c in rot]])  # yaw, pitch, roll as written
+    else:
+        Rh = P @ local_rotations(bvh, r) @ P.T
+        zyx = _matrix_to_zyx(Rh)
+        zyx[:, 0] = np.unwrap(zyx[:, 0])
+        Q[:, 3:6] = zyx
+
+    C = _axis_frames(model)
+    lost = 0.0
+    for b in range(1, model.n_bodies):
+        M = np.einsum("ji,njk,kl->nil", C[b], local_rotations(bvh, index[model.body_names[b]]), C[b])
+        slots = model.body_dof[b]
+        kept = slots >= 0
+        if kept.all():
+            zyx = _matrix_to_zyx(M)
+            ang = zyx[:, ::-1]  # x, y, z
+        elif kept[0] and kept[2] and not kept[1]:  # Rz Rx
+            ang = np.stack([np.arctan2(M[:, 2, 1], M[:, 2, 2]), np.zeros(F), np.arctan2(M[:, 1, 0], M[:, 0, 0])], 1)
+        elif kept.sum() == 1:
+            s = int(np.flatnonzero(kept)[0])
+            a = [np.arctan2(M[:, 2, 1], M[:, 2, 2]), np.arctan2(M[:, 0, 2], M[:, 0, 0]),
+                 np.arctan2(M[:, 1, 0], M[:, 0, 0])][s]
+            ang = np.zeros((F, 3))
+            ang[:, s] = a
+        else:  # pragma: no cover - the model loader rejects other patterns for kinematics too
+            raise MocapError(f"{path}: unsupported DOF pattern on {model.body_names[b]}")
+        for s in np.flatnonzero(kept):
+            Q[:, slots[s]] = ang[:, s]
+        back = joint_matrices(model, Q)[:, b]
+        lost = max(lost, float(np.max(np.abs(back - M))) if F else 0.0)
+    if lost > 1e-6:
+        log.warning("%s: rotation about dropped DOFs was lost (up to %.3g in matrix entries)", path, lost)
+    Q[:, 6:] = _into_limits(Q[:, 6:], model.lower[6:], model.upper[6:])
+    return Q, np.arange(F) * bvh.frame_time
+
+
+# ------------------------------------------------------------------------------------------
+def _scale(unit: str) -> float:
+    try:
+        return UNITS[unit]
+    except KeyError:
+        raise MocapError(f"unknown BVH unit {unit!r}; units: {', '.join(UNITS)}") from None
+
+
+def _matrix_to_zyx(R: np.ndarray) -> np.ndarray:
+    """(..., 3, 3) -> (..., 3) Z-Y-X Euler angles (z, y, x) [rad], y in [-pi/2, pi/2].
+
+    The pitch comes from atan2 rather than arcsin, which keeps full precision next to the
+    singularity (arcsin loses half the digits there)."""
+    cy = np.hypot(R[..., 0, 0], R[..., 1, 0])
+    y = np.arctan2(-R[..., 2, 0], cy)
+    regular = cy > 1e-12
+    z = np.where(regular, np.arctan2(R[..., 1, 0], R[..., 0, 0]), np.arctan2(-R[..., 0, 1], R[..., 1, 1]))
+    x = np.where(regular, np.arctan2(R[..., 2, 1], R[..., 2, 2]), 0.0)
+    return np.stack([z, y, x], axis=-1)
+
+
+def _into_limits(a: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """Shift angles (..., n) by -2π, 0 or 2π, whichever lands closest to [lo, hi] (0 on ties)."""
+    cand = np.stack([a, a - 2 * np.pi, a + 2 * np.pi])
+    gap = np.maximum(np.maximum(lo - cand, cand - hi), 0.0)
+    k = np.argmin(gap + 1e-12 * (np.arange(3) > 0)[(slice(None),) + (None,) * a.ndim], axis=0)
+    return np.take_along_axis(cand, k[None], 0)[0]
