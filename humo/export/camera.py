@@ -1,0 +1,179 @@
+"""A pinhole camera, its rays, and automatic placement that sees the whole motion.
+
+Placement: the camera looks at the box that holds the body over the whole motion (plus the
+parts of the obstacles near it), from a direction given relative to where the body faces
+at the start (azimuth 0 = in front of it, 90 = at its left, elevation above the horizon),
+at the distance where every corner of that box is inside the picture.  The automatic
+choice tries a few three-quarter views and keeps the one from which most of the body is not
+hidden by obstacles (ray-cast with Embree), preferring the front-left three-quarter view.
+
+Geometry between the camera and the body's box is cut away by a section plane
+(:attr:`Camera.near_cut`), so a body inside a car or under a shelf stays visible.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from humo.errors import HumoError
+
+#: Named views: (azimuth, elevation) [deg] relative to the body's initial facing.
+VIEWS = {"front": (0.0, 10.0), "back": (180.0, 10.0), "left": (90.0, 10.0), "right": (-90.0, 10.0),
+         "top": (0.0, 89.0), "iso": (35.0, 25.0)}
+#: Candidates of the automatic view, best-looking first.
+AUTO_CANDIDATES = [(35.0, 22.0), (-35.0, 22.0), (60.0, 25.0), (-60.0, 25.0), (90.0, 20.0), (-90.0, 20.0),
+                   (15.0, 35.0), (-15.0, 35.0), (125.0, 25.0), (-125.0, 25.0), (35.0, 50.0), (-35.0, 50.0),
+                   (180.0, 30.0), (0.0, 65.0)]
+
+
+@dataclass(frozen=True)
+class View:
+    """A viewing direction: azimuth, elevation [deg] relative to the body's facing, and an
+    optional distance [m] (None: fit the motion in the picture)."""
+
+    azimuth: float
+    elevation: float
+    distance: float | None = None
+
+
+def parse_view(text: str) -> View:
+    """``front|back|left|right|top|iso`` or ``AZ,EL[,DIST]`` (degrees, degrees, metres)."""
+    s = text.strip().lower()
+    if s in VIEWS:
+        return View(*VIEWS[s])
+    parts = s.split(",")
+    try:
+        vals = [float(p) for p in parts]
+    except ValueError:
+        vals = []
+    if len(vals) not in (2, 3) or not np.all(np.isfinite(vals)) or (len(vals) == 3 and vals[2] <= 0):
+        raise HumoError(f"--view {text!r}: expected one of {', '.join(VIEWS)} or AZ,EL[,DIST] "
+                        "(degrees, degrees, metres > 0)")
+    if not -90.0 < vals[1] < 90.0:
+        raise HumoError(f"--view {text!r}: elevation must be strictly between -90 and 90 degrees")
+    return View(vals[0], vals[1], vals[2] if len(vals) == 3 else None)
+
+
+@dataclass(frozen=True)
+class Camera:
+    """Pinhole camera: ``eye`` and ``target`` (3,) [m], world z up, vertical field of view
+    ``fov`` [deg], image ``width`` x ``height`` pixels.  ``near_cut`` [m]: static geometry
+    closer than this along the view axis is cut away (0: nothing is)."""
+
+    eye: np.ndarray
+    target: np.ndarray
+    fov: float = 38.0
+    width: int = 640
+    height: int = 480
+    near_cut: float = 0.0
+
+    def basis(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Unit (right, up, forward) vectors of the image, world frame."""
+        f = np.asarray(self.target, float) - np.asarray(self.eye, float)
+        f /= np.linalg.norm(f)
+        up = np.array([0.0, 0.0, 1.0]) if abs(f[2]) < 0.999 else np.array([1.0, 0.0, 0.0])
+        r = np.cross(f, up)
+        r /= np.linalg.norm(r)
+        return r, np.cross(r, f), f
+
+    @property
+    def focal(self) -> float:
+        """Focal length in pixels."""
+        return 0.5 * self.height / np.tan(np.radians(self.fov) / 2)
+
+    def scaled(self, k: int) -> "Camera":
+        """The same view at k times the resolution (for supersampling)."""
+        return replace(self, width=self.width * k, height=self.height * k)
+
+    def rays(self) -> np.ndarray:
+        """Unit directions through the pixel centres, row-major: (H * W, 3) float64."""
+        r, u, f = self.basis()
+        x = (np.arange(self.width) + 0.5 - self.width / 2) / self.focal
+        y = (self.height / 2 - np.arange(self.height) - 0.5) / self.focal
+        d = f + x[None, :, None] * r + y[:, None, None] * u  # (H, W, 3)
+        d /= np.linalg.norm(d, axis=-1, keepdims=True)
+        return d.reshape(-1, 3)
+
+    def project(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """World points (..., 3) -> column, row [px] and depth along the view axis [m]."""
+        r, u, f = self.basis()
+        d = np.asarray(X, float) - self.eye
+        z = d @ f
+        zc = np.where(z > 1e-9, z, 1e-9)
+        return self.width / 2 + self.focal * (d @ r) / zc, self.height / 2 - self.focal * (d @ u) / zc, z
+
+
+def direction(view: View, facing_yaw: float) -> np.ndarray:
+    """Unit vector from the target towards the eye for ``view`` and a facing yaw [rad]."""
+    az = facing_yaw + np.radians(view.azimuth)
+    el = np.radians(view.elevation)
+    return np.array([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)])
+
+
+def fit_camera(box: np.ndarray, view: View, facing_yaw: float, width: int, height: int,
+               fov: float = 38.0, margin: float = 1.08) -> Camera:
+    """A camera looking along ``view`` at the centre of ``box`` (2, 3) [m], at the distance
+    where all 8 corners fit the picture (times ``margin``), unless ``view.distance`` says."""
+    box = np.asarray(box, float)
+    centre = box.mean(axis=0)
+    d = direction(view, facing_yaw)
+    cam = Camera(centre + d, centre, fov, width, height)
+    r, u, f = cam.basis()
+    corners = np.array([[box[i, 0], box[j, 1], box[k, 2]] for i in (0, 1) for j in (0, 1) for k in (0, 1)]) - centre
+    tv = np.tan(np.radians(fov) / 2)
+    th = tv * width / height
+    need = np.max(np.maximum(np.abs(corners @ r) * margin / th, np.abs(corners @ u) * margin / tv) - corners @ f)
+    dist = float(view.distance) if view.distance is not None else max(float(need), 0.5)
+    eye = centre + d * dist
+    near = float(np.min((corners + centre - eye) @ f)) - 0.05  # just in front of the box
+    return Camera(eye, centre, fov, width, height, near_cut=max(near, 0.0))
+
+
+def motion_box(p0: np.ndarray, p1: np.ndarray, radii: np.ndarray, obstacle_points: np.ndarray | None = None,
+               pad: float = 0.1, reach: float = 0.6) -> np.ndarray:
+    """The box (2, 3) [m] to frame: the capsules (..., C, 3) over all frames, grown by their
+    radii and ``pad``, joined with the obstacle points (P, 3) that lie within ``reach`` of it
+    (so a table the body reaches under is in the picture, a whole room is not)."""
+    pts = np.concatenate([p0.reshape(-1, 3), p1.reshape(-1, 3)])
+    rmax = float(np.max(radii)) if len(radii) else 0.0
+    lo, hi = pts.min(axis=0) - rmax - pad, pts.max(axis=0) + rmax + pad
+    if obstacle_points is not None and len(obstacle_points):
+        near = np.all((obstacle_points >= lo - reach) & (obstacle_points <= hi + reach), axis=1)
+        if near.any():
+            q = obstacle_points[near]
+            lo, hi = np.minimum(lo, q.min(axis=0)), np.maximum(hi, q.max(axis=0))
+    return np.stack([lo, hi])
+
+
+def visible_fraction(occluded, cam: Camera, points: np.ndarray) -> float:
+    """Share of ``points`` (K, 3) that see the eye past the static scene, cut plane included.
+    ``occluded(origins, dirs, dists) -> (K,) bool`` is the scene's shadow-ray query."""
+    d = cam.eye - points
+    dist = np.linalg.norm(d, axis=1)
+    d /= dist[:, None]
+    _, _, f = cam.basis()
+    depth = (points - cam.eye) @ f
+    # the ray only meets geometry until it crosses the section plane
+    reach = np.where(-(d @ f) > 1e-9, (depth - cam.near_cut) / np.maximum(-(d @ f), 1e-9), dist)
+    reach = np.clip(np.minimum(reach, dist) - 1e-3, 0.0, None)
+    return float(np.mean(~occluded(points + 1e-3 * d, d, reach)))
+
+
+def auto_camera(box: np.ndarray, body_points: np.ndarray, facing_yaw: float, width: int, height: int,
+                occluded=None, fov: float = 38.0) -> Camera:
+    """The candidate of :data:`AUTO_CANDIDATES` that sees the most of ``body_points``
+    (K, 3), each candidate 1 % worse than the one before it (so a view that hides nothing
+    more keeps the nicer angle).  Without an ``occluded`` query (no obstacles): the first, the
+    front-left three-quarter view."""
+    best, best_score = None, -np.inf
+    for k, (az, el) in enumerate(AUTO_CANDIDATES):
+        cam = fit_camera(box, View(az, el), facing_yaw, width, height, fov)
+        if occluded is None:
+            return cam
+        vis = visible_fraction(occluded, cam, body_points)
+        if vis - 0.01 * k > best_score:
+            best, best_score = cam, vis - 0.01 * k
+        if vis >= 0.999:
+            break
+    return best

@@ -1,0 +1,121 @@
+"""Pictures from rendered frames: a PNG contact sheet with time stamps and a legend, and an
+animated GIF at the motion's timing.  Pillow writes both (PNG and GIF encoders, and a
+scalable font for the labels, with no system fonts needed).
+
+Frames are (H, W, 3) uint8 sRGB arrays.
+"""
+from __future__ import annotations
+
+import io
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+from PIL import Image, ImageDraw, ImageFont
+
+from humo.export.colors import linear_to_srgb
+from humo.export.files import write_atomic
+
+#: How long a GIF holds its last frame before it loops [s], so the final pose can be seen.
+GIF_END_HOLD = 0.6
+_INK = (40, 44, 52)
+_PAPER = (250, 250, 248)
+
+
+def _font(size: int):
+    try:
+        return ImageFont.load_default(size=size)
+    except TypeError:  # Pillow < 10.1: a fixed bitmap font
+        return ImageFont.load_default()
+
+
+def contact_sheet(frames: Sequence[np.ndarray], labels: Sequence[str], *, columns: int | None = None,
+                  title: str = "", legend: Sequence[tuple[str, np.ndarray]] = (),
+                  colorbar: tuple[str, float, float, np.ndarray] | None = None) -> Image.Image:
+    """Tiles ``frames`` in a grid, each with its label (a time stamp) in its corner, under a
+    header holding ``title`` and a ``legend`` of (name, linear RGB (3,)) swatches or a
+    ``colorbar`` (name, lo, hi, (K, 3) linear RGB ramp)."""
+    n = len(frames)
+    h, w = frames[0].shape[:2]
+    cols = columns or min(n, 4)
+    rows = int(np.ceil(n / cols))
+    gap = max(4, w // 80)
+    fs = max(11, h // 18)
+    font, small = _font(fs), _font(max(10, int(fs * 0.85)))
+    header = int(fs * 2.2) if (title or legend or colorbar) else 0
+    sheet = Image.new("RGB", (cols * w + (cols + 1) * gap, header + rows * h + (rows + 1) * gap), _PAPER)
+    draw = ImageDraw.Draw(sheet)
+    y0 = header
+    for k, (img, label) in enumerate(zip(frames, labels)):
+        r, c = divmod(k, cols)
+        x, y = gap + c * (w + gap), y0 + gap + r * (h + gap)
+        sheet.paste(Image.fromarray(img), (x, y))
+        tw = draw.textlength(label, font=small)
+        draw.rounded_rectangle([x + 6, y + 6, x + 14 + tw, y + 10 + fs], radius=4, fill=(255, 255, 255))
+        draw.text((x + 10, y + 7), label, fill=_INK, font=small)
+    if header:
+        x = gap + 4
+        yc = header // 2
+        if title:
+            draw.text((x, yc), title, fill=_INK, font=font, anchor="lm")
+            x += draw.textlength(title, font=font) + 3 * fs
+        for name, rgb in legend:
+            col = tuple(int(v) for v in np.round(linear_to_srgb(rgb) * 255))
+            draw.rounded_rectangle([x, yc - fs // 2, x + fs, yc + fs // 2], radius=3, fill=col, outline=_INK)
+            x += fs + 6
+            draw.text((x, yc), name, fill=_INK, font=small, anchor="lm")
+            x += draw.textlength(name, font=small) + fs
+        if colorbar is not None:
+            name, lo, hi, ramp = colorbar
+            draw.text((x, yc), name, fill=_INK, font=small, anchor="lm")
+            x += draw.textlength(name, font=small) + fs // 2
+            draw.text((x, yc), f"{lo:.3g}", fill=_INK, font=small, anchor="lm")
+            x += draw.textlength(f"{lo:.3g}", font=small) + 6
+            bar_w = 8 * fs
+            ramp8 = np.round(linear_to_srgb(ramp) * 255).astype(np.uint8)
+            bar = Image.fromarray(np.repeat(ramp8[None], fs, axis=0)).resize((bar_w, fs))
+            sheet.paste(bar, (int(x), yc - fs // 2))
+            x += bar_w + 6
+            draw.text((x, yc), f"{hi:.3g}", fill=_INK, font=small, anchor="lm")
+    return sheet
+
+
+def png_bytes(image: Image.Image) -> bytes:
+    buf = io.BytesIO()
+    image.save(buf, format="PNG", optimize=True)
+    return buf.getvalue()
+
+
+def gif_durations(times: np.ndarray, hold: float = GIF_END_HOLD) -> list[int]:
+    """Per-frame display times [ms] for frames shown at ``times`` (K,) [s].  GIF counts in
+    hundredths of a second, so the delays round the *cumulative* times: the whole animation
+    keeps the motion's duration instead of drifting by a rounding error per frame."""
+    times = np.asarray(times, float) - float(times[0])
+    if len(times) == 1:
+        return [max(10, int(round(hold * 100)) * 10)]
+    step_end = times[-1] + (times[-1] - times[-2]) + hold
+    edges = np.round(np.r_[times, step_end] * 100.0).astype(int)  # centiseconds
+    d = np.maximum(np.diff(edges), 1)  # a 0 delay would make viewers play at their own pace
+    return [int(x) * 10 for x in d]
+
+
+def gif_bytes(frames: Sequence[np.ndarray], times: np.ndarray, hold: float = GIF_END_HOLD) -> bytes:
+    """An animated, looping GIF of ``frames`` shown at ``times`` (K,) [s]: one adaptive
+    palette (256 colours) shared by all frames, so colours do not flicker between frames."""
+    imgs = [Image.fromarray(f) for f in frames]
+    # a palette from a strip of (subsampled) frames, applied to every frame
+    strip = np.concatenate([f[::4, ::4] for f in frames[:: max(1, len(frames) // 16)]], axis=0)
+    palette = Image.fromarray(strip).quantize(colors=255, method=Image.Quantize.MEDIANCUT)
+    pal = [im.quantize(palette=palette, dither=Image.Dither.FLOYDSTEINBERG) for im in imgs]
+    buf = io.BytesIO()
+    pal[0].save(buf, format="GIF", save_all=True, append_images=pal[1:], duration=gif_durations(times, hold),
+                loop=0, optimize=False, disposal=1)
+    return buf.getvalue()
+
+
+def write_png(path: str | Path, image: Image.Image) -> Path:
+    return write_atomic(path, png_bytes(image))
+
+
+def write_gif(path: str | Path, frames: Sequence[np.ndarray], times: np.ndarray) -> Path:
+    return write_atomic(path, gif_bytes(frames, times))

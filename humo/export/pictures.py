@@ -1,0 +1,121 @@
+"""From a motion to pictures: choose the frames, colour the body, place the camera, render.
+
+Frames: a contact sheet shows ``n`` key frames evenly spaced in time from the first to the
+last configuration; a GIF shows the motion at its own timing, sampled at most
+:data:`GIF_MAX_FPS` frames a second (or ``n`` frames evenly spaced in time).
+
+Colouring (:class:`Coloring`): by component (A1..A5, the decomposition), one plain colour,
+or per-frame, per-component values (T, 5) in [0, 1] through the viridis map: the clearance,
+posture-similarity and torque criteria of a CRITERIA artifact tint the body that way.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+import trimesh
+
+from humo.export.camera import Camera, View, auto_camera, fit_camera, motion_box
+from humo.export.colors import (COMPONENT_SRGB, HELD_SRGB, colormap, component_colors, is_held, plain_colors,
+                                srgb_to_linear, value_colors)
+from humo.export.render import Renderer, StaticScene
+from humo.export.timing import resample
+from humo.model.kinematics import capsules
+from humo.model.skeleton import HumanModel
+from humo.progress import Silent
+
+#: Highest frame rate of a GIF [frames/s]: smooth enough for a preview, small files.
+GIF_MAX_FPS = 15.0
+#: Key frames on a contact sheet by default.
+SHEET_FRAMES = 8
+
+
+@dataclass(frozen=True)
+class Coloring:
+    """How to colour the body.  ``mode``: "component", "plain" or "values"; for "values",
+    ``values`` (T, 5) in [0, 1] per artifact frame, and ``name``, ``lo``, ``hi`` for the
+    legend (the range the values were scaled from)."""
+
+    mode: str = "component"
+    values: np.ndarray | None = None
+    name: str = ""
+    lo: float = 0.0
+    hi: float = 1.0
+
+    def colors(self, model: HumanModel, times: np.ndarray, at: np.ndarray) -> np.ndarray:
+        """Capsule colours (K, C, 3) linear RGB at the rendered times ``at`` (K,)."""
+        if self.mode == "values":
+            v = np.asarray(self.values, float)
+            vk = np.stack([np.interp(at, times, v[:, j]) for j in range(v.shape[1])], axis=1)
+            return value_colors(model, vk)
+        base = component_colors(model) if self.mode == "component" else plain_colors(model)
+        return np.broadcast_to(base, (len(at),) + base.shape)
+
+    def legend(self, model: HumanModel):
+        """(legend swatches, colour bar) for :func:`humo.export.images.contact_sheet`."""
+        if self.mode == "component":
+            items = [(f"{c}: {model.component_labels[c]}", srgb_to_linear(COMPONENT_SRGB[k]))
+                     for k, c in enumerate(model.components)]
+            if is_held(model).any():
+                items.append(("held", srgb_to_linear(HELD_SRGB)))
+            return items, None
+        if self.mode == "values":
+            return [], (self.name, self.lo, self.hi, colormap(np.linspace(0, 1, 64)))
+        return [], None
+
+
+def key_times(times: np.ndarray, n: int) -> np.ndarray:
+    """``n`` times (n,) evenly spaced from the first to the last of ``times`` [s]."""
+    return np.linspace(times[0], times[-1], max(int(n), 1)) if n > 1 else times[:1].copy()
+
+
+def gif_times(times: np.ndarray, n: int | None = None, max_fps: float = GIF_MAX_FPS) -> np.ndarray:
+    """The GIF's frame times (K,) [s]: ``n`` evenly spaced ones, or the motion's own frames
+    when they come no faster than ``max_fps``, else a uniform ``max_fps`` clock."""
+    if n is not None:
+        return key_times(times, n)
+    span = float(times[-1] - times[0])
+    if len(times) < 2 or span <= 0:
+        return times[:1].copy()
+    if (len(times) - 1) / span <= max_fps + 1e-9:
+        return np.asarray(times, float).copy()
+    k = int(np.ceil(span * max_fps)) + 1
+    return np.linspace(times[0], times[-1], k)
+
+
+def make_camera(model: HumanModel, Q: np.ndarray, scene: StaticScene, width: int, height: int,
+                view: View | None = None) -> Camera:
+    """The camera for the whole motion (T, 38): framed on every frame's capsules (at most 200
+    frames looked at) and the obstacles near them; ``view`` None chooses it automatically."""
+    step = max(1, len(Q) // 200)
+    p0, p1, r = capsules(model, Q[::step])
+    box = motion_box(p0, p1, r, scene.points)
+    if view is not None:
+        return fit_camera(box, view, float(Q[0, 3]), width, height)
+    sample = (0.5 * (p0 + p1))[:: max(1, len(p0) // 12)].reshape(-1, 3)
+    return auto_camera(box, sample, float(Q[0, 3]), width, height, scene.occluded if scene.triangles else None)
+
+
+def render_at(model: HumanModel, Q: np.ndarray, times: np.ndarray, at: np.ndarray, *,
+              obstacles: Sequence[tuple[str, trimesh.Trimesh]] = (), floor_z: float | None = 0.0,
+              size: tuple[int, int] = (640, 480), aa: int = 1, view: View | None = None,
+              coloring: Coloring = Coloring(), progress=None, scene: StaticScene | None = None
+              ) -> tuple[list[np.ndarray], Camera]:
+    """Render the motion ``Q`` (T, 38) timed by ``times`` (T,) [s] at the times ``at`` (K,)
+    (interpolated between frames): -> K images (H, W, 3) uint8 and the camera used."""
+    progress = progress or Silent()
+    scene = scene if scene is not None else StaticScene(obstacles, floor_z)
+    cam = make_camera(model, Q, scene, size[0], size[1], view)
+    rend = Renderer(scene, cam, aa=aa)
+    Qk = resample(Q, times, at)
+    p0, p1, r = capsules(model, Qk)
+    colors = coloring.colors(model, times, at)
+    progress.update(0, len(at) + 1, "scene")
+    rend.background()
+    frames = []
+    for k in range(len(at)):  # one frame = one vectorised ray cast over all pixels
+        progress.update(k + 1, len(at) + 1, f"frame {k + 1}/{len(at)}")
+        frames.append(rend.frame(p0[k], p1[k], r, colors[k]))
+    progress.update(len(at) + 1, len(at) + 1, "done")
+    return frames, cam

@@ -1,0 +1,90 @@
+"""Analytic ray queries against capsules, vectorised over rays (loops run over capsules).
+
+The body is tens of capsules that move every frame; intersecting them analytically is
+exact and needs no acceleration structure to rebuild, whereas the static obstacles go to
+Embree once.  Shapes: N rays, C capsules; ``p0``, ``p1`` (C, 3) segment ends [m], ``r``
+(C,) radii [m].
+"""
+from __future__ import annotations
+
+import numpy as np
+
+
+def ray_capsule(origin: np.ndarray, dirs: np.ndarray, a: np.ndarray, b: np.ndarray, r: float) -> np.ndarray:
+    """Distance along unit rays ``origin`` (3,) or (N, 3) + t ``dirs`` (N, 3) to the first hit
+    of the capsule a-b (3,) with radius r; inf where the ray misses or starts inside."""
+    ba = b - a
+    oa = origin - a
+    baba = ba @ ba
+    bard = dirs @ ba
+    baoa = oa @ ba if oa.ndim == 1 else oa @ ba
+    rdoa = dirs @ oa if oa.ndim == 1 else np.einsum("ij,ij->i", dirs, oa)
+    oaoa = oa @ oa if oa.ndim == 1 else np.einsum("ij,ij->i", oa, oa)
+    A = baba - bard * bard
+    B = baba * rdoa - baoa * bard
+    Cc = baba * oaoa - baoa * baoa - r * r * baba
+    h = B * B - A * Cc
+    t = np.full(len(dirs), np.inf)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        tc = (-B - np.sqrt(np.maximum(h, 0.0))) / A
+        y = baoa + tc * bard
+        body = (h >= 0) & (A > 1e-12) & (y > 0) & (y < baba) & (tc > 0)
+        t[body] = tc[body]
+        # the end spheres: the one on the side where the cylinder hit fell (or either one)
+        for centre in (a, b):
+            oc = origin - centre
+            bq = dirs @ oc if oc.ndim == 1 else np.einsum("ij,ij->i", dirs, oc)
+            cq = (oc @ oc if oc.ndim == 1 else np.einsum("ij,ij->i", oc, oc)) - r * r
+            hq = bq * bq - cq
+            ts = -bq - np.sqrt(np.maximum(hq, 0.0))
+            ok = (hq >= 0) & (ts > 0) & (ts < t) & (cq > 0)
+            t[ok] = ts[ok]
+    return t
+
+
+def closest_on_segments(X: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Closest points (N, 3) on segments a-b (N, 3) to points X (N, 3)."""
+    ab = b - a
+    den = np.einsum("ij,ij->i", ab, ab)
+    u = np.clip(np.einsum("ij,ij->i", X - a, ab) / np.where(den > 1e-18, den, 1.0), 0.0, 1.0)
+    return a + u[:, None] * ab
+
+
+def capsule_normals(X: np.ndarray, idx: np.ndarray, p0: np.ndarray, p1: np.ndarray) -> np.ndarray:
+    """Outward unit normals at points X (N, 3) on capsules ``idx`` (N,)."""
+    c = closest_on_segments(X, p0[idx], p1[idx])
+    n = X - c
+    return n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)
+
+
+def soft_shadow(X: np.ndarray, light: np.ndarray, p0: np.ndarray, p1: np.ndarray, r: np.ndarray,
+                spread: float = 0.06, skip: np.ndarray | None = None) -> np.ndarray:
+    """Light reaching points X (N, 3) from the unit direction ``light`` (3,) past the capsules:
+    (N,) in [0, 1], 0 in full shadow.
+
+    Each capsule darkens by how close the shadow ray passes to its segment: full shadow when
+    it passes within the radius, light beyond a penumbra that widens with the distance
+    travelled (``spread`` = tan of the light's apparent half-angle).  ``skip`` (N,) capsule
+    index to ignore per point (the capsule a point lies on), or -1.
+    """
+    out = np.ones(len(X))
+    for c in range(len(r)):
+        e = p1[c] - p0[c]
+        w0 = X - p0[c]
+        be = light @ e
+        ce = e @ e
+        d = w0 @ light
+        ee = w0 @ e
+        den = ce - be * be
+        u = np.clip((ee - d * be) / den, 0.0, 1.0) if den > 1e-12 else np.zeros(len(X))
+        s = np.maximum(u * be - d, 0.0)  # along the shadow ray
+        if ce > 1e-12:
+            u = np.clip((ee + s * be) / ce, 0.0, 1.0)
+        gap = np.linalg.norm(w0 + s[:, None] * light - u[:, None] * e, axis=1) - r[c]
+        k = spread * s + 1e-3
+        x = np.clip(gap / k, 0.0, 1.0)
+        lit = x * x * (3 - 2 * x)
+        if skip is not None:
+            lit = np.where(skip == c, 1.0, lit)
+        np.minimum(out, lit, out=out)
+    return out

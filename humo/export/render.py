@@ -1,0 +1,316 @@
+"""Headless ray-cast renders of a motion: no display, no OpenGL.
+
+Per picture: the static scene (obstacle meshes in Embree, an analytic floor with a grid)
+is ray-cast once per camera and cached with its shading and its shadows; every frame then
+only intersects the body's capsules analytically (each capsule tests just the pixels under
+its projected bounding sphere), shades them, and darkens the cached scene where the body
+casts its soft shadow.  Shading is Lambert under a key light plus a sky term, with a small
+highlight on the body, dark outlines on silhouettes, and supersampling (``aa``) on request.
+
+Images are (H, W, 3) uint8 sRGB.  World frame z up, metres.
+"""
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass, field
+from typing import Sequence
+
+import numpy as np
+import trimesh
+
+from humo.export.camera import Camera
+from humo.export.colors import FLOOR_SRGB, OBSTACLE_SRGB, linear_to_srgb, srgb_to_linear
+from humo.export.raycast import capsule_normals, ray_capsule, soft_shadow
+
+log = logging.getLogger(__name__)
+
+#: Unit direction towards the key light: from above, in front-left of +x.
+LIGHT = np.array([0.45, 0.35, 0.82]) / np.linalg.norm([0.45, 0.35, 0.82])
+_SKY_TOP = srgb_to_linear(np.array([0.70, 0.80, 0.92]))
+_SKY_HORIZON = srgb_to_linear(np.array([0.95, 0.96, 0.97]))
+_GRID = 0.5          # floor grid spacing [m]
+_BODY_ID = 1 << 20   # id buffer: -1 sky, 0 floor, 1 + k obstacle k, _BODY_ID + c capsule c
+
+
+@dataclass(frozen=True)
+class Light:
+    """Lighting: unit ``direction`` towards the light, ``ambient`` and ``diffuse`` weights,
+    ``spread``: tan of the light's apparent half-angle (the softness of shadows)."""
+
+    direction: np.ndarray = field(default_factory=LIGHT.copy)
+    ambient: float = 0.42
+    diffuse: float = 0.75
+    spread: float = 0.05
+
+
+class StaticScene:
+    """The obstacles, held in one Embree scene (built once; the costly part of setup), and
+    the floor height.  ``obstacles``: (name, mesh in the world frame [m])."""
+
+    def __init__(self, obstacles: Sequence[tuple[str, trimesh.Trimesh]] = (), floor_z: float | None = 0.0):
+        self.names = tuple(n for n, _ in obstacles)
+        self.floor_z = floor_z
+        self.albedo = np.array([_obstacle_albedo(k) for k in range(len(obstacles))]).reshape(-1, 3)
+        self.triangles = sum(len(m.faces) for _, m in obstacles)
+        self._scene = None
+        if obstacles:
+            from embreex import rtcore_scene
+            from embreex.mesh_construction import TriangleMesh
+
+            self._scene = rtcore_scene.EmbreeScene()
+            for _, m in obstacles:  # geomID k = obstacle k
+                TriangleMesh(self._scene, np.ascontiguousarray(m.triangles, dtype=np.float32))
+        pts = [np.asarray(m.vertices) for _, m in obstacles]
+        self.points = np.concatenate(pts) if pts else np.zeros((0, 3))
+
+    def intersect(self, origins: np.ndarray, dirs: np.ndarray, tnear: np.ndarray | float = 0.0):
+        """First obstacle hit of rays (N, 3), ignoring hits closer than ``tnear`` (N,):
+        -> distance (N,) [m] (inf: none), obstacle index (N,) (-1), unit normal (N, 3) facing
+        the ray (meshes are treated as two-sided surfaces)."""
+        n = len(dirs)
+        t = np.full(n, np.inf)
+        gid = np.full(n, -1)
+        nrm = np.zeros((n, 3))
+        if self._scene is None or n == 0:
+            return t, gid, nrm
+        tnear = np.broadcast_to(np.asarray(tnear, float), (n,))
+        o = np.ascontiguousarray(origins + tnear[:, None] * dirs, dtype=np.float32)
+        res = self._scene.run(o, np.ascontiguousarray(dirs, dtype=np.float32), output=1)
+        hit = res["geomID"] >= 0
+        t[hit] = res["tfar"][hit] + tnear[hit]
+        gid[hit] = res["geomID"][hit]
+        ng = res["Ng"][hit].astype(float)
+        ng /= np.maximum(np.linalg.norm(ng, axis=1, keepdims=True), 1e-30)
+        ng *= -np.sign(np.einsum("ij,ij->i", ng, dirs[hit]))[:, None]
+        nrm[hit] = ng
+        return t, gid, nrm
+
+    def occluded(self, origins: np.ndarray, dirs: np.ndarray, dists: np.ndarray | None = None) -> np.ndarray:
+        """(N,) bool: an obstacle lies on the ray within ``dists`` (N,) [m] (None: any)."""
+        if self._scene is None or len(dirs) == 0:
+            return np.zeros(len(dirs), dtype=bool)
+        kw = {} if dists is None else {"dists": np.ascontiguousarray(np.maximum(dists, 0.0), dtype=np.float32)}
+        res = self._scene.run(np.ascontiguousarray(origins, dtype=np.float32),
+                              np.ascontiguousarray(dirs, dtype=np.float32), query="OCCLUDED", **kw)
+        return np.asarray(res) >= 0
+
+
+@dataclass
+class _Background:
+    """The static scene seen by one camera (one render target), shaded, without the body."""
+
+    dirs: np.ndarray       # (N, 3) unit rays
+    t: np.ndarray          # (N,) distance to the static hit, inf for sky
+    ident: np.ndarray      # (N,) id buffer
+    X: np.ndarray          # (N, 3) hit points
+    albedo: np.ndarray     # (N, 3) linear
+    normal: np.ndarray     # (N, 3)
+    direct: np.ndarray     # (N,) Lambert term with the static shadow, in [0, 1]
+    sky: np.ndarray        # (N, 3) linear colour where nothing was hit (and floor fog)
+    fog: np.ndarray        # (N,) blend weight towards the sky colour (floor far away)
+
+
+class Renderer:
+    """Renders frames of a body (capsules) in a :class:`StaticScene` from one camera.
+
+    ``aa``: supersampling factor (each pixel averages aa x aa rays).
+    """
+
+    def __init__(self, scene: StaticScene, camera: Camera, aa: int = 1, light: Light | None = None):
+        self.scene = scene
+        self.camera = camera
+        self.aa = int(aa)
+        self.light = light if light is not None else Light()
+        self._cam = camera.scaled(self.aa) if self.aa > 1 else camera
+        self._bg = None
+
+    # --- static part, once per camera ------------------------------------------------------
+    def background(self) -> _Background:
+        if self._bg is None:
+            self._bg = self._static_pass()
+        return self._bg
+
+    def _static_pass(self) -> _Background:
+        cam, L = self._cam, self.light
+        d = cam.rays()
+        eye = np.asarray(cam.eye, float)
+        _, _, fwd = cam.basis()
+        cosf = d @ fwd
+        tnear = cam.near_cut / np.maximum(cosf, 1e-6)  # the section plane, along each ray
+        o = np.broadcast_to(eye, d.shape)
+        t, gid, nrm = self.scene.intersect(o, d, tnear)
+        ident = np.where(gid >= 0, gid + 1, -1)
+        albedo = np.zeros_like(d)
+        if len(self.scene.albedo):
+            albedo[gid >= 0] = self.scene.albedo[gid[gid >= 0]]
+        fog = np.zeros(len(d))
+        if self.scene.floor_z is not None:
+            with np.errstate(divide="ignore", invalid="ignore"):
+                tf = (self.scene.floor_z - eye[2]) / d[:, 2]
+            floor = (d[:, 2] < -1e-6) & (tf > 0) & (tf < t)
+            t = np.where(floor, tf, t)
+            ident[floor] = 0
+            nrm[floor] = (0.0, 0.0, 1.0)
+            Xf = eye + tf[floor, None] * d[floor]
+            albedo[floor] = _floor_albedo(Xf, tf[floor], d[floor], cam.focal)
+            fog[floor] = 1.0 - np.exp(-np.maximum(tf[floor] - 6.0, 0.0) / 8.0)
+        hit = np.isfinite(t)
+        X = np.where(hit[:, None], eye + np.where(hit, t, 0.0)[:, None] * d, 0.0)
+        lam = np.clip(nrm @ L.direction, 0.0, 1.0)
+        lit = hit & (lam > 0)
+        shadow = np.ones(len(d))
+        if lit.any():
+            Xo = X[lit] + 2e-3 * nrm[lit]
+            shadow[lit] = np.where(self.scene.occluded(Xo, np.broadcast_to(L.direction, Xo.shape)), 0.0, 1.0)
+        sky = _sky(d)
+        return _Background(d, t, ident, X, albedo, nrm, lam * shadow, sky, fog)
+
+    # --- one frame ---------------------------------------------------------------------------
+    def frame(self, p0: np.ndarray, p1: np.ndarray, radii: np.ndarray, colors: np.ndarray) -> np.ndarray:
+        """Render capsules p0, p1 (C, 3) [m], ``radii`` (C,) [m] in ``colors`` (C, 3) linear
+        RGB -> (H, W, 3) uint8 sRGB."""
+        bg = self.background()
+        cam, L = self._cam, self.light
+        W, H = cam.width, cam.height
+        eye = np.asarray(cam.eye, float)
+        tb = np.full(W * H, np.inf)
+        cid = np.full(W * H, -1)
+        for c in range(len(radii)):
+            rect = _screen_rect(cam, p0[c], p1[c], float(radii[c]))
+            if rect is None:
+                continue
+            c0, c1, r0, r1 = rect
+            pix = (np.arange(r0, r1)[:, None] * W + np.arange(c0, c1)[None, :]).reshape(-1)
+            tc = ray_capsule(eye, bg.dirs[pix], p0[c], p1[c], float(radii[c]))
+            closer = tc < tb[pix]
+            tb[pix[closer]] = tc[closer]
+            cid[pix[closer]] = c
+        body = tb < bg.t
+        ident = np.where(body, _BODY_ID + cid, bg.ident)
+
+        # static surfaces: cached light, darkened where the body shadows them
+        direct = bg.direct.copy()
+        lit = np.flatnonzero((~body) & (direct > 0))
+        if lit.size:
+            near = _near_body(bg.X[lit], L.direction, p0, p1, radii)
+            if near.size:
+                k = lit[near]
+                direct[k] *= soft_shadow(bg.X[k] + 1e-3 * bg.normal[k], L.direction, p0, p1, radii, L.spread)
+        rgb = bg.albedo * (L.ambient * (0.75 + 0.25 * bg.normal[:, 2:3]) + L.diffuse * direct[:, None])
+        rgb = (1 - bg.fog[:, None]) * rgb + bg.fog[:, None] * bg.sky
+        rgb[~np.isfinite(bg.t)] = bg.sky[~np.isfinite(bg.t)]
+
+        # the body
+        kb = np.flatnonzero(body)
+        if kb.size:
+            X = eye + tb[kb, None] * bg.dirs[kb]
+            n = capsule_normals(X, cid[kb], p0, p1)
+            lam = np.clip(n @ L.direction, 0.0, None)
+            sh = np.ones(kb.size)
+            on = lam > 0
+            if on.any():
+                Xo = X[on] + 1e-3 * n[on]
+                sh[on] = soft_shadow(Xo, L.direction, p0, p1, radii, L.spread, skip=cid[kb][on])
+                sh[on] *= ~self.scene.occluded(Xo, np.broadcast_to(L.direction, Xo.shape))
+            h = L.direction - bg.dirs[kb]
+            h /= np.linalg.norm(h, axis=1, keepdims=True)
+            spec = 0.18 * np.clip(np.einsum("ij,ij->i", n, h), 0.0, 1.0) ** 40 * sh
+            rim = 0.10 * (1.0 - np.abs(np.einsum("ij,ij->i", n, bg.dirs[kb]))) ** 3
+            alb = colors[cid[kb]]
+            rgb[kb] = (alb * (L.ambient * (0.75 + 0.25 * n[:, 2:3]) + L.diffuse * (lam * sh)[:, None])
+                       + (spec + rim)[:, None])
+        img = _outline(rgb.reshape(H, W, 3), ident.reshape(H, W), np.where(body, tb, bg.t).reshape(H, W))
+        if self.aa > 1:
+            a = self.aa
+            img = img.reshape(H // a, a, W // a, a, 3).mean(axis=(1, 3))
+        return (linear_to_srgb(img) * 255.0 + 0.5).astype(np.uint8)
+
+
+# ------------------------------------------------------------------------------------------
+def _obstacle_albedo(k: int) -> np.ndarray:
+    """Obstacle colours: one warm grey, a little lighter or darker per obstacle so that
+    neighbours stay apart."""
+    return srgb_to_linear(np.clip(OBSTACLE_SRGB * (1.0 + 0.07 * ((k * 0.618) % 1.0 - 0.5)), 0, 1))
+
+
+def _floor_albedo(X: np.ndarray, t: np.ndarray, d: np.ndarray, focal: float) -> np.ndarray:
+    """Floor colour with an anti-aliased grid every 0.5 m (lines 1.5 cm wide, thicker at the
+    metre marks); each line's coverage is blurred by the pixel's footprint on the floor."""
+    foot = t / focal / np.maximum(np.abs(d[:, 2]), 0.05)  # floor metres per pixel
+    base = srgb_to_linear(FLOOR_SRGB)
+    line = srgb_to_linear(np.array([0.62, 0.63, 0.66]))
+    cov = np.zeros(len(X))
+    for axis in (0, 1):
+        for spacing, width in ((_GRID, 0.012), (2 * _GRID, 0.022)):
+            dist = np.abs(X[:, axis] - spacing * np.round(X[:, axis] / spacing))
+            c = np.clip((0.5 * width + 0.5 * foot - dist) / np.maximum(foot, 1e-6), 0.0, 1.0)
+            c *= np.minimum(1.0, width / np.maximum(foot, 1e-6))  # thin far lines fade out
+            cov = np.maximum(cov, c)
+    return base * (1 - cov[:, None]) + line * cov[:, None]
+
+
+def _sky(d: np.ndarray) -> np.ndarray:
+    """Background colour by ray elevation: light at the horizon, blue above."""
+    k = np.clip(d[:, 2], 0.0, 1.0)[:, None] ** 0.6
+    return (1 - k) * _SKY_HORIZON + k * _SKY_TOP
+
+
+def _screen_rect(cam: Camera, a: np.ndarray, b: np.ndarray, r: float):
+    """Pixel rectangle (col0, col1, row0, row1) covering the capsule's bounding sphere, or None
+    when it is off screen.  When the sphere reaches the eye plane, the whole picture."""
+    centre = 0.5 * (a + b)
+    R = 0.5 * float(np.linalg.norm(b - a)) + r
+    col, row, z = cam.project(centre)
+    if z < -R:
+        return None
+    if z <= R * 1.05:
+        return 0, cam.width, 0, cam.height
+    # a sphere projects inside a circle of radius f R / sqrt(z^2 - R^2) around its centre's
+    # image, widened by the off-axis stretch; a 1.25 margin covers the field of view used
+    half = 1.25 * cam.focal * R / np.sqrt(z * z - R * R)
+    c0, c1 = int(max(np.floor(col - half), 0)), int(min(np.ceil(col + half) + 1, cam.width))
+    r0, r1 = int(max(np.floor(row - half), 0)), int(min(np.ceil(row + half) + 1, cam.height))
+    if c0 >= c1 or r0 >= r1:
+        return None
+    return c0, c1, r0, r1
+
+
+def _near_body(X: np.ndarray, light: np.ndarray, p0: np.ndarray, p1: np.ndarray, radii: np.ndarray,
+               spread: float = 0.05) -> np.ndarray:
+    """Indices of points X (N, 3) whose ray towards the light passes within the body's bounding
+    sphere (plus the widest penumbra): the only ones the body can shadow."""
+    pts = np.concatenate([p0, p1])
+    centre = 0.5 * (pts.min(axis=0) + pts.max(axis=0))
+    R = float(np.max(np.linalg.norm(pts - centre, axis=1))) + float(np.max(radii))
+    w = centre - X
+    s = np.maximum(w @ light, 0.0)
+    dist2 = np.einsum("ij,ij->i", w, w) - s * s
+    reach = R + spread * (s + R) + 1e-3
+    return np.flatnonzero((dist2 < reach * reach) & (s > -R))
+
+
+def _outline(img: np.ndarray, ident: np.ndarray, depth: np.ndarray) -> np.ndarray:
+    """Darken pixels on silhouettes: where the object id changes to or from the body or an
+    obstacle, or where depth jumps (a capsule in front of another)."""
+    edge = np.zeros(ident.shape, dtype=bool)
+    for axis in (0, 1):
+        a = np.take(ident, range(ident.shape[axis] - 1), axis=axis)
+        b = np.take(ident, range(1, ident.shape[axis]), axis=axis)
+        da = np.take(depth, range(depth.shape[axis] - 1), axis=axis)
+        db = np.take(depth, range(1, depth.shape[axis]), axis=axis)
+        body = (a >= _BODY_ID) | (b >= _BODY_ID)
+        differ = (a != b) & ((a > 0) | (b > 0))  # not the floor/sky horizon
+        with np.errstate(invalid="ignore"):
+            jump = body & (np.abs(da - db) > 0.04 * np.minimum(da, db))
+        e = differ & (body | (a != 0) & (b != 0)) | jump
+        sl_a = [slice(None)] * 2
+        sl_b = [slice(None)] * 2
+        sl_a[axis] = slice(0, -1)
+        sl_b[axis] = slice(1, None)
+        # mark the nearer pixel of the pair, so the outline sits on the object in front
+        nearer_a = np.nan_to_num(da, posinf=1e30) <= np.nan_to_num(db, posinf=1e30)
+        edge[tuple(sl_a)] |= e & nearer_a
+        edge[tuple(sl_b)] |= e & ~nearer_a
+    out = img.copy()
+    out[edge] *= 0.35
+    return out
