@@ -28,7 +28,11 @@ class Silent:
 
 
 class Progress:
-    """A one-line bar on stderr, redrawn at most 10 times a second."""
+    """A one-line bar on stderr, redrawn at most 10 times a second: label, bar, percentage,
+    seconds so far, the estimated seconds left, and a short text (e.g. "frame 3/8").
+
+    Usable as a context manager (``with Progress("render") as bar: ...``), which closes it.
+    """
 
     enabled_default = True  # set False by ``humo -q``
 
@@ -51,7 +55,10 @@ class Progress:
         frac = 0.0 if total <= 0 else min(max(done / total, 0.0), 1.0)
         width = 24
         bar = "#" * int(frac * width) + "-" * (width - int(frac * width))
-        line = f"\r{self.label} [{bar}] {100 * frac:5.1f}% {now - self._t0:6.1f}s {text}"
+        spent = now - self._t0
+        # a linear estimate; shown once there is something to extrapolate from
+        eta = f" eta {spent * (1.0 - frac) / frac:5.1f}s" if 0.0 < frac < 1.0 and spent > 0.5 else ""
+        line = f"\r{self.label} [{bar}] {100 * frac:5.1f}% {spent:6.1f}s{eta} {text}"
         self.stream.write(line[:120].ljust(80))
         self.stream.flush()
         self._drawn = True
@@ -60,3 +67,10 @@ class Progress:
         if self.enabled and self._drawn:
             self.stream.write("\n")
             self.stream.flush()
+            self._drawn = False
+
+    def __enter__(self) -> "Progress":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()

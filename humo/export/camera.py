@@ -1,9 +1,9 @@
 """A pinhole camera, its rays, and automatic placement that sees the whole motion.
 
-Placement: the camera looks at the box that holds the body over the whole motion (plus the
-parts of the obstacles near it), from a direction given relative to where the body faces
+Placement: the camera looks at the body over the whole motion (plus the parts of the
+obstacles near it), from a direction given relative to where the body faces
 at the start (azimuth 0 = in front of it, 90 = at its left, elevation above the horizon),
-at the distance where every corner of that box is inside the picture.  The automatic
+at the distance where all of it is inside the picture.  The automatic
 choice tries a few three-quarter views and keeps the one from which most of the body is not
 hidden by obstacles (ray-cast with Embree), preferring the front-left three-quarter view.
 
@@ -111,39 +111,45 @@ def direction(view: View, facing_yaw: float) -> np.ndarray:
     return np.array([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)])
 
 
-def fit_camera(box: np.ndarray, view: View, facing_yaw: float, width: int, height: int,
-               fov: float = 38.0, margin: float = 1.08) -> Camera:
-    """A camera looking along ``view`` at the centre of ``box`` (2, 3) [m], at the distance
-    where all 8 corners fit the picture (times ``margin``), unless ``view.distance`` says."""
-    box = np.asarray(box, float)
-    centre = box.mean(axis=0)
+def fit_camera(points: np.ndarray, view: View, facing_yaw: float, width: int, height: int,
+               fov: float = 38.0, pad: float = 0.0, margin: float = 1.06) -> Camera:
+    """A camera looking along ``view`` at ``points`` (P, 3) [m] (each grown by ``pad``),
+    centred on their image and at the distance where all of them fit the picture (times
+    ``margin``), unless ``view.distance`` gives the distance."""
+    pts = np.asarray(points, float).reshape(-1, 3)
+    centre = 0.5 * (pts.min(axis=0) + pts.max(axis=0))
     d = direction(view, facing_yaw)
-    cam = Camera(centre + d, centre, fov, width, height)
-    r, u, f = cam.basis()
-    corners = np.array([[box[i, 0], box[j, 1], box[k, 2]] for i in (0, 1) for j in (0, 1) for k in (0, 1)]) - centre
+    r, u, f = Camera(centre + d, centre, fov, width, height).basis()
+    x, y = (pts - centre) @ r, (pts - centre) @ u
+    centre = centre + r * 0.5 * (x.max() + x.min()) + u * 0.5 * (y.max() + y.min())  # centre the image
+    rel = pts - centre
     tv = np.tan(np.radians(fov) / 2)
     th = tv * width / height
-    need = np.max(np.maximum(np.abs(corners @ r) * margin / th, np.abs(corners @ u) * margin / tv) - corners @ f)
+    need = np.max(np.maximum((np.abs(rel @ r) + pad) * margin / th, (np.abs(rel @ u) + pad) * margin / tv)
+                  - rel @ f + pad)
     dist = float(view.distance) if view.distance is not None else max(float(need), 0.5)
     eye = centre + d * dist
-    near = float(np.min((corners + centre - eye) @ f)) - 0.05  # just in front of the box
+    near = float(np.min((pts - eye) @ f)) - pad - 0.05  # just in front of what is framed
     return Camera(eye, centre, fov, width, height, near_cut=max(near, 0.0))
 
 
-def motion_box(p0: np.ndarray, p1: np.ndarray, radii: np.ndarray, obstacle_points: np.ndarray | None = None,
-               pad: float = 0.1, reach: float = 0.6) -> np.ndarray:
-    """The box (2, 3) [m] to frame: the capsules (..., C, 3) over all frames, grown by their
-    radii and ``pad``, joined with the obstacle points (P, 3) that lie within ``reach`` of it
-    (so a table the body reaches under is in the picture, a whole room is not)."""
+def framing_points(p0: np.ndarray, p1: np.ndarray, radii: np.ndarray,
+                   obstacle_points: np.ndarray | None = None, reach: float = 0.5) -> tuple[np.ndarray, float]:
+    """What the picture must hold: the capsule end points (..., C, 3) over all frames, and the
+    corners of the box of obstacle points (P, 3) within ``reach`` [m] of the body's box (so a
+    table the body reaches under is in the picture, a whole room is not).
+    Returns (points (K, 3), pad [m]: the largest capsule radius)."""
     pts = np.concatenate([p0.reshape(-1, 3), p1.reshape(-1, 3)])
     rmax = float(np.max(radii)) if len(radii) else 0.0
-    lo, hi = pts.min(axis=0) - rmax - pad, pts.max(axis=0) + rmax + pad
+    lo, hi = pts.min(axis=0) - rmax, pts.max(axis=0) + rmax
     if obstacle_points is not None and len(obstacle_points):
         near = np.all((obstacle_points >= lo - reach) & (obstacle_points <= hi + reach), axis=1)
         if near.any():
-            q = obstacle_points[near]
-            lo, hi = np.minimum(lo, q.min(axis=0)), np.maximum(hi, q.max(axis=0))
-    return np.stack([lo, hi])
+            q = np.clip(obstacle_points[near], lo - reach, hi + reach)
+            a, b = q.min(axis=0), q.max(axis=0)
+            corners = np.array([[(a, b)[i][0], (a, b)[j][1], (a, b)[k][2]] for i in (0, 1) for j in (0, 1) for k in (0, 1)])
+            pts = np.concatenate([pts, corners])
+    return pts, rmax
 
 
 def visible_fraction(occluded, cam: Camera, points: np.ndarray) -> float:
@@ -160,15 +166,16 @@ def visible_fraction(occluded, cam: Camera, points: np.ndarray) -> float:
     return float(np.mean(~occluded(points + 1e-3 * d, d, reach)))
 
 
-def auto_camera(box: np.ndarray, body_points: np.ndarray, facing_yaw: float, width: int, height: int,
-                occluded=None, fov: float = 38.0) -> Camera:
-    """The candidate of :data:`AUTO_CANDIDATES` that sees the most of ``body_points``
+def auto_camera(points: np.ndarray, pad: float, body_points: np.ndarray, facing_yaw: float, width: int,
+                height: int, occluded=None, fov: float = 38.0) -> Camera:
+    """The camera framing ``points`` (P, 3) (grown by ``pad`` [m]) from the candidate of
+    :data:`AUTO_CANDIDATES` that sees the most of ``body_points``
     (K, 3), each candidate 1 % worse than the one before it (so a view that hides nothing
     more keeps the nicer angle).  Without an ``occluded`` query (no obstacles): the first, the
     front-left three-quarter view."""
     best, best_score = None, -np.inf
     for k, (az, el) in enumerate(AUTO_CANDIDATES):
-        cam = fit_camera(box, View(az, el), facing_yaw, width, height, fov)
+        cam = fit_camera(points, View(az, el), facing_yaw, width, height, fov, pad)
         if occluded is None:
             return cam
         vis = visible_fraction(occluded, cam, body_points)

@@ -16,7 +16,7 @@ from typing import Sequence
 import numpy as np
 import trimesh
 
-from humo.export.camera import Camera, View, auto_camera, fit_camera, motion_box
+from humo.export.camera import Camera, View, auto_camera, fit_camera, framing_points
 from humo.export.colors import (COMPONENT_SRGB, HELD_SRGB, colormap, component_colors, is_held, plain_colors,
                                 srgb_to_linear, value_colors)
 from humo.export.render import Renderer, StaticScene
@@ -90,11 +90,11 @@ def make_camera(model: HumanModel, Q: np.ndarray, scene: StaticScene, width: int
     frames looked at) and the obstacles near them; ``view`` None chooses it automatically."""
     step = max(1, len(Q) // 200)
     p0, p1, r = capsules(model, Q[::step])
-    box = motion_box(p0, p1, r, scene.points)
+    pts, pad = framing_points(p0, p1, r, scene.points)
     if view is not None:
-        return fit_camera(box, view, float(Q[0, 3]), width, height)
+        return fit_camera(pts, view, float(Q[0, 3]), width, height, pad=pad)
     sample = (0.5 * (p0 + p1))[:: max(1, len(p0) // 12)].reshape(-1, 3)
-    return auto_camera(box, sample, float(Q[0, 3]), width, height, scene.occluded if scene.triangles else None)
+    return auto_camera(pts, pad, sample, float(Q[0, 3]), width, height, scene.occluded if scene.triangles else None)
 
 
 def render_at(model: HumanModel, Q: np.ndarray, times: np.ndarray, at: np.ndarray, *,

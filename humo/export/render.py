@@ -191,7 +191,7 @@ class Renderer:
         # static surfaces: cached light, darkened where the body shadows them
         direct = bg.direct.copy()
         lit = np.flatnonzero((~body) & (direct > 0))
-        if lit.size:
+        if lit.size and len(radii):
             near = _near_body(bg.X[lit], L.direction, p0, p1, radii)
             if near.size:
                 k = lit[near]

@@ -1,0 +1,151 @@
+"""BVH export: round trip through humo's reader and the independent `bvh` package."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+from scipy.spatial.transform import Rotation
+
+from helpers import random_configurations
+from humo.errors import MocapError
+from humo.export.bvh import dfs_order, read_humo_bvh, write_bvh
+from humo.kinematics import fk
+from humo.model.skeleton import CMU_TO_HUMO
+
+bvh_pkg = pytest.importorskip("bvh")
+
+
+def _motion(model, rng, n=12):
+    Q = random_configurations(model, rng, n)
+    Q[:, 3] = rng.uniform(-2 * np.pi, 2 * np.pi, n)  # yaw beyond +-180 degrees must survive too
+    return Q
+
+
+def _independent_fk(text: str, unit_scale: float):
+    """World joint positions (F, J, 3) in humo axes [m] from the `bvh` package's parse, composed
+    with scipy rotations (intrinsic, channel order as listed): no humo code involved."""
+    b = bvh_pkg.Bvh(text)
+    names = b.get_joints_names()
+    F = b.nframes
+    pos = {}
+    rot = {}
+    for name in names:
+        chans = b.joint_channels(name)
+        vals = np.array(b.frames_joint_channels(name, chans))  # (F, k)
+        rch = [c for c in chans if c.endswith("rotation")]
+        R = Rotation.from_euler("".join(c[0] for c in rch), vals[:, [chans.index(c) for c in rch]], degrees=True)
+        off = np.array(b.joint_offset(name))
+        parent = b.joint_parent(name)
+        if parent is None:
+            p = off + vals[:, [chans.index(c) for c in ("Xposition", "Yposition", "Zposition")]]
+            rot[name] = R
+        else:
+            pn = parent.name
+            p = pos[pn] + rot[pn].apply(off)
+            rot[name] = rot[pn] * R
+        pos[name] = p
+    out = np.stack([pos[n] for n in names], axis=1) / unit_scale  # (F, J, 3) BVH axes
+    return names, out @ CMU_TO_HUMO.T, F, b.frame_time
+
+
+def test_round_trip_humo_reader(model, rng, tmp_path):
+    Q = _motion(model, rng, 40)
+    path = tmp_path / "m.bvh"
+    info = write_bvh(path, model, Q, fps=24)
+    assert info.frames == 40 and not info.resampled and info.frame_time == pytest.approx(1 / 24)
+    Q2, t = read_humo_bvh(path, model)
+    assert np.max(np.abs(Q2 - Q)) < 1e-6
+    np.testing.assert_allclose(t, np.arange(40) / 24, atol=1e-8)
+
+
+@pytest.mark.parametrize("unit,scale", [("m", 1.0), ("cm", 100.0)])
+def test_positions_match_fk_with_independent_parser(model, rng, tmp_path, unit, scale):
+    Q = _motion(model, rng, 10)
+    path = tmp_path / "m.bvh"
+    write_bvh(path, model, Q, unit=unit)
+    names, X, F, ft = _independent_fk(path.read_text(), scale)
+    assert F == 10 and ft == pytest.approx(1 / 30)
+    assert names == [model.body_names[b] for b in dfs_order(model)]
+    ref = fk(model, Q)[:, :, :3, 3][:, dfs_order(model)]
+    assert np.max(np.abs(X - ref)) < 1e-6
+    Q2, _ = read_humo_bvh(path, model, unit=unit)
+    assert np.max(np.abs(Q2 - Q)) < 1e-6
+
+
+def test_cmu_style_layout(model, tmp_path):
+    """Rest pose writes zero rotations (a CMU-style T-pose rest), y is up, names are CMU's."""
+    q = np.zeros((1, 38))
+    q[0, :3] = (0.3, -0.2, 1.0)  # q = 0 is CMU's rest pose
+    path = tmp_path / "rest.bvh"
+    write_bvh(path, model, q)
+    b = bvh_pkg.Bvh(path.read_text())
+    assert b.joint_channels("root") == ["Xposition", "Yposition", "Zposition", "Yrotation", "Xrotation", "Zrotation"]
+    assert b.joint_channels("lfemur") == ["Zrotation", "Yrotation", "Xrotation"]
+    frame = np.array(b.frames[0], dtype=float)
+    assert np.allclose(frame[3:], 0.0, atol=1e-7)
+    assert frame[1] == pytest.approx(q[0, 2])  # root height on the BVH's y axis
+    head_end = b.search("End", "Site")  # five leaves: feet, head, hands
+    assert len(head_end) == 5
+    assert b.joint_offset("lfemur")[0] > 0  # the left hip lies on +x (CMU: x to the subject's left)
+
+
+def test_non_uniform_timing_is_resampled(model, rng, tmp_path):
+    Q = np.linspace(model.posture("stand"), model.posture("crouch"), 11)
+    t = np.cumsum(np.r_[0.0, rng.uniform(0.05, 0.15, 10)])
+    info = write_bvh(tmp_path / "w.bvh", model, Q, t)
+    assert info.resampled
+    Q2, t2 = read_humo_bvh(tmp_path / "w.bvh", model)
+    step = np.median(np.diff(t))
+    assert info.frame_time == pytest.approx(step, rel=1e-8)
+    assert len(Q2) == int(np.floor((t[-1] - t[0]) / step + 1e-9)) + 1
+    k = len(Q2) // 2  # a resampled frame is the linear interpolation at its time
+    expect = np.array([np.interp(t2[k], t - t[0], Q[:, j]) for j in range(38)])
+    assert np.max(np.abs(Q2[k] - expect)) < 1e-6
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.integers(0, 2**31 - 1))
+def test_round_trip_property(model, tmp_path_factory, seed):
+    rng = np.random.default_rng(seed)
+    Q = random_configurations(model, rng, 3)
+    path = tmp_path_factory.mktemp("bvh") / "p.bvh"
+    write_bvh(path, model, Q)
+    Q2, _ = read_humo_bvh(path, model)
+    assert np.max(np.abs(Q2 - Q)) < 1e-6
+
+
+def test_reader_accepts_other_channel_orders(model, rng, tmp_path):
+    """A humo-skeleton BVH re-saved with the root in Z Y X order still reads back (via
+    matrices, yaw unwrapped over frames)."""
+    Q = np.linspace(model.posture("stand"), model.posture("bend"), 8)
+    Q[:, 3] = np.linspace(0.2, 0.9, 8)
+    path = tmp_path / "a.bvh"
+    write_bvh(path, model, Q)
+    text = path.read_text().splitlines()
+    i = next(k for k, s in enumerate(text) if "Yrotation Xrotation Zrotation" in s)
+    text[i] = text[i].replace("Yrotation Xrotation Zrotation", "Zrotation Xrotation Yrotation")
+    m = text.index("MOTION")
+    for k in range(m + 3, len(text)):
+        v = np.array(text[k].split(), dtype=float)
+        R = Rotation.from_euler("YXZ", v[3:6], degrees=True)
+        v[3:6] = R.as_euler("ZXY", degrees=True)
+        text[k] = " ".join(f"{x:.10f}" for x in v)
+    path.write_text("\n".join(text) + "\n")
+    Q2, _ = read_humo_bvh(path, model)
+    assert np.max(np.abs(Q2 - Q)) < 1e-6
+
+
+@pytest.mark.parametrize("edit,match", [
+    (lambda s: s.replace("HIERARCHY", "HIERARCHX", 1), "expected HIERARCHY"),
+    (lambda s: s.replace("JOINT ltibia", "JOINT lshin", 1), "ltibia"),
+    (lambda s: s.rsplit("\n", 2)[0] + "\n1 2 3\n", "values, expected"),
+    (lambda s: s.replace("Frames: 3", "Frames: 4"), "header says 4 frames"),
+    (lambda s: s.replace("CHANNELS 3 Zrotation", "CHANNELS 3 Wrotation", 1), "unknown channel"),
+])
+def test_reader_errors_name_the_problem(model, tmp_path, edit, match):
+    path = tmp_path / "bad.bvh"
+    write_bvh(path, model, np.repeat(model.posture("stand")[None], 3, axis=0))
+    path.write_text(edit(path.read_text()))
+    with pytest.raises(MocapError, match=match) as e:
+        read_humo_bvh(path, model)
+    assert str(path) in str(e.value)

@@ -1,0 +1,153 @@
+"""The headless renderer: analytic ray queries against independent checks, camera
+placement, colours per component, tints, sheets and GIFs."""
+from __future__ import annotations
+
+import io
+
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+from PIL import Image
+
+from helpers import random_configurations
+from humo.export.camera import Camera, View, fit_camera, framing_points, parse_view
+from humo.export.colors import COMPONENT_SRGB, capsule_components, colormap, component_colors, value_colors
+from humo.export.images import contact_sheet, gif_bytes, gif_durations
+from humo.export.pictures import Coloring, gif_times, key_times, make_camera, render_at
+from humo.export.raycast import ray_capsule, soft_shadow
+from humo.export.render import Renderer, StaticScene
+from humo.errors import HumoError
+from humo.kinematics import capsules
+
+
+def _dist_to_segment(X, a, b):
+    ab = b - a
+    u = np.clip((X - a) @ ab / (ab @ ab), 0, 1)
+    return np.linalg.norm(X - (a + u[..., None] * ab), axis=-1)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 2**31 - 1))
+def test_ray_capsule_hits_the_surface_first(seed):
+    """The reported hit lies on the surface, and no point of the ray before it is inside."""
+    rng = np.random.default_rng(seed)
+    a, b = rng.normal(size=3) * 0.3, rng.normal(size=3) * 0.3
+    r = rng.uniform(0.05, 0.3)
+    o = rng.normal(size=3)
+    o = o / np.linalg.norm(o) * 3.0
+    target = a + rng.uniform(0, 1) * (b - a) + rng.normal(size=(200, 3)) * 0.4
+    d = target - o
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    t = ray_capsule(o, d, a, b, r)
+    hit = np.isfinite(t)
+    X = o + t[hit, None] * d[hit]
+    assert np.allclose(_dist_to_segment(X, a, b), r, atol=1e-9)
+    s = np.linspace(0, 1, 400)[None, :, None] * t[hit, None, None]
+    before = o + s * d[hit, None]
+    assert np.all(_dist_to_segment(before, a, b) >= r - 1e-9)
+    # misses really miss: sample along the whole ray
+    s = np.linspace(0, 6, 3000)[None, :, None]
+    along = o + s * d[~hit, None]
+    assert np.all(_dist_to_segment(along, a, b) > r - 2e-3)
+
+
+def test_soft_shadow_full_partial_none():
+    a, b, r = np.array([[0.0, 0, 1.0]]), np.array([[0.0, 0, 1.2]]), np.array([0.1])
+    X = np.array([[0.0, 0, 0], [0.5, 0, 0], [0.105, 0, 0]])
+    up = np.array([0.0, 0, 1.0])
+    s = soft_shadow(X, up, a, b, r, spread=0.05)
+    assert s[0] == 0.0 and s[1] == 1.0 and 0.0 < s[2] < 1.0
+    assert soft_shadow(X, -up, a, b, r)[0] == 1.0  # the light from below: nothing above casts
+
+
+def test_camera_sees_every_capsule(model, rng):
+    Q = random_configurations(model, rng, 30)
+    p0, p1, r = capsules(model, Q)
+    pts, pad = framing_points(p0, p1, r)
+    for view in (View(35, 22), View(-90, 10), View(180, 60), parse_view("top")):
+        cam = fit_camera(pts, view, float(Q[0, 3]), 320, 240, pad=pad)
+        col, row, z = cam.project(np.concatenate([p0, p1]).reshape(-1, 3))
+        assert np.all(z > 0)
+        assert np.all((col >= 0) & (col <= 320) & (row >= 0) & (row <= 240))
+
+
+@pytest.mark.parametrize("bad", ["sideways", "10", "1,2,3,4", "0,90", "0,10,-1"])
+def test_bad_views_are_refused(bad):
+    with pytest.raises(HumoError, match="--view"):
+        parse_view(bad)
+
+
+def test_components_have_their_colours(model):
+    """Front view of the rest pose: the pixel at each component's capsule shows that
+    component's colour more than any other's."""
+    q = model.posture("t-pose")
+    scene = StaticScene((), 0.0)
+    p0, p1, r = capsules(model, q[None])
+    cam = make_camera(model, q[None], scene, 320, 240, View(0, 5))
+    img = Renderer(scene, cam).frame(p0[0], p1[0], r, component_colors(model)).astype(float) / 255
+    comp = capsule_components(model)
+    pal = COMPONENT_SRGB / np.linalg.norm(COMPONENT_SRGB, axis=1, keepdims=True)
+    for name in ("lthigh", "belly", "head", "lupperarm", "rupperarm"):
+        c = model.capsule_names.index(name)
+        col, row, _ = cam.project(0.5 * (p0[0, c] + p1[0, c]))
+        px = img[int(row), int(col)]
+        hue = px / np.linalg.norm(px)
+        assert int(np.argmax(pal @ hue)) == comp[c], name
+
+
+def test_values_tint_components(model):
+    v = np.array([[0.0, 0.25, 0.5, 0.75, 1.0]])
+    col = value_colors(model, v)
+    comp = capsule_components(model)
+    np.testing.assert_allclose(col[0], colormap(v[0, comp]))
+    c = Coloring("values", np.array([[0, 0, 0, 0, 0], [1, 1, 1, 1, 1.0]]))
+    mid = c.colors(model, np.array([0.0, 1.0]), np.array([0.5]))
+    np.testing.assert_allclose(mid[0], colormap(np.full(len(comp), 0.5)))
+
+
+def test_frame_shows_body_obstacles_and_shadow(model, crouch, scene_obstacles):
+    """The rendered body covers the pixels its capsules project to; an obstacle between the
+    camera and the body is cut away rather than hiding it; the body darkens the floor."""
+    wall = __import__("trimesh").creation.box([0.05, 3.0, 2.5])
+    wall.apply_translation([1.6, 0.0, 1.25])  # in front of the body (it faces +x)
+    obst = list(scene_obstacles) + [("wall", wall)]
+    times = np.linspace(0, 1, len(crouch))
+    frames, cam = render_at(model, crouch, times, np.array([0.0]), obstacles=obst, size=(200, 150),
+                            view=View(0, 10))
+    empty = Renderer(StaticScene(obst, 0.0), cam).frame(np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0), np.zeros((0, 3)))
+    diff = np.abs(frames[0].astype(int) - empty.astype(int)).sum(axis=2) > 30
+    p0, p1, r = capsules(model, crouch[0])
+    col, row, _ = cam.project(0.5 * (p0 + p1))
+    on = diff[row.astype(int), col.astype(int)]
+    assert on.mean() > 0.8  # the capsules are seen through the (cut) wall
+    assert diff.sum() > 0.03 * diff.size
+
+
+def test_sheet_and_gif(model, crouch):
+    times = np.linspace(0, 1.9, len(crouch))
+    at = key_times(times, 3)
+    assert np.allclose(at, [0, 0.95, 1.9])
+    frames, _ = render_at(model, crouch, times, at, size=(96, 72), aa=2)
+    assert all(f.shape == (72, 96, 3) and f.dtype == np.uint8 for f in frames)
+    legend, _ = Coloring().legend(model)
+    sheet = contact_sheet(frames, [f"t = {x:.2f} s" for x in at], title="HMP", legend=legend)
+    assert sheet.size[0] > 3 * 96 and sheet.size[1] > 72
+    assert np.array_equal(gif_times(times), times)  # 10 fps: the motion's own frames
+    fast = np.linspace(0, 0.5, 20)  # 38 fps: resampled to 15
+    assert len(gif_times(fast)) == int(np.ceil(0.5 * 15)) + 1
+    assert len(gif_times(fast, 5)) == 5
+    data = gif_bytes(frames, at)
+    im = Image.open(io.BytesIO(data))
+    assert im.n_frames == 3
+    total = 0
+    for k in range(im.n_frames):
+        im.seek(k)
+        total += im.info["duration"]
+    assert total == pytest.approx(1000 * (1.9 + 0.95 + 0.6), abs=10)  # last frame: one step + the hold
+
+
+def test_gif_durations_keep_the_total():
+    t = np.arange(31) / 30.0  # 33.3 ms steps: GIF has 10 ms ticks
+    d = gif_durations(t, hold=0.0)
+    assert sum(d) == pytest.approx(1000 + 33, abs=10)
+    assert set(d) <= {30, 40}
