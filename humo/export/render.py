@@ -35,12 +35,16 @@ _BODY_ID = 1 << 20   # id buffer: -1 sky, 0 floor, 1 + k obstacle k, _BODY_ID + 
 @dataclass(frozen=True)
 class Light:
     """Lighting: unit ``direction`` towards the light, ``ambient`` and ``diffuse`` weights,
-    ``spread``: tan of the light's apparent half-angle (the softness of shadows)."""
+    ``spread``: tan of the light's apparent half-angle (the softness of shadows);
+    ``shadow_reach`` [m]: obstacles farther than this along the shadow ray cast no shadow, so
+    a room's ceiling or a car's roof does not put the whole picture in the dark (the light
+    is a key light for reading shapes, not the sun)."""
 
     direction: np.ndarray = field(default_factory=LIGHT.copy)
     ambient: float = 0.42
     diffuse: float = 0.75
     spread: float = 0.05
+    shadow_reach: float = 2.0
 
 
 class StaticScene:
@@ -161,7 +165,8 @@ class Renderer:
         shadow = np.ones(len(d))
         if lit.any():
             Xo = X[lit] + 2e-3 * nrm[lit]
-            shadow[lit] = np.where(self.scene.occluded(Xo, np.broadcast_to(L.direction, Xo.shape)), 0.0, 1.0)
+            shadow[lit] = np.where(self.scene.occluded(Xo, np.broadcast_to(L.direction, Xo.shape),
+                                                       np.full(len(Xo), L.shadow_reach)), 0.0, 1.0)
         sky = _sky(d)
         return _Background(d, t, ident, X, albedo, nrm, lam * shadow, sky, fog)
 
@@ -211,7 +216,8 @@ class Renderer:
             if on.any():
                 Xo = X[on] + 1e-3 * n[on]
                 sh[on] = soft_shadow(Xo, L.direction, p0, p1, radii, L.spread, skip=cid[kb][on])
-                sh[on] *= ~self.scene.occluded(Xo, np.broadcast_to(L.direction, Xo.shape))
+                sh[on] *= ~self.scene.occluded(Xo, np.broadcast_to(L.direction, Xo.shape),
+                                               np.full(len(Xo), L.shadow_reach))
             h = L.direction - bg.dirs[kb]
             h /= np.linalg.norm(h, axis=1, keepdims=True)
             spec = 0.18 * np.clip(np.einsum("ij,ij->i", n, h), 0.0, 1.0) ** 40 * sh
