@@ -6,6 +6,7 @@ summary of :mod:`humo.cli.summary`.
 """
 from __future__ import annotations
 
+from contextlib import contextmanager
 from pathlib import Path
 
 import click
@@ -40,18 +41,13 @@ def _load(artifact: Path, scene: Path | None, no_scene: bool, timings: Timings):
         return load_source(artifact, scene=scene, no_scene=no_scene)
 
 
+@contextmanager
 def _writing(out: Path):
     """Turn an OS error while writing into a one-line humo error."""
-    class _Guard:
-        def __enter__(self):
-            return self
-
-        def __exit__(self, et, exc, tb):
-            if isinstance(exc, OSError):
-                raise HumoError(f"{out}: cannot write ({exc.strerror or exc})") from None
-            return False
-
-    return _Guard()
+    try:
+        yield
+    except OSError as exc:
+        raise HumoError(f"{out}: cannot write ({exc.strerror or exc})") from None
 
 
 @click.command("export")
@@ -169,28 +165,22 @@ def render(artifact: Path, out: Path, frames: int | None, size_text: str | None,
     src = _load(artifact, scene, no_scene, timings)
     coloring = _coloring(color_by, src)
 
-    from humo.export import images
-    from humo.export.pictures import SHEET_FRAMES, gif_times, key_times, render_at
+    from humo.export import images, pictures
     from humo.export.timing import timeline
 
     times = timeline(len(src.Q), src.t, fps if src.t is None else None)
-    at = key_times(times, frames or SHEET_FRAMES) if sheet else gif_times(times, frames)
-    bar = Progress("render")
-    try:
-        with timings("render"):
-            pics, _ = render_at(src.model, src.Q, times, at, obstacles=src.obstacles, floor_z=src.floor_z,
-                                size=size, aa=aa or (2 if sheet else 1), view=cam_view, coloring=coloring,
-                                progress=bar)
-    finally:
-        bar.close()
+    kw = dict(obstacles=src.obstacles, floor_z=src.floor_z, size=size, aa=aa or (2 if sheet else 1),
+              view=cam_view, coloring=coloring)
+    with timings("render"), Progress("render") as bar:
+        if sheet:
+            img, at = pictures.sheet(src.model, src.Q, times, frames or pictures.SHEET_FRAMES,
+                                     title=f"{src.kind} {src.path.stem}", columns=columns, progress=bar, **kw)
+        else:
+            pics, at = pictures.animation(src.model, src.Q, times, frames, progress=bar, **kw)
     with timings("write"), _writing(out):
         if sheet:
-            legend, cbar = coloring.legend(src.model)
-            title = f"{src.kind} {src.path.stem}"
-            img = images.contact_sheet(pics, [f"t = {x:.2f} s" for x in at], columns=columns, title=title,
-                                       legend=legend, colorbar=cbar)
             images.write_png(out, img)
-            what = f"PNG contact sheet, {len(pics)} frames of {size[0]}x{size[1]}"
+            what = f"PNG contact sheet, {len(at)} frames of {size[0]}x{size[1]}"
         else:
             images.write_gif(out, pics, at)
             what = f"GIF, {len(pics)} frames of {size[0]}x{size[1]} over {at[-1] - at[0]:.2f} s"

@@ -22,6 +22,12 @@ What the file holds (a normal CMU-style BVH; Blender, MotionBuilder and any BVH 
   angles themselves; for the other joints they are the same rotation in the BVH's axes, and
   :func:`read_humo_bvh` recovers q from them exactly (``C^T L C`` -> Euler).
 
+Exactness: frame values carry 10 decimals (1e-10 degree), so q comes back to ~1e-11 rad.
+The one exception is a 3-DOF joint at ry = +-90 degrees (the humerus can reach it, at its
+limit): there rx and rz are not separate in any rotation encoding, only their sum or
+difference is, so the reader returns an equivalent pair; the pose, and every position, is
+the same.
+
 Frames are uniform (BVH has one ``Frame Time``): a motion whose ``t`` is not uniform is
 resampled at its median step (see :mod:`humo.export.timing`), a path without ``t`` plays at
 the default 30 fps.
@@ -135,7 +141,7 @@ def bvh_text(model: HumanModel, Q: np.ndarray, frame_time: float, unit: str = "m
     values = bvh_channels(model, Q, unit)
     lines += ["MOTION", f"Frames: {len(values)}", f"Frame Time: {frame_time:.10f}"]
     buf = io.StringIO()
-    np.savetxt(buf, values, fmt="%.8f", delimiter=" ")
+    np.savetxt(buf, values, fmt="%.10f", delimiter=" ")  # 1e-10 deg: exact well past 1e-6 rad
     return "\n".join(lines) + "\n" + buf.getvalue()
 
 

@@ -119,3 +119,26 @@ def render_at(model: HumanModel, Q: np.ndarray, times: np.ndarray, at: np.ndarra
         frames.append(rend.frame(p0[k], p1[k], r, colors[k]))
     progress.update(len(at) + 1, len(at) + 1, "done")
     return frames, cam
+
+
+def sheet(model: HumanModel, Q: np.ndarray, times: np.ndarray, n: int = SHEET_FRAMES, *, title: str = "",
+          columns: int | None = None, coloring: Coloring = Coloring(), **render_kw):
+    """A contact sheet of ``n`` key frames of ``Q`` (T, 38) timed by ``times`` (T,) [s], each
+    stamped with its time, under a legend of the colouring: -> (PIL image, key times (n,)).
+    ``render_kw``: as :func:`render_at` (obstacles, floor_z, size, aa, view, progress)."""
+    from humo.export.images import contact_sheet
+
+    at = key_times(times, n)
+    frames, _ = render_at(model, Q, times, at, coloring=coloring, **render_kw)
+    legend, bar = coloring.legend(model)
+    img = contact_sheet(frames, [f"t = {x:.2f} s" for x in at], columns=columns, title=title,
+                        legend=legend, colorbar=bar)
+    return img, at
+
+
+def animation(model: HumanModel, Q: np.ndarray, times: np.ndarray, n: int | None = None, **render_kw):
+    """Frames for a GIF of ``Q`` (T, 38) at its timing ``times`` (T,) [s] (see
+    :func:`gif_times`): -> (K images, their times (K,))."""
+    at = gif_times(times, n)
+    frames, _ = render_at(model, Q, times, at, **render_kw)
+    return frames, at

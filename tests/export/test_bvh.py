@@ -114,6 +114,19 @@ def test_round_trip_property(model, tmp_path_factory, seed):
     assert np.max(np.abs(Q2 - Q)) < 1e-6
 
 
+def test_gimbal_lock_keeps_the_pose(model, tmp_path):
+    """At a humerus ry of exactly 90 degrees rx and rz are not separable: the angles read back
+    may differ, the positions may not."""
+    q = model.posture("stand")
+    j = model.dof_index("rhumerus_ry")
+    q[j] = model.upper[j]
+    q[model.dof_index("rhumerus_rx")], q[model.dof_index("rhumerus_rz")] = -0.4, 0.7
+    write_bvh(tmp_path / "g.bvh", model, q[None])
+    q2, _ = read_humo_bvh(tmp_path / "g.bvh", model)
+    assert np.max(np.abs(fk(model, q2)[..., :3, 3] - fk(model, q[None])[..., :3, 3])) < 1e-6
+    assert np.all(model.within_limits(q2))
+
+
 def test_reader_accepts_other_channel_orders(model, rng, tmp_path):
     """A humo-skeleton BVH re-saved with the root in Z Y X order still reads back (via
     matrices, yaw unwrapped over frames)."""
@@ -149,3 +162,39 @@ def test_reader_errors_name_the_problem(model, tmp_path, edit, match):
     with pytest.raises(MocapError, match=match) as e:
         read_humo_bvh(path, model)
     assert str(path) in str(e.value)
+
+
+@pytest.mark.realdata
+def test_parser_reads_real_cmu_bvh(shared_dir, model):
+    """humo's BVH parser against the `bvh` package on the real CMU conversions (Daz names,
+    Z X Y joint channels): same joints, offsets, frames; a humo-skeleton read refuses them."""
+    from humo.export.bvh import local_rotations, parse_bvh
+
+    files = sorted((shared_dir / "cmu-bvh").glob("*.bvh"))[:2]
+    assert files
+    for path in files:
+        # the first 40 frames keep the pure-Python `bvh` package fast
+        lines = path.read_text().splitlines()
+        m = next(k for k, s in enumerate(lines) if s.strip() == "MOTION")
+        text = "\n".join(lines[:m + 1] + ["Frames: 40"] + lines[m + 2:m + 43]) + "\n"
+        ours = parse_bvh(text, str(path))
+        names, X, F, ft = _independent_fk(text, 1.0)
+        assert list(ours.names) == names and len(ours.motion) == F and ours.frame_time == pytest.approx(ft)
+        # our parse + rotations, composed down the tree, give the independent positions
+        pos, rot = {}, {}
+        for j, name in enumerate(ours.names):
+            R = local_rotations(ours, j)
+            cols = ours.motion[:, ours.columns(j)]
+            p = np.broadcast_to(ours.offsets[j], (F, 3)).copy()
+            if ours.parents[j] < 0:
+                p += cols[:, [ours.channels[j].index(c) for c in ("Xposition", "Yposition", "Zposition")]]
+                rot[j] = R
+            else:
+                pj = ours.parents[j]
+                p = pos[pj] + np.einsum("fij,j->fi", rot[pj], ours.offsets[j])
+                rot[j] = rot[pj] @ R
+            pos[j] = p
+        mine = np.stack([pos[j] for j in range(len(names))], axis=1) @ CMU_TO_HUMO.T
+        assert np.max(np.abs(mine - X)) < 1e-6
+        with pytest.raises(MocapError, match="not a humo-skeleton BVH"):
+            read_humo_bvh(path, model)
