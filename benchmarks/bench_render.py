@@ -107,6 +107,12 @@ def main() -> None:
         per_other.append(time.perf_counter() - t0)
     t_other = float(np.median(per_other))
 
+    from humo.export.gltf import glb_bytes
+
+    t0 = time.perf_counter()
+    data, stats = glb_bytes(m, Q, None, obstacles=obst, floor_z=0.0)
+    t_glb = time.perf_counter() - t0
+
     rows = [
         (f"scene: {len(obst)} obstacles, {tris:,} triangles; Embree build", f"{t_build:.3f} s", "-", "-"),
         ("automatic camera (14 candidate views, occlusion rays)", f"{t_cam:.3f} s", "-", "-"),
@@ -116,6 +122,8 @@ def main() -> None:
         (f"per frame {W}x{H} with 2x2 supersampling", f"{t_aa:.3f} s", "-", "-"),
         ("other way: rebuild Embree with capsule meshes + primary rays only", f"{t_other:.3f} s", "-",
          f"ours {t_other / t_frame:.1f}x faster"),
+        (f"glTF export: 30 frames, obstacles decimated {stats['obstacle_triangles_in']:,} -> "
+         f"{stats['obstacle_triangles']:,} triangles ({len(data) / 1e6:.1f} MB)", f"{t_glb:.3f} s", "-", "-"),
     ]
     common.table(f"render: {W}x{H} frames on a {tris:,}-triangle scene", rows)
 

@@ -17,7 +17,7 @@ def ray_capsule(origin: np.ndarray, dirs: np.ndarray, a: np.ndarray, b: np.ndarr
     oa = origin - a
     baba = ba @ ba
     bard = dirs @ ba
-    baoa = oa @ ba if oa.ndim == 1 else oa @ ba
+    baoa = oa @ ba
     rdoa = dirs @ oa if oa.ndim == 1 else np.einsum("ij,ij->i", dirs, oa)
     oaoa = oa @ oa if oa.ndim == 1 else np.einsum("ij,ij->i", oa, oa)
     A = baba - bard * bard

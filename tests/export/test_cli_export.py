@@ -1,7 +1,6 @@
 """``humo export`` and ``humo render`` end to end, their summaries and their errors."""
 from __future__ import annotations
 
-import io
 
 import numpy as np
 import pytest
@@ -9,7 +8,7 @@ from PIL import Image
 
 from humo.cli.main import main
 from humo.export.bvh import read_humo_bvh
-from humo.io.artifacts import Artifact, load, save
+from humo.io.artifacts import Artifact, save
 
 
 @pytest.fixture
@@ -92,3 +91,43 @@ def test_no_scene_renders_the_body_alone(capsys, crouch, tmp_path):
     _ok(capsys, ["export", str(scened), "-o", str(tmp_path / "x.glb"), "--no-scene"], tmp_path / "x.glb")
     # a BVH holds the skeleton only: it does not need the scene
     _ok(capsys, ["export", str(scened), "-o", str(tmp_path / "x.bvh")], tmp_path / "x.bvh")
+
+
+def test_scene_from_the_artifact_with_a_held_object(capsys, monkeypatch, model, crouch, tmp_path, scene_obstacles):
+    """The CLI resolves meta["scene"] (relative to the artifact's folder) through
+    humo.scene.load and draws the held object with the hand.  humo.scene is built in
+    parallel, so a stand-in with its interface plays it here."""
+    import sys
+    import types
+
+    from humo.model.skeleton import attach
+
+    class Obstacle:
+        def __init__(self, name, mesh):
+            self.name, self.kind, self.mesh = name, "mesh", mesh
+
+    class Scene:
+        obstacles = tuple(Obstacle(n, m) for n, m in scene_obstacles)
+        floor_z = 0.0
+
+        def model(self, base):
+            return attach(base, "rwrist", mass=0.5, com=[0, -0.2, 0], capsules=[("cup", [0, -0.15, 0], [0, -0.25, 0], 0.04)])
+
+    loaded = []
+    fake = types.ModuleType("humo.scene")
+    fake.load = lambda p: loaded.append(p) or Scene()
+    monkeypatch.setitem(sys.modules, "humo.scene", fake)
+    monkeypatch.setattr("humo.scene", fake, raising=False)
+    (tmp_path / "s.yaml").write_text("# stand-in\n")
+    art = save(tmp_path / "a.npz", Artifact("HMP", crouch, None, {"scene": "s.yaml"}))
+    monkeypatch.chdir("/")
+    _ok(capsys, ["export", str(art), "-o", str(tmp_path / "a.glb")], tmp_path / "a.glb")
+    assert loaded and loaded[0] == tmp_path / "s.yaml"
+    import pygltflib
+
+    g = pygltflib.GLTF2().load(str(tmp_path / "a.glb"))
+    assert {"table", "shelf", "ball", "floor"} <= {n.name for n in g.nodes}
+    assert "held" in {m.name for m in g.materials}
+    err = _ok(capsys, ["render", str(art), "-o", str(tmp_path / "a.png"), "--frames", "2", "--size", "64x48"],
+              tmp_path / "a.png")
+    assert "render" in err

@@ -10,7 +10,7 @@ from hypothesis import given, settings, strategies as st
 from PIL import Image
 
 from helpers import random_configurations
-from humo.export.camera import Camera, View, fit_camera, framing_points, parse_view
+from humo.export.camera import View, fit_camera, framing_points, parse_view
 from humo.export.colors import COMPONENT_SRGB, capsule_components, colormap, component_colors, value_colors
 from humo.export.images import contact_sheet, gif_bytes, gif_durations
 from humo.export.pictures import Coloring, gif_times, key_times, make_camera, render_at
