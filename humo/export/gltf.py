@@ -180,7 +180,8 @@ def glb_bytes(model: HumanModel, Q: np.ndarray, t: np.ndarray | None = None, *,
     counts = np.array([len(m.faces) for _, m in obstacles], dtype=int)
     limits = split_budget(counts, budget) if len(counts) else counts
     obst_mat = len(materials)
-    materials.append(_material("obstacle", srgb_to_linear(OBSTACLE_SRGB), double_sided=True, roughness=0.8))
+    if len(obstacles):
+        materials.append(_material("obstacle", srgb_to_linear(OBSTACLE_SRGB), double_sided=True, roughness=0.8))
     obst_tris = 0
     for (name, mesh), limit in zip(obstacles, limits):
         m = decimate(mesh, int(limit))

@@ -66,8 +66,11 @@ class Coloring:
 
 
 def key_times(times: np.ndarray, n: int) -> np.ndarray:
-    """``n`` times (n,) evenly spaced from the first to the last of ``times`` [s]."""
-    return np.linspace(times[0], times[-1], max(int(n), 1)) if n > 1 else times[:1].copy()
+    """``n`` times (n,) evenly spaced from the first to the last of ``times`` [s]; a motion of
+    no more than ``n`` frames gives its own frame times (no repeats)."""
+    if len(times) <= n:
+        return np.asarray(times, float).copy()
+    return np.linspace(times[0], times[-1], int(n)) if n > 1 else times[:1].copy()
 
 
 def gif_times(times: np.ndarray, n: int | None = None, max_fps: float = GIF_MAX_FPS) -> np.ndarray:

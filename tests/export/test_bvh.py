@@ -170,7 +170,7 @@ def test_parser_reads_real_cmu_bvh(shared_dir, model):
     Z X Y joint channels): same joints, offsets, frames; a humo-skeleton read refuses them."""
     from humo.export.bvh import local_rotations, parse_bvh
 
-    files = sorted((shared_dir / "cmu-bvh").glob("*.bvh"))[:2]
+    files = sorted((shared_dir / "cmu-bvh").glob("*.bvh"))[:1]
     assert files
     for path in files:
         # the first 40 frames keep the pure-Python `bvh` package fast

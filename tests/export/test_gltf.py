@@ -129,6 +129,18 @@ def test_khronos_validator(glb):
     assert issues["numErrors"] == 0 and issues["numWarnings"] == 0, issues["messages"][:5]
 
 
+def test_single_frame_body_alone_is_valid(model, tmp_path):
+    path = tmp_path / "one.glb"
+    info = write_glb(path, model, model.posture("stand")[None], None)
+    assert info.frames == 1 and info.duration == 0.0 and info.obstacle_triangles == 0
+    g = pygltflib.GLTF2().load(str(path))
+    used = {p.material for m in g.meshes for p in m.primitives}
+    assert used == set(range(len(g.materials)))  # no unused materials
+    found = _validator()
+    if found is not None:
+        test_khronos_validator((path,))
+
+
 def test_path_without_timing_plays_at_default_rate(model, tmp_path):
     Q = np.linspace(model.posture("stand"), model.posture("crouch"), 31)
     info = write_glb(tmp_path / "p.glb", model, Q, None)

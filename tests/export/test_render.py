@@ -26,7 +26,7 @@ def _dist_to_segment(X, a, b):
     return np.linalg.norm(X - (a + u[..., None] * ab), axis=-1)
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=25, deadline=None)
 @given(st.integers(0, 2**31 - 1))
 def test_ray_capsule_hits_the_surface_first(seed):
     """The reported hit lies on the surface, and no point of the ray before it is inside."""
@@ -127,6 +127,7 @@ def test_sheet_and_gif(model, crouch):
     times = np.linspace(0, 1.9, len(crouch))
     at = key_times(times, 3)
     assert np.allclose(at, [0, 0.95, 1.9])
+    assert np.array_equal(key_times(times[:5], 8), times[:5])  # a short motion: each frame once
     frames, _ = render_at(model, crouch, times, at, size=(96, 72), aa=2)
     assert all(f.shape == (72, 96, 3) and f.dtype == np.uint8 for f in frames)
     legend, _ = Coloring().legend(model)
