@@ -26,6 +26,8 @@ class BodyTables:
     pairs: np.ndarray         # (P, 2) capsule index pairs tested for self-collision
     samples: tuple            # per capsule: fractions (K_c,) along the segment
     spacing: np.ndarray       # (C,) [m] distance between neighbouring samples
+    fine_samples: tuple       # the same every centimetre, for capsules near a surface
+    fine_spacing: np.ndarray  # (C,) [m]
     lipschitz: np.ndarray     # (38,) [m per unit of q]: max speed of any body point per DOF
     reach: float              # [m] max distance of any capsule surface point from the root
 
@@ -50,11 +52,16 @@ def tables(model: HumanModel, sample_spacing: float = 0.03) -> BodyTables:
             if bi == bj or (min(bi, bj), max(bi, bj)) in model.allowed_body_pairs or (i, j) in rest:
                 continue
             pairs.append((i, j))
-    samples, spacing = [], np.zeros(C)
-    for c in range(C):
-        k = max(2, int(np.ceil(L[c] / sample_spacing)) + 1)
-        samples.append(np.linspace(0.0, 1.0, k))
-        spacing[c] = L[c] / (k - 1)
+    def along(step):
+        fr, sp = [], np.zeros(C)
+        for c in range(C):
+            k = max(2, int(np.ceil(L[c] / step)) + 1)
+            fr.append(np.linspace(0.0, 1.0, k))
+            sp[c] = L[c] / (k - 1)
+        return tuple(fr), sp
+
+    samples, spacing = along(sample_spacing)
+    fine_samples, fine_spacing = along(0.01)
 
     # Distance from each body's joint to the farthest capsule surface point it carries
     # (own capsules and all descendants'), along the kinematic chain: a rigid bound.
@@ -76,8 +83,8 @@ def tables(model: HumanModel, sample_spacing: float = 0.03) -> BodyTables:
             if d >= 0:
                 lip[d] = sub[bdy]
     t = BodyTables(radius=np.asarray(model.capsule_radius, float), half_length=L / 2.0,
-                   pairs=np.array(pairs, dtype=np.int64).reshape(-1, 2), samples=tuple(samples),
-                   spacing=spacing, lipschitz=lip, reach=float(sub[0]))
+                   pairs=np.array(pairs, dtype=np.int64).reshape(-1, 2), samples=samples,
+                   spacing=spacing, fine_samples=fine_samples, fine_spacing=fine_spacing, lipschitz=lip, reach=float(sub[0]))
     model._cache[key] = t
     return t
 

@@ -60,9 +60,19 @@ class Checker:
         from trimesh.ray.ray_pyembree import RayMeshIntersector
 
         self._rays = RayMeshIntersector(everything)  # the Embree BVH over every obstacle
-        solid_parts = [p for o in scene.obstacles if o.watertight for p in o.parts]
-        self.solids = Solids(solid_parts) if solid_parts else None
+        solid = np.concatenate([np.full(len(o.mesh.faces), o.watertight) for o in scene.obstacles])
+        self.solids = Solids(everything, self._rays, solid) if solid.any() else None
         self.body = tables(model, sample_spacing)
+        # Test far-reaching capsules (hands, held objects, feet) first: in a cluttered scene
+        # they hit most often, and every hit removes a configuration from the later loops.
+        if "stand" in model.postures:
+            from humo.model.kinematics import capsules as _caps
+
+            p0, p1, _ = _caps(model, model.postures["stand"])
+            far = np.maximum(np.linalg.norm(p0 - p0[0], axis=1), np.linalg.norm(p1 - p0[0], axis=1))
+            self._order = np.argsort(-far)
+        else:
+            self._order = np.arange(len(model.capsule_names))
         lo_b, hi_b = (np.asarray(x, float) for x in scene.bounds)
         reach = self.body.reach + 0.05
         lo = np.maximum(lo_b - reach, self.tri.lo - 0.3)
@@ -99,14 +109,16 @@ class Checker:
         g = np.maximum(np.maximum(lo - P, P - hi), 0.0)
         return np.sqrt((g * g).sum(0))
 
-    def _field_bounds(self, a: np.ndarray, b: np.ndarray, c: int, rr: float):
-        """Lower and upper bounds of (axis distance - rr) for capsule c's segments a, b (3, n)."""
-        t = self.body.samples[c]
+    def _field_bounds(self, a: np.ndarray, b: np.ndarray, c: int, rr: float, fine: bool = False):
+        """Lower and upper bounds of (axis distance - rr) for capsule c's segments a, b (3, n),
+        from field samples along the axis (every ``sample_spacing``, or 1 cm with ``fine``)."""
+        t = self.body.fine_samples[c] if fine else self.body.samples[c]
+        spacing = self.body.fine_spacing[c] if fine else self.body.spacing[c]
         P = a[:, None, :] + t[None, :, None] * (b - a)[:, None, :]  # (3, K, n)
-        e, ok = self.field.lookup(P)
-        lo_pt = np.where(ok, e - self.field.slack_lo, self._outside_lower(P) if not ok.all() else 0.0)
-        hi_pt = np.where(ok, e + self.field.slack_hi, np.inf)
-        lower = lo_pt.min(0) - 0.5 * self.body.spacing[c] - rr
+        e, ok, off = self.field.lookup(P, offsets=True)
+        lo_pt = np.where(ok, e - off - self.field.centre_lo, self._outside_lower(P) if not ok.all() else 0.0)
+        hi_pt = np.where(ok, e + off + self.field.centre_hi, np.inf)
+        lower = lo_pt.min(0) - 0.5 * spacing - rr
         upper = hi_pt.min(0) - rr
         return lower, upper
 
@@ -135,7 +147,7 @@ class Checker:
             hit |= (low < self.floor_z).any(0)
         # 3. obstacles through the field
         open_items = []
-        for c in np.flatnonzero(mask):
+        for c in self._order[mask[self._order]]:
             live = np.flatnonzero(~hit)
             if len(live) == 0:
                 break
@@ -149,9 +161,14 @@ class Checker:
             sel = ~sure_free
             lower, upper = self._field_bounds(a[:, sel], b[:, sel], c, rr)
             hit[rest[upper < 0.0]] = True
-            amb = (lower <= 0.0) & (upper >= 0.0)
-            if amb.any():
-                open_items.append((c, rest[amb]))
+            amb = np.flatnonzero((lower <= 0.0) & (upper >= 0.0))
+            if len(amb):  # sample those axes every centimetre before giving up on the field
+                sel = np.flatnonzero(~sure_free)[amb]
+                lower, upper = self._field_bounds(a[:, sel], b[:, sel], c, rr, fine=True)
+                hit[rest[amb[upper < 0.0]]] = True
+                amb = amb[(lower <= 0.0) & (upper >= 0.0)]
+                if len(amb):
+                    open_items.append((c, rest[amb]))
         # 4. self-collision
         live = np.flatnonzero(~hit)
         pairs = self.body.pairs
@@ -206,19 +223,16 @@ class Checker:
             crossing[gi[ray[dist <= L[good][ray]]]] = True
         hit[ns[crossing]] = True
         r = self.body.radius
-        left = []
-        for k in np.flatnonzero(~crossing):
-            if hit[ns[k]]:
-                continue
-            rr = r[cs[k]] + margin
-            dk, _ = self.tri.segment_distance(a[k], b[k], rr)
-            if dk <= rr:
-                hit[ns[k]] = True
-            else:
-                left.append(k)
-        if left and self.solids is not None:
-            left = np.array(left)
-            left = left[~hit[ns[left]]]
+        rest = np.flatnonzero(~crossing & ~hit[ns])
+        if len(rest) == 0:
+            return
+        rr = r[cs[rest]] + margin
+        d = self.tri.batch_distance(a[rest], b[rest], rr)
+        touch = d <= rr
+        hit[ns[rest[touch]]] = True
+        left = rest[~touch]
+        left = left[~hit[ns[left]]]
+        if len(left) and self.solids is not None:
             inside = self.solids.points_inside(a[left])
             hit[ns[left[inside]]] = True
 
@@ -265,10 +279,15 @@ class Checker:
             return np.inf
         if d <= 0.0:
             return -r
-        if self.solids is not None and self.solids.points_inside(a[None])[0]:
+        if self.solids is not None and self._maybe_inside(a) and self.solids.points_inside(a[None])[0]:
             dd, _ = self.tri.segment_distance(a, a, 1e3)
             return -(r + dd)
         return d - r
+
+    def _maybe_inside(self, p: np.ndarray) -> bool:
+        """False when the field proves the point (3,) outside every solid."""
+        e, ok = self.field.lookup(p.reshape(3, 1))
+        return not (ok[0] and e[0] - self.field.slack_lo > 0.0)
 
     def edge_free(self, Qa, Qb, support=None, capsules=None) -> np.ndarray:
         """(N, 38) x (N, 38) -> (N,) bool: the straight line from Qa to Qb is free.
@@ -339,7 +358,12 @@ class Checker:
         return out
 
     def _solid_owner(self, p) -> str:
-        for o in self.scene.obstacles:
-            if o.watertight and Solids(list(o.parts)).points_inside(p[None])[0]:
-                return o.name
-        return "solid"
+        """The solid obstacle whose winding number around p (3,) is positive."""
+        from humo.collision.inside import _DIR
+
+        loc, ray, tri = self._rays.intersects_location(p[None], _DIR[None], multiple_hits=True)
+        step = np.sign(self.solids._normals[tri] @ _DIR) * self.solids.solid[tri]
+        wind = np.zeros(len(self.names))
+        np.add.at(wind, self.tri.owner[tri], step)
+        k = int(np.argmax(wind))
+        return self.names[k] if wind[k] > 0 else "solid"

@@ -60,16 +60,32 @@ class DistanceField:
     def slack_hi(self) -> float:
         return np.sqrt(3.0) * self.h + UNIT
 
-    def lookup(self, P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    @property
+    def centre_lo(self) -> float:
+        """What to subtract from e(c) for a lower bound of d at the centre c itself [m]."""
+        return self.rho + 0.5 * np.sqrt(3.0) * self.h + UNIT
+
+    @property
+    def centre_hi(self) -> float:
+        return 0.5 * np.sqrt(3.0) * self.h + UNIT
+
+    def lookup(self, P: np.ndarray, offsets: bool = False):
         """Nearest-centre values for points P (3, ...) [m]: (e [m], inside-grid bool), same
-        trailing shape.  Points outside the grid get e = 0 and False."""
+        trailing shape, and with ``offsets`` the distance |p - c| [m] to that centre.
+        Points outside the grid get e = 0 and False."""
         f = (P - self.origin.reshape((3,) + (1,) * (P.ndim - 1))) * (1.0 / self.h)
-        idx = np.rint(f).astype(np.intp)
+        r = np.rint(f)
+        idx = r.astype(np.intp)
         nx, ny, nz = self.counts.shape
         ok = (idx[0] >= 0) & (idx[0] < nx) & (idx[1] >= 0) & (idx[1] < ny) & (idx[2] >= 0) & (idx[2] < nz)
         flat = (np.clip(idx[0], 0, nx - 1) * ny + np.clip(idx[1], 0, ny - 1)) * nz + np.clip(idx[2], 0, nz - 1)
         e = self.counts.reshape(-1)[flat] * UNIT
-        return np.where(ok, e, 0.0), ok
+        e = np.where(ok, e, 0.0)
+        if not offsets:
+            return e, ok
+        f -= r
+        off = np.sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]) * self.h
+        return e, ok, off
 
 
 def surface_samples(tris: np.ndarray, spacing: float) -> tuple[np.ndarray, float]:
@@ -84,7 +100,15 @@ def surface_samples(tris: np.ndarray, spacing: float) -> tuple[np.ndarray, float
     if len(t) == 0:
         return np.zeros((0, 3)), 0.0
     e = np.stack([t[:, 2] - t[:, 1], t[:, 0] - t[:, 2], t[:, 1] - t[:, 0]], 1)  # edge opposite vertex k
-    k = np.einsum("tek,tek->te", e, e).argmax(1)  # the largest angle faces the longest edge
+    L2 = np.einsum("tek,tek->te", e, e)
+    # A triangle whose edges are all <= spacing is covered by its vertices (any of its points
+    # is within longest-edge / sqrt(3) of one): fine meshes need no lattice at all.
+    small = L2.max(1) <= spacing * spacing
+    corners = np.unique(t[small].reshape(-1, 3).view(np.dtype((np.void, 24)))).view(float).reshape(-1, 3)
+    t, e, L2 = t[~small], e[~small], L2[~small]
+    if len(t) == 0:
+        return corners, float(np.sqrt(L2.max()) if len(L2) else spacing) / np.sqrt(3.0)
+    k = L2.argmax(1)  # the largest angle faces the longest edge
     i = np.arange(len(t))
     a, b, c = t[i, k], t[i, (k + 1) % 3], t[i, (k + 2) % 3]
     ab, ac = b - a, c - a
@@ -103,7 +127,7 @@ def surface_samples(tris: np.ndarray, spacing: float) -> tuple[np.ndarray, float
     keep = ii * m[tri] + jj * n[tri] <= n[tri] * m[tri]
     tri, u, v = tri[keep], ii[keep] / n[tri[keep]], jj[keep] / m[tri[keep]]
     pts = a[tri] + u[:, None] * ab[tri] + v[:, None] * ac[tri]
-    return pts, rho
+    return np.concatenate([corners, pts]), max(rho, spacing / np.sqrt(3.0))
 
 
 def grid_box(lo: np.ndarray, hi: np.ndarray, h_min: float) -> tuple[np.ndarray, float, tuple[int, int, int]]:

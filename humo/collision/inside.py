@@ -20,20 +20,25 @@ _DIR = _DIR / np.linalg.norm(_DIR)
 
 
 class Solids:
-    """The union of the watertight obstacles' closed parts, one Embree scene."""
+    """The union of the watertight obstacles' closed parts.
 
-    def __init__(self, parts: list[trimesh.Trimesh]):
-        self.mesh = trimesh.util.concatenate(parts) if len(parts) > 1 else parts[0]
-        self.bounds = (self.mesh.bounds[0].copy(), self.mesh.bounds[1].copy())
-        from trimesh.ray.ray_pyembree import RayMeshIntersector
+    ``mesh``: every obstacle triangle in one mesh (its Embree scene ``rays`` is shared with
+    the checker); ``solid`` (T,) bool marks the triangles of watertight obstacles, the only
+    ones that count in a winding number."""
 
-        self._rays = RayMeshIntersector(self.mesh)
-        self._normals = np.asarray(self.mesh.face_normals)
+    def __init__(self, mesh: trimesh.Trimesh, rays, solid: np.ndarray):
+        self.mesh = mesh
+        self._rays = rays
+        self.solid = np.asarray(solid, bool)
+        v = np.asarray(mesh.vertices) if self.solid.all() else np.asarray(mesh.triangles)[self.solid].reshape(-1, 3)
+        self.bounds = (v.min(0), v.max(0))
+        self._normals = np.asarray(mesh.face_normals)
 
     def digest(self) -> str:
         h = hashlib.sha256()
         h.update(np.ascontiguousarray(self.mesh.vertices, float).tobytes())
         h.update(np.ascontiguousarray(self.mesh.faces, np.int64).tobytes())
+        h.update(self.solid.tobytes())
         return h.hexdigest()
 
     def _crossings(self, origins: np.ndarray, direction: np.ndarray):
@@ -41,6 +46,7 @@ class Solids:
         dirs = np.broadcast_to(direction, origins.shape)
         loc, ray, tri = self._rays.intersects_location(origins, dirs, multiple_hits=True)
         step = np.sign(self._normals[tri] @ direction).astype(np.int64)  # leaving: +1
+        step[~self.solid[tri]] = 0  # surfaces have no inside
         return loc, ray, step
 
     def points_inside(self, P: np.ndarray) -> np.ndarray:

@@ -49,6 +49,27 @@ class _Grid:
         flat = ((I * self.shape[1] + J) * self.shape[2] + K).ravel()
         return flat, flat.size
 
+    def pairs(self, items: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(item, triangle) pairs for the boxes [lo_k, hi_k] (k, 3) of ``items`` (k,)."""
+        a = np.clip(np.floor((lo - self.origin) / self.g).astype(np.int64), 0, self.shape - 1)
+        b = np.clip(np.floor((hi - self.origin) / self.g).astype(np.int64), 0, self.shape - 1)
+        n = b - a + 1
+        cnt = n.prod(1)
+        rep = np.repeat(np.arange(len(items)), cnt)
+        local = np.arange(int(cnt.sum())) - np.repeat(np.cumsum(cnt) - cnt, cnt)
+        nj, nk = n[rep, 1], n[rep, 2]
+        ci = a[rep, 0] + local // (nj * nk)
+        cj = a[rep, 1] + (local // nk) % nj
+        ck = a[rep, 2] + local % nk
+        cell = (ci * self.shape[1] + cj) * self.shape[2] + ck
+        s, e = self.start[cell], self.start[cell + 1]
+        m = e - s
+        tot = int(m.sum())
+        if tot == 0:
+            return np.zeros(0, np.int64), np.zeros(0, np.int64)
+        offs = np.repeat(s - (np.cumsum(m) - m), m) + np.arange(tot)
+        return items[np.repeat(rep, m)], self.ids[offs].astype(np.int64)
+
     def gather(self, cells: np.ndarray) -> np.ndarray:
         s, e = self.start[cells], self.start[cells + 1]
         n = e - s
@@ -69,13 +90,24 @@ class TriangleSet:
         self.a = tuple(np.ascontiguousarray(tris[:, 0, k]) for k in range(3))
         self.ab = tuple(np.ascontiguousarray(tris[:, 1, k] - tris[:, 0, k]) for k in range(3))
         self.ac = tuple(np.ascontiguousarray(tris[:, 2, k] - tris[:, 0, k]) for k in range(3))
-        c = tris.mean(1)
+        v0, v1, v2 = tris[:, 0], tris[:, 1], tris[:, 2]  # elementwise: reductions over axis 1 are slow
+        c = (v0 + v1 + v2) / 3.0
         self.center = c
-        self.radius = np.linalg.norm(tris - c[:, None], axis=-1).max(1)
-        tlo, thi = tris.min(1), tris.max(1)
+        self.radius = np.sqrt(np.maximum(np.maximum(((v0 - c) ** 2).sum(1), ((v1 - c) ** 2).sum(1)), ((v2 - c) ** 2).sum(1)))
+        tlo, thi = np.minimum(np.minimum(v0, v1), v2), np.maximum(np.maximum(v0, v1), v2)
         lo, hi = tlo.min(0) - 1e-6, thi.max(0) + 1e-6
         self.lo, self.hi = lo, hi
-        self.grids = [_Grid(lo, hi, tlo, thi, fine), _Grid(lo, hi, tlo, thi, coarse)]
+        self._fine = _Grid(lo, hi, tlo, thi, fine)
+        self._coarse_args = (lo, hi, tlo, thi, coarse)
+        self._coarse = None
+
+    @property
+    def grids(self) -> list:
+        """[fine, coarse]; the coarse grid (long-range queries: clearance, explain) is built
+        on first use."""
+        if self._coarse is None:
+            self._coarse = _Grid(*self._coarse_args)
+        return [self._fine, self._coarse]
 
     def __len__(self) -> int:
         return len(self.tris)
@@ -115,6 +147,60 @@ class TriangleSet:
         k = int(np.argmin(sq))
         dist = float(np.sqrt(sq[k]))
         return (dist, int(ids[k])) if dist <= R else (np.inf, -1)
+
+    def batch_distance(self, P: np.ndarray, Q: np.ndarray, R: np.ndarray, max_cells: int = 600) -> np.ndarray:
+        """Exact distances (K,) [m] from segments [P_k, Q_k] (K, 3) to the nearest triangle,
+        for every segment whose nearest triangle is within R_k (K,); inf for the others.
+
+        One vectorised pass for the whole batch: cells of each segment's R-inflated box
+        (fine grid, or the coarse one when that box would span more than ``max_cells`` fine
+        cells), their triangles, a bounding-sphere cull against min(R_k, best centroid
+        distance), then the exact kernel on what is left."""
+        P, Q, R = (np.asarray(x, float) for x in (P, Q, R))
+        K = len(P)
+        out = np.full(K, np.inf)
+        if K == 0:
+            return out
+        lo = np.minimum(P, Q) - R[:, None]
+        hi = np.maximum(P, Q) + R[:, None]
+        live = np.all((hi >= self.lo) & (lo <= self.hi), axis=1)
+        fine = self._fine
+        span = np.prod(np.floor((np.minimum(hi, self.hi) - np.maximum(lo, self.lo)) / fine.g) + 1, axis=1)
+        for which, sel in ((0, live & (span <= max_cells)), (1, live & (span > max_cells))):
+            items = np.flatnonzero(sel)
+            if len(items) == 0:
+                continue
+            grid = fine if which == 0 else self.grids[1]
+            it, tri = grid.pairs(items, lo[items], hi[items])
+            if len(it) == 0:
+                continue
+            # Pairs come grouped by item (``pairs`` emits them in item order), so per-item
+            # minima are reduceat over contiguous runs rather than ufunc.at.
+            D = Q - P
+            p = tuple(P[:, k][it] for k in range(3))
+            d = tuple(D[:, k][it] for k in range(3))
+            c = tuple(self.center[:, k][tri] for k in range(3))
+            L2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
+            w = tuple(c[k] - p[k] for k in range(3))
+            t = np.clip((w[0] * d[0] + w[1] * d[1] + w[2] * d[2]) / np.where(L2 > 0, L2, 1.0), 0.0, 1.0)
+            x, y, z = w[0] - t * d[0], w[1] - t * d[1], w[2] - t * d[2]
+            dc = np.sqrt(x * x + y * y + z * z)
+            first = np.flatnonzero(np.r_[True, it[1:] != it[:-1]])
+            ub = np.minimum.reduceat(dc, first)  # a centroid lies on its triangle: an upper bound
+            owner = it[first]
+            bound = np.repeat(np.minimum(R[owner], ub), np.diff(np.r_[first, len(it)]))
+            keep = dc - self.radius[tri] <= bound
+            it, tri = it[keep], tri[keep]
+            if len(it) == 0:
+                continue
+            key = np.unique(it * len(self.tris) + tri)  # a triangle sits in several cells
+            it, tri = key // len(self.tris), key % len(self.tris)
+            sq = geo.seg_tri_sq(tuple(P[:, k][it] for k in range(3)), tuple(D[:, k][it] for k in range(3)),
+                                tuple(x[tri] for x in self.a), tuple(x[tri] for x in self.ab), tuple(x[tri] for x in self.ac))
+            first = np.flatnonzero(np.r_[True, it[1:] != it[:-1]])
+            out[it[first]] = np.minimum(out[it[first]], np.sqrt(np.minimum.reduceat(sq, first)))
+        out[out > R] = np.inf
+        return out
 
     def nearest_obstacles(self, p: np.ndarray, q: np.ndarray, R: float, n_obstacles: int) -> np.ndarray:
         """Exact distance from segment [p, q] to every obstacle (n_obstacles,), inf beyond R."""

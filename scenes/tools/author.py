@@ -35,6 +35,8 @@ from humo.plan.balance import balance_ik, com_margin  # noqa: E402
 # Recipes: which DOFs the IK may move, and frame -> target point [m] (world).
 RECIPES = {
     ("picking", "start"): {"dofs": ["rhumerus", "rradius", "rwrist"], "targets": {"rhand": [0.30, -0.40, 0.30]}},
+    ("walk_bend", "start"): {"dofs": ["rhumerus"], "targets": {}},
+    ("walk_bend", "goal"): {"dofs": ["rhumerus", "rradius", "rwrist"], "targets": {"rhand": [1.55, -0.05, 0.72]}},
     ("picking", "goal"): {"dofs": ["rhumerus", "rradius", "rwrist"], "targets": {"rhand": [0.48, -0.2, 1.21]}},
 }
 
@@ -50,35 +52,47 @@ def dof_indices(model, names):
     return np.array(sorted(out))
 
 
-def ik(model, q, dofs, targets, iterations=200, damping=1e-3):
-    q = q.copy()
+def ik(model, Q, dofs, targets, iterations=150, damping=1e-3):
+    """Batched damped least squares: move ``dofs`` of every row of Q (n, 38) so that each
+    frame reaches its target point; joint limits hold (clipped each step)."""
+    Q = np.array(Q, float)
     for _ in range(iterations):
         J, e = [], []
         for frame, x in targets.items():
-            J.append(kin.frame_jacobian(model, q, frame)[:3][:, dofs])
-            e.append(np.asarray(x) - kin.frame_points(model, q, frame))
-        J, e = np.concatenate(J), np.concatenate(e)
-        if np.linalg.norm(e) < 1e-4:
-            break
-        dq = J.T @ np.linalg.solve(J @ J.T + damping * np.eye(len(e)), e)
-        q[dofs] = np.clip(q[dofs] + np.clip(dq, -0.1, 0.1), model.lower[dofs], model.upper[dofs])
-    return q
+            J.append(kin.frame_jacobian(model, Q, frame)[:, :3][:, :, dofs])
+            e.append(np.asarray(x) - kin.frame_points(model, Q, frame))
+        J, e = np.concatenate(J, 1), np.concatenate(e, 1)
+        JJ = J @ J.transpose(0, 2, 1) + damping * np.eye(e.shape[1])
+        dq = (J.transpose(0, 2, 1) @ np.linalg.solve(JJ, e[..., None]))[..., 0]
+        Q[:, dofs] = np.clip(Q[:, dofs] + np.clip(dq, -0.1, 0.1), model.lower[dofs], model.upper[dofs])
+    err = np.max([np.linalg.norm(np.asarray(x) - kin.frame_points(model, Q, f), axis=-1) for f, x in targets.items()], axis=0)
+    return Q, err
 
 
-def solve(scene, which):
+def solve(scene, which, restarts=64, seed=0):
+    """The recipe's IK from ``restarts`` random starts of its DOFs (seeded), alternating with
+    balance_ik on the legs and root; keeps the reaching solution with the most clearance."""
     base = model_mod.load()
     model = scene.model(base)
     recipe = RECIPES[(scene.name, which)]
-    q = (scene.start if which == "start" else scene.goal).copy()
+    q0 = (scene.start if which == "start" else scene.goal).copy()
     support = scene.start_support if which == "start" else scene.goal_support
     dofs = dof_indices(model, recipe["dofs"])
     legs = np.zeros(model.dof, bool)
     legs[model.components["A1"]] = True
-    for _ in range(4):
-        q = ik(model, q, dofs, recipe["targets"])
-        q = balance_ik(model, q[None], support, movable=legs).q[0]
-        q = place_on_floor(model, q, support, scene.floor_z)
-    return model, q
+    rng = np.random.default_rng(seed)
+    Q = np.repeat(q0[None], restarts, 0)
+    Q[1:, dofs] = rng.uniform(model.lower[dofs], model.upper[dofs], (restarts - 1, len(dofs)))
+    err = np.zeros(restarts)
+    for _ in range(3):
+        if recipe["targets"]:
+            Q, err = ik(model, Q, dofs, recipe["targets"])
+        Q = balance_ik(model, Q, support, movable=legs).q
+        Q = np.stack([place_on_floor(model, q, support, scene.floor_z) for q in Q])
+    checker = Checker(scene, model)
+    free = ~checker.in_collision(Q, support=support) & (err < 0.01) & (com_margin(model, Q, support) >= 0.02)
+    clr = np.where(free, checker.clearance(Q), -np.inf)
+    return model, Q[int(np.argmax(clr))]
 
 
 def report(scene, model, q, support, label, checker):
