@@ -13,7 +13,7 @@ bounds: {lo: [-0.45, -0.4, 0.45], hi: [0.45, 0.4, 1.1]}
 obstacles:
   - name: table
     type: table
-    params: {length: 1.2, width: 1.3, height: 1.11, thickness: 0.045, edge_radius: 0.0225, leg: 0.05, inset: 0.05, detail: 9, flat: 2}
+    params: {length: 1.2, width: 1.3, height: 1.11, thickness: 0.045, edge_radius: 0.0225, leg: 0.05, inset: 0.05, detail: 8, flat: 2}
     pose: {translation: [0.85, 0.0, 0.0]}
   - name: grate
     type: grate

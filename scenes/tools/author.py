@@ -37,6 +37,11 @@ RECIPES = {
     ("picking", "start"): {"dofs": ["rhumerus", "rradius", "rwrist"], "targets": {"rhand": [0.30, -0.40, 0.30]}},
     ("walk_bend", "start"): {"dofs": ["rhumerus"], "targets": {}},
     ("walk_bend", "goal"): {"dofs": ["rhumerus", "rradius", "rwrist"], "targets": {"rhand": [1.55, -0.05, 0.72]}},
+    ("placing", "start"): {"dofs": ["rhumerus", "rradius", "rwrist"], "targets": {"rhand": [0.45, -0.15, 0.88]}},
+    ("placing", "goal"): {"dofs": ["rhumerus", "rradius", "rwrist"], "targets": {"rhand": [-0.62, 0.1, 1.47]}},
+    ("more_bending", "goal"): {"dofs": ["lowerback_rx", "upperback_rx", "thorax_rx", "lowerneck_rx", "lhumerus", "lradius", "lwrist",
+                                        "rhumerus", "rradius", "rwrist"],
+                               "targets": {"lhand": [0.46, 0.13, 0.2], "rhand": [0.46, -0.13, 0.2]}, "restarts": 128, "seed": 1},
     ("picking", "goal"): {"dofs": ["rhumerus", "rradius", "rwrist"], "targets": {"rhand": [0.48, -0.2, 1.21]}},
 }
 
@@ -69,12 +74,14 @@ def ik(model, Q, dofs, targets, iterations=150, damping=1e-3):
     return Q, err
 
 
-def solve(scene, which, restarts=64, seed=0):
+def solve(scene, which, restarts=None, seed=None):
     """The recipe's IK from ``restarts`` random starts of its DOFs (seeded), alternating with
     balance_ik on the legs and root; keeps the reaching solution with the most clearance."""
     base = model_mod.load()
     model = scene.model(base)
     recipe = RECIPES[(scene.name, which)]
+    restarts = recipe.get("restarts", 64) if restarts is None else restarts
+    seed = recipe.get("seed", 0) if seed is None else seed
     q0 = (scene.start if which == "start" else scene.goal).copy()
     support = scene.start_support if which == "start" else scene.goal_support
     dofs = dof_indices(model, recipe["dofs"])
