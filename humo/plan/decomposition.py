@@ -6,8 +6,10 @@ Step 1 plans A1 (root + legs) with RRT-Connect in :class:`LowerBodySpace`.  Step
 fails because Ă_(k-1), moving along M_(k-1), blocks A_k, M_(k-1) is perturbed in its
 neighbourhood (smooth random bumps that keep its ends, re-projected and re-checked) and the
 step retried; when that fails too, the next decomposition is tried: another order of the
-components, or a coarser scheme that plans some components together ("A1+A2": lower body and
-torso as one 25-DOF first step), which is what a torso trapped by the path of the hips needs.
+components, a first step that drags the components not planned yet along their
+interpolation rule *and checks them* ("A1*": the hips may then not trap the torso under a
+table), or a coarser scheme that plans some components together ("A1+A2": lower body and
+torso as one 25-DOF first step).
 Every step's path is shortcut with the same checks as planning.
 
 Search effort is budgeted in RRT iterations, not seconds, so that a seed gives the same path
@@ -36,8 +38,9 @@ class DecompositionConfig:
     # A decomposition is a sequence of steps; a step plans one component or several joined
     # by "+".  The first step must contain A1.
     order: tuple[str, ...] = ("A1", "A2", "A3", "A4", "A5")
-    alternative_orders: tuple[tuple[str, ...], ...] = (("A1", "A2", "A5", "A4", "A3"),
-                                                       ("A1+A2", "A3", "A4", "A5"),
+    alternative_orders: tuple[tuple[str, ...], ...] = (("A1*", "A2", "A3", "A4", "A5"),
+                                                       ("A1", "A2", "A5", "A4", "A3"),
+                                                       ("A1+A2*", "A3", "A4", "A5"),
                                                        ("A1+A2+A3", "A5", "A4"))
     first_iterations: int = 1500      # RRT iterations of step 1, per attempt
     step_iterations: int = 600        # RRT iterations of a later step, per attempt
@@ -106,7 +109,8 @@ def _try_order(ctx, q_start, q_goal, order, cfg, rng, deadline, progress, first_
     records: list[StepRecord] = []
     first = group_dofs(m, order[0])
     if first_space is None:
-        space = LowerBodySpace(ctx, q_start, q_goal, first, _root_box(q_start, q_goal, cfg.root_box, m))
+        space = LowerBodySpace(ctx, q_start, q_goal, first, _root_box(q_start, q_goal, cfg.root_box, m),
+                               drag=order[0].endswith("*"))
     else:
         space = first_space(ctx, q_start, q_goal)
         first = np.asarray(m.components["A1"])  # the walk space determines all of A1
@@ -214,8 +218,9 @@ def _root_box(q_start, q_goal, margin, model):
 
 
 def group_dofs(model, group: str) -> np.ndarray:
-    """DOF indices of a step: one component ("A2") or several joined by "+" ("A1+A2")."""
-    return np.sort(np.concatenate([np.asarray(model.components[c]) for c in group.split("+")]))
+    """DOF indices of a step: one component ("A2") or several joined by "+" ("A1+A2"); a
+    trailing "*" (drag the rest, checked) does not change the DOFs."""
+    return np.sort(np.concatenate([np.asarray(model.components[c]) for c in group.rstrip("*").split("+")]))
 
 
 def _tick(progress, k, n):

@@ -156,16 +156,18 @@ class _Base:
 
 
 class LowerBodySpace(_Base):
-    """Step 1: A1's 18 DOFs, feet held by IK, the rest interpolated by A1 progress."""
+    """Step 1: A1's 18 DOFs (or a group containing A1), feet held by IK, the rest
+    interpolated by progress.  With ``drag`` the interpolated components are checked too."""
 
     def __init__(self, ctx: StepContext, q_start: np.ndarray, q_goal: np.ndarray,
-                 dofs: np.ndarray, root_box: tuple[np.ndarray, np.ndarray]):
+                 dofs: np.ndarray, root_box: tuple[np.ndarray, np.ndarray], drag: bool = False):
         self.ctx = ctx
         self.q_start, self.q_goal = np.asarray(q_start, float), np.asarray(q_goal, float)
         self.dofs = np.asarray(dofs)
         self.dim = len(self.dofs)
         self.weights = ctx.weights[self.dofs]
-        self.mask = ctx.capsule_mask(self.dofs)
+        # drag: the components not planned yet follow the rule and are collision-checked too
+        self.mask = np.ones(len(ctx.model.capsule_names), bool) if drag else ctx.capsule_mask(self.dofs)
         self.root_box = root_box
         self.movable = np.zeros(DOF, bool)
         self.movable[self.dofs] = True
@@ -266,3 +268,52 @@ def _support_points(model: HumanModel, pose, support) -> np.ndarray:
     return kin.points_soa(pose, b, p)
 
 
+
+
+class WalkSpace(LowerBodySpace):
+    """Step 1 of a walking phase: the root's x, y and yaw.  The rest of A1 (height, pitch,
+    roll, legs) blends from the phase's start to its end by progress, and the lower body is
+    checked in a walkable envelope: at every gait pose of ``gait`` (G, 38) offsets added to the
+    legs, so that a mocap gait of similar stride fits where the plan passed.  The stride
+    shrinks to nothing within ``ramp`` metres of the walk's start and end (starting and
+    stopping steps are short).  Balance is not checked here: the gait, and with it the
+    dynamic balance of walking, comes from mocap."""
+
+    ramp = 0.6  # [m] about one stride
+
+    def __init__(self, ctx: StepContext, q_start: np.ndarray, q_end: np.ndarray, gait: np.ndarray,
+                 box: tuple[np.ndarray, np.ndarray]):
+        dofs = np.array([0, 1, 3])
+        super().__init__(ctx, q_start, q_end, dofs, root_box=box)
+        self.mask = ctx.capsule_mask(ctx.model.components["A1"])
+        self.gait = np.asarray(gait, float)
+        self.blend_dofs = np.setdiff1d(ctx.model.components["A1"], dofs)
+
+    def project(self, X: np.ndarray) -> np.ndarray:
+        return X
+
+    def validate(self, Q: np.ndarray) -> np.ndarray:
+        d0 = np.linalg.norm(Q[:, :2] - self.q_start[:2], axis=-1)
+        d1 = np.linalg.norm(Q[:, :2] - self.q_goal[:2], axis=-1)
+        stride = np.clip(np.minimum(d0, d1) / self.ramp, 0.0, 1.0)[:, None]
+        ok = np.ones(len(Q), bool)
+        for offset in self.gait:
+            ok &= check_configurations(self.ctx, self.ctx.model.clip(Q + stride * offset), self.mask)
+        return ok
+
+    def sample(self, rng: np.random.Generator, n: int) -> np.ndarray:
+        lo, hi = self.root_box
+        X = rng.uniform(lo[[0, 1, 3]], hi[[0, 1, 3]], size=(n, 3))
+        return X[self.states_valid(X)]
+
+
+def gait_envelope(model: HumanModel) -> np.ndarray:
+    """(3, 38) leg offsets of a walking stride: neutral, left leg forward, right leg forward
+    (hip flexion 25 deg, the trailing hip extended 15 deg, knees bent 20 and 5 deg)."""
+    g = np.zeros((3, DOF))
+    for row, (lead, trail) in ((1, ("l", "r")), (2, ("r", "l"))):
+        g[row, model.dof_index(f"{lead}femur_rx")] = -np.radians(25)
+        g[row, model.dof_index(f"{trail}femur_rx")] = np.radians(15)
+        g[row, model.dof_index(f"{lead}tibia_rx")] = np.radians(20)
+        g[row, model.dof_index(f"{trail}tibia_rx")] = np.radians(5)
+    return g
