@@ -278,15 +278,22 @@ def parse_bvh(text: str, source: str = "<bvh>") -> BvhFile:
     rows = [(ln, s) for ln, s in ((k, lines[k - 1].strip()) for k in range(motion_line + 3, len(lines) + 1)) if s]
     if len(rows) != n_frames:
         raise MocapError(f"{source}: header says {n_frames} frames, found {len(rows)}")
-    data = np.empty((n_frames, n_ch))
-    for r, (ln, s) in enumerate(rows):  # one split per line; a BVH has thousands, not millions
-        vals = s.split()
-        if len(vals) != n_ch:
-            raise MocapError(f"{source}: line {ln}: {len(vals)} values, expected {n_ch}")
+    flat = " ".join(s for _, s in rows).split()
+    data = None
+    if len(flat) == n_frames * n_ch:
         try:
-            data[r] = np.array(vals, dtype=float)
+            data = np.array(flat, dtype=float).reshape(n_frames, n_ch)
         except ValueError:
-            raise MocapError(f"{source}: line {ln}: not a number") from None
+            pass
+    if data is None:  # find the line to blame
+        for ln, s in rows:
+            vals = s.split()
+            if len(vals) != n_ch:
+                raise MocapError(f"{source}: line {ln}: {len(vals)} values, expected {n_ch}")
+            try:
+                np.array(vals, dtype=float)
+            except ValueError:
+                raise MocapError(f"{source}: line {ln}: not a number") from None
     if not np.all(np.isfinite(data)):
         bad = rows[int(np.flatnonzero(~np.isfinite(data).all(axis=1))[0])][0]
         raise MocapError(f"{source}: line {bad}: NaN or inf")

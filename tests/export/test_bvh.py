@@ -153,6 +153,7 @@ def test_reader_accepts_other_channel_orders(model, rng, tmp_path):
     (lambda s: s.replace("JOINT ltibia", "JOINT lshin", 1), "ltibia"),
     (lambda s: s.rsplit("\n", 2)[0] + "\n1 2 3\n", "values, expected"),
     (lambda s: s.replace("Frames: 3", "Frames: 4"), "header says 4 frames"),
+    (lambda s: s[:s.rindex(" ")] + " abc\n", "not a number"),
     (lambda s: s.replace("CHANNELS 3 Zrotation", "CHANNELS 3 Wrotation", 1), "unknown channel"),
 ])
 def test_reader_errors_name_the_problem(model, tmp_path, edit, match):
