@@ -29,7 +29,7 @@ def _scene_options(f):
 
 def _fps_option(f):
     return click.option("--fps", type=click.FloatRange(min=0.1, max=1000.0), default=None,
-                        help="Frame rate for a path without timing (an HMP; default 30), or to resample a timed motion.")(f)
+                        help="Frame rate of a path without timing (an HMP; default 30). BVH: also resamples a timed motion to it.")(f)
 
 
 def _load(artifact: Path, scene: Path | None, no_scene: bool, timings: Timings):
