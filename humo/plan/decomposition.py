@@ -121,6 +121,7 @@ def _try_order(ctx, q_start, q_goal, order, cfg, rng, deadline, progress, first_
                            progress=_tick(progress, 1, len(order)))
     rec.samples, rec.iterations, rec.nodes, rec.seconds = stats.samples, stats.iterations, stats.nodes, stats.seconds
     if X is None:
+        log.info("step 1 (%s) failed: %s", order[0], rec)
         return None, (1, order[0])
     t0 = time.perf_counter()
     X, rec.shortcuts = shortcut(space, X, rng, deadline=deadline, attempts=cfg.shortcut_attempts)
@@ -154,6 +155,7 @@ def _try_order(ctx, q_start, q_goal, order, cfg, rng, deadline, progress, first_
             if X is not None or time.perf_counter() > deadline:
                 break
         if X is None:
+            log.info("step %d (%s) failed: %s", k, comp, rec)
             return None, (k, comp)
         t0 = time.perf_counter()
         X, rec.shortcuts = shortcut(space, X, rng, deadline=deadline, attempts=cfg.shortcut_attempts)

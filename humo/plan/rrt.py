@@ -55,6 +55,12 @@ class Tree:
     def nearest(self, x: np.ndarray, weights: np.ndarray) -> int:
         return int(np.argmin(np.abs(self.X[: self.n] - x) @ weights))
 
+    def nearest_many(self, T: np.ndarray, weights: np.ndarray) -> np.ndarray:
+        """(k,) nearest node of each target T (k, d), weighted L1."""
+        X = self.X[: self.n]
+        d = np.abs(X[None, :, :] - T[:, None, :]) @ weights  # (k, n)
+        return np.argmin(d, axis=1)
+
     def path_to(self, i: int) -> np.ndarray:
         out = []
         while i >= 0:
@@ -74,11 +80,17 @@ class SearchStats:
 
 def rrt_connect(space: Space, x_start: np.ndarray, x_goal: np.ndarray, rng: np.random.Generator, *,
                 deadline: float, step: float, goal_bias: float = 0.05, batch: int = 32,
-                max_iterations: int | None = None, progress=None) -> tuple[np.ndarray | None, SearchStats]:
-    """Search a path from x_start to x_goal (both (d,), valid).  Returns (path (m, d) or None
-    after ``max_iterations`` or when the deadline (a ``time.perf_counter()`` value) passes,
-    stats).  ``step``: the longest extension towards a random sample, in the space's metric [m].
-    With an iteration budget the result depends only on the generator's state."""
+                parallel: int = 8, max_iterations: int | None = None,
+                progress=None) -> tuple[np.ndarray | None, SearchStats]:
+    """Search a path from x_start to x_goal (both (d,), valid).
+
+    Each iteration extends the active tree towards ``parallel`` random targets at once (every
+    extension at most ``step`` long in the space's metric [m]), checked in one batched call,
+    then tries to connect the other tree to each new node, also in one call; the trees swap
+    roles after every iteration.  Returns (path (m, d), stats), or (None, stats) after
+    ``max_iterations`` extensions or when the deadline (a ``time.perf_counter()`` value)
+    passes.  With an extension budget the result depends only on the generator's state.
+    """
     t0 = time.perf_counter()
     stats = SearchStats()
     # Try the straight line first: many sub-problems are that easy.
@@ -91,37 +103,48 @@ def rrt_connect(space: Space, x_start: np.ndarray, x_goal: np.ndarray, rng: np.r
     a_is_start = True
     pool = np.empty((0, len(x_start)))
     while time.perf_counter() < deadline and (max_iterations is None or stats.iterations < max_iterations):
-        stats.iterations += 1
-        if rng.random() < goal_bias:
-            target = tb.X[0]
-        else:
+        targets = []
+        for _ in range(parallel):
+            if rng.random() < goal_bias:
+                targets.append(tb.X[0])
+                continue
             if len(pool) == 0:
                 pool = space.sample(rng, batch)
                 stats.samples += len(pool)
                 if len(pool) == 0:
                     continue
-            target, pool = pool[0], pool[1:]
-        i = ta.nearest(target, space.weights)
-        states, _ = space.check_line(ta.X[i], target, step)
-        if len(states):
-            last = ta.add_chain(i, states)
-            x_new = ta.X[last]
-            j = tb.nearest(x_new, space.weights)
-            states2, reached2 = space.check_line(tb.X[j], x_new, np.inf)
-            if len(states2):
-                tb.add_chain(j, states2[:-1] if reached2 else states2)
-            if reached2:
-                pa = ta.path_to(last)
-                pb = tb.path_to(j if len(states2) <= 1 else tb.n - 1)[::-1]
-                path = np.concatenate([pa, pb])
-                if not a_is_start:
-                    path = path[::-1]
-                stats.nodes = ta.n + tb.n
-                stats.seconds = time.perf_counter() - t0
-                return path, stats
+            targets.append(pool[0])
+            pool = pool[1:]
+        if not targets:
+            continue
+        stats.iterations += len(targets)
+        T = np.stack(targets)
+        near = ta.nearest_many(T, space.weights)
+        new_nodes = []
+        for i, (states, _) in enumerate(space.check_lines(ta.X[near], T, step)):
+            if len(states):
+                new_nodes.append(ta.add_chain(int(near[i]), states))
+        if new_nodes:
+            E = ta.X[new_nodes]
+            nb = tb.nearest_many(E, space.weights)
+            for i, (states2, reached2) in enumerate(space.check_lines(tb.X[nb], E, np.inf)):
+                head = int(nb[i])
+                if reached2:
+                    if len(states2) > 1:
+                        head = tb.add_chain(head, states2[:-1])
+                    pa = ta.path_to(new_nodes[i])
+                    pb = tb.path_to(head)[::-1]
+                    path = np.concatenate([pa, pb])
+                    if not a_is_start:
+                        path = path[::-1]
+                    stats.nodes = ta.n + tb.n
+                    stats.seconds = time.perf_counter() - t0
+                    return path, stats
+                if len(states2):
+                    tb.add_chain(head, states2)
         ta, tb = tb, ta
         a_is_start = not a_is_start
-        if progress is not None and stats.iterations % 20 == 0:
+        if progress is not None:
             progress(ta.n + tb.n)
     stats.nodes = ta.n + tb.n
     stats.seconds = time.perf_counter() - t0

@@ -128,28 +128,47 @@ class _Base:
     def validate(self, Q: np.ndarray) -> np.ndarray:
         return check_configurations(self.ctx, Q, self.mask)
 
-    chunk = 16  # points projected and checked per batch along a line
+    chunk = 8  # points per line in the first batch of a line check
 
     def check_line(self, xa: np.ndarray, xb: np.ndarray, max_len: float):
-        pts, reached = _line(xa, xb, self.weights, max_len, self.ctx.resolution)
-        out = []
-        prev_x = xa
-        # Chunks that double in size: a blocked line stops costing at its first invalid
-        # chunk, a long free one takes O(log n) batched calls.
-        a, size = 0, self.chunk
-        while a < len(pts):
-            X = self.project(pts[a:a + size])
-            a, size = a + size, 2 * size
+        return self.check_lines(xa[None], xb[None], max_len)[0]
+
+    def check_lines(self, XA: np.ndarray, XB: np.ndarray, max_len: float) -> list[tuple[np.ndarray, bool]]:
+        """Batched :meth:`check_line` of k moves XA (k, d) -> XB (k, d): every round projects
+        and checks the next chunk of every live line in one call; chunks double in size, so a
+        blocked line stops costing at its first invalid chunk and a long free one takes
+        O(log n) rounds."""
+        lines = [_line(xa, xb, self.weights, max_len, self.ctx.resolution) for xa, xb in zip(XA, XB)]
+        out = [[] for _ in lines]
+        done = [len(p) == 0 for p, _ in lines]
+        blocked = [False] * len(lines)
+        pos = [0] * len(lines)
+        prev = [xa for xa in XA]
+        size = self.chunk
+        while not all(done):
+            live = [i for i in range(len(lines)) if not done[i]]
+            parts = [lines[i][0][pos[i]:pos[i] + size] for i in live]
+            X = self.project(np.concatenate(parts))
             ok = self.validate(self.full(X))
-            # Continuity: a projected point may not jump away from its predecessor.
-            prev = np.concatenate([prev_x[None], X[:-1]])
-            ok &= (np.abs(X - prev) @ self.weights) <= 2.5 * self.ctx.resolution
-            k = _prefix(ok)
-            out.append(X[:k])
-            if k < len(X):
-                return np.concatenate(out), False
-            prev_x = X[-1]
-        return (np.concatenate(out) if out else pts[:0]), bool(reached)
+            a = 0
+            for i, part in zip(live, parts):
+                Xi, oki = X[a:a + len(part)], ok[a:a + len(part)]
+                a += len(part)
+                # Continuity: a projected point may not jump away from its predecessor.
+                before = np.concatenate([prev[i][None], Xi[:-1]])
+                oki = oki & ((np.abs(Xi - before) @ self.weights) <= 2.5 * self.ctx.resolution)
+                k = _prefix(oki)
+                out[i].append(Xi[:k])
+                if k < len(Xi):
+                    done[i], blocked[i] = True, True
+                    continue
+                prev[i] = Xi[-1]
+                pos[i] += len(part)
+                done[i] = pos[i] >= len(lines[i][0])
+            size *= 2
+        empty = XA[:0]
+        return [(np.concatenate(o) if o else empty, bool(r and not blk))
+                for o, (_, r), blk in zip(out, lines, blocked)]
 
     def states_valid(self, X: np.ndarray) -> np.ndarray:
         return self.validate(self.full(X))

@@ -31,6 +31,9 @@ class Plane:
         k = int(np.argmin(ok)) if not ok.all() else n
         return pts[:k], bool(L >= d and k == n)
 
+    def check_lines(self, XA, XB, max_len):
+        return [self.check_line(a, b, max_len) for a, b in zip(XA, XB)]
+
 
 def _valid_path(space, path):
     for a, b in zip(path[:-1], path[1:]):
