@@ -1,0 +1,269 @@
+"""Biovision BVH: a joint hierarchy with offsets and per-joint channels, then one line of
+channel values per frame.
+
+- Channel order is per joint and arbitrary (``Zrotation Xrotation Yrotation`` is the common
+  CMU conversion, not a rule).  A joint's rotation is the product of its rotation channels in
+  the order listed (the first is outermost): ``Zrotation Xrotation Yrotation`` -> Rz Rx Ry.
+  Angles are degrees.  Position channels may appear on any joint; on the root they give its
+  position, elsewhere a translation added to the joint's OFFSET.
+- At zero channels every joint frame is parallel to the world: the OFFSETs describe the rest
+  skeleton, which may differ from the ASF the clip was converted from (rest compensation is
+  the joint map's job, see :mod:`humo.mocap.jointmap`).
+- Converted CMU clips often start with one frame in the rest pose, so they hold one frame
+  more than the AMC.  ``drop_rest_frame="auto"`` drops frame 0 when it is (nearly) the rest
+  pose and the next frame is far from it; the Motion's notes say so.
+
+The MOTION block is parsed in one vectorised call; only a block that does not parse goes
+line by line to name the line at fault.  Non-finite values make a frame *broken*: reported
+and filled from the previous good frame.
+"""
+from __future__ import annotations
+
+import logging
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from humo.errors import MocapError
+from humo.mocap.asfamc import _BAD_NUMBER, _read_lines
+from humo.mocap.rotfit import elementary
+from humo.mocap.source import Motion, Skeleton, fill_broken, nice_fps, where
+
+log = logging.getLogger(__name__)
+
+_CHANNELS = {"xposition": ("t", 0), "yposition": ("t", 1), "zposition": ("t", 2),
+             "xrotation": ("r", 0), "yrotation": ("r", 1), "zrotation": ("r", 2)}
+#: A frame 0 whose rotations are all within this of the rest pose counts as a rest frame [deg].
+REST_TOLERANCE_DEG = 12.0
+
+
+def read_bvh(path: str | Path, drop_rest_frame: str | bool = "auto") -> Motion:
+    """Read a BVH file into a :class:`Motion` (source units and axes).  Raises
+    :class:`MocapError` naming the file and line."""
+    path = Path(path)
+    lines = _read_lines(path)
+    names, parent, offset, tail, channels, motion_line = _hierarchy(path, lines)
+    n_ch = sum(len(c) for c in channels)
+    T, dt, data = _motion(path, lines, motion_line, n_ch)
+    bad = ~np.all(np.isfinite(data), axis=1)
+    notes = []
+    if bad.all():
+        raise MocapError(where(path) + "every frame is broken (non-finite values)")
+    if bad.any():
+        idx = np.flatnonzero(bad)
+        notes.append(f"{len(idx)} broken frame(s) (non-finite values), filled from the previous good frame: "
+                     + ", ".join(str(i) for i in idx[:10]) + (" ..." if len(idx) > 10 else ""))
+        log.warning("%s: %s", path, notes[-1])
+        data = fill_broken(data, bad)
+    J = len(names)
+    local = np.empty((T, J, 3, 3))
+    trans = np.zeros((T, J, 3))
+    has_trans = False
+    col = 0
+    for j, chans in enumerate(channels):
+        R = None
+        for kind, ax in chans:
+            v = data[:, col]
+            col += 1
+            if kind == "t":
+                trans[:, j, ax] = v
+                has_trans |= j > 0
+            else:
+                E = elementary(ax, np.radians(v))
+                R = E if R is None else R @ E
+        local[:, j] = np.eye(3) if R is None else R
+    root = offset[0] + trans[:, 0]
+    sk = Skeleton(tuple(names), np.array(parent), offset, tail, np.zeros((J, 3)), float("nan"), "bvh")
+    fps = nice_fps(1.0 / dt)
+    motion = Motion(name=path.stem, source=str(path), fps=fps, skeleton=sk, local=local, root=root,
+                    translation=trans if has_trans else None, broken=np.flatnonzero(bad), notes=tuple(notes))
+    if drop_rest_frame == "auto":
+        drop = T > 1 and is_rest_frame(motion)
+    else:
+        drop = bool(drop_rest_frame) and T > 1
+    if drop:
+        motion = motion.take(slice(1, None))
+        import dataclasses
+
+        motion = dataclasses.replace(motion, notes=motion.notes + ("frame 0 is the rest pose and was dropped",))
+    return motion
+
+
+def is_rest_frame(motion: Motion) -> bool:
+    """True when frame 0 is (nearly) the rest pose: every joint and the root within
+    ``REST_TOLERANCE_DEG`` of identity, and frame 1 clearly further from rest than frame 0."""
+    if motion.n_frames < 2:
+        return False
+    tr = np.trace(motion.local[:2], axis1=-2, axis2=-1)  # (2, J)
+    ang = np.degrees(np.arccos(np.clip((tr - 1) / 2, -1, 1)))
+    return bool(ang[0].max() < REST_TOLERANCE_DEG and ang[1].sum() > 2.0 * ang[0].sum() + 1.0)
+
+
+def _hierarchy(path, lines):
+    """Parse HIERARCHY; returns names, parent, offset (J, 3), tail (J, 3), channels per joint
+    as [(kind, axis)], and the index of the MOTION line."""
+    names, parent, offsets, channels = [], [], [], []
+    end_sites: dict[int, np.ndarray] = {}
+    stack: list[int | None] = []   # joint index, or None for an End Site block
+    pending: int | None | str = "none"   # what the next '{' opens
+    cur: int | None = None          # joint (or None = End Site) whose fields we are reading
+    seen_root = False
+    started = False
+    for i, raw in enumerate(lines):
+        ln = i + 1
+        tok = raw.split()
+        if not tok:
+            continue
+        key = tok[0].upper()
+        if not started:
+            if key != "HIERARCHY":
+                raise MocapError(where(path, ln) + "a BVH file starts with HIERARCHY")
+            started = True
+            continue
+        if key == "MOTION":
+            if stack or not names:
+                raise MocapError(where(path, ln) + "MOTION before the hierarchy is closed")
+            tails = np.zeros((len(names), 3))
+            off = np.array(offsets)
+            for j in range(len(names)):
+                kids = [k for k in range(len(names)) if parent[k] == j]
+                if kids:
+                    tails[j] = off[kids[0]]
+                elif j in end_sites:
+                    tails[j] = end_sites[j]
+            return names, parent, off, tails, channels, i
+        if key in ("ROOT", "JOINT"):
+            if key == "ROOT" and (seen_root or stack):
+                raise MocapError(where(path, ln) + "only one ROOT is supported")
+            if key == "JOINT" and (not stack or stack[-1] is None):
+                raise MocapError(where(path, ln) + "JOINT outside a joint block")
+            if len(tok) < 2:
+                raise MocapError(where(path, ln) + f"{tok[0]} needs a name")
+            name = " ".join(tok[1:])
+            if name in names:
+                raise MocapError(where(path, ln) + f"duplicate joint name {name!r}")
+            seen_root = True
+            names.append(name)
+            parent.append(stack[-1] if key == "JOINT" else -1)
+            offsets.append(None)
+            channels.append([])
+            pending = len(names) - 1
+        elif key == "END":
+            if not stack or stack[-1] is None:
+                raise MocapError(where(path, ln) + "End Site outside a joint block")
+            pending = None
+        elif key == "{":
+            if pending == "none":
+                raise MocapError(where(path, ln) + "'{' without a ROOT, JOINT or End Site")
+            stack.append(pending)
+            cur = pending
+            pending = "none"
+        elif key == "}":
+            if not stack:
+                raise MocapError(where(path, ln) + "unbalanced '}'")
+            closed = stack.pop()
+            if closed is not None and offsets[closed] is None:
+                raise MocapError(where(path, ln) + f"joint {names[closed]!r} has no OFFSET")
+            cur = stack[-1] if stack else None
+        elif key == "OFFSET":
+            if not stack:
+                raise MocapError(where(path, ln) + "OFFSET outside a block")
+            if len(tok) != 4:
+                raise MocapError(where(path, ln) + "OFFSET needs 3 numbers")
+            v = np.array([_num(t, path, ln) for t in tok[1:]])
+            if stack[-1] is None:
+                end_sites[stack[-2]] = v
+            else:
+                offsets[stack[-1]] = v
+        elif key == "CHANNELS":
+            if not stack or stack[-1] is None:
+                raise MocapError(where(path, ln) + "CHANNELS outside a joint block")
+            try:
+                n = int(tok[1])
+            except (IndexError, ValueError):
+                raise MocapError(where(path, ln) + "CHANNELS needs a count") from None
+            if n != len(tok) - 2 or n > 6:
+                raise MocapError(where(path, ln) + f"CHANNELS says {tok[1]} but lists {len(tok) - 2}")
+            chans = []
+            for c in tok[2:]:
+                if c.lower() not in _CHANNELS:
+                    raise MocapError(where(path, ln) + f"unknown channel {c!r}; expected X/Y/Z position or rotation")
+                chans.append(_CHANNELS[c.lower()])
+            if len(set(chans)) != len(chans):
+                raise MocapError(where(path, ln) + "a channel is listed twice")
+            channels[stack[-1]] = chans
+        else:
+            raise MocapError(where(path, ln) + f"unexpected {tok[0][:30]!r} in HIERARCHY")
+    raise MocapError(where(path) + ("no HIERARCHY" if not started else "no MOTION section"))
+
+
+def _motion(path, lines, motion_line, n_ch):
+    """Parse the MOTION block -> (frames, frame time [s], values (T, n_ch))."""
+    i = motion_line + 1
+    hdr = {}
+    while i < len(lines) and len(hdr) < 2:
+        s = lines[i].strip()
+        i += 1
+        if not s:
+            continue
+        key, _, val = s.partition(":")
+        key = key.strip().lower()
+        if key not in ("frames", "frame time"):
+            raise MocapError(where(path, i) + f"expected 'Frames:' and 'Frame Time:', got {s[:40]!r}")
+        hdr[key] = (val.strip(), i)
+    if len(hdr) < 2:
+        raise MocapError(where(path, i) + "missing 'Frames:' or 'Frame Time:'")
+    try:
+        T = int(hdr["frames"][0])
+    except ValueError:
+        raise MocapError(where(path, hdr["frames"][1]) + f"Frames must be an integer, got {hdr['frames'][0]!r}") from None
+    try:
+        dt = float(hdr["frame time"][0])
+    except ValueError:
+        raise MocapError(where(path, hdr["frame time"][1]) + "Frame Time must be a number") from None
+    if not (np.isfinite(dt) and dt > 0):
+        raise MocapError(where(path, hdr["frame time"][1]) + "Frame Time must be positive")
+    if T <= 0:
+        raise MocapError(where(path, hdr["frames"][1]) + "Frames must be positive")
+    body = [ln for ln in lines[i:] if ln.strip()]
+    if len(body) != T:
+        raise MocapError(where(path, hdr["frames"][1]) + f"frame count mismatch: header says {T} frames, "
+                         f"the file holds {len(body)} lines of values")
+    if n_ch == 0:
+        return T, dt, np.zeros((T, 0))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        nums = np.fromstring(" ".join(body), dtype=float, sep=" ")
+    if nums.size == T * n_ch:
+        return T, dt, nums.reshape(T, n_ch)
+    # Something is off: find the line and say what.
+    data = np.empty((T, n_ch))
+    k = 0
+    for j, raw in enumerate(lines[i:]):
+        tok = raw.split()
+        if not tok:
+            continue
+        ln = i + j + 1
+        if len(tok) != n_ch:
+            raise MocapError(where(path, ln) + f"expected {n_ch} channel values, got {len(tok)}")
+        for c, t in enumerate(tok):
+            try:
+                data[k, c] = float(t)
+            except ValueError:
+                if _BAD_NUMBER.match(t):
+                    data[k, c] = np.nan
+                else:
+                    raise MocapError(where(path, ln) + f"not a number: {t[:20]!r}") from None
+        k += 1
+    return T, dt, data
+
+
+def _num(tok: str, path, line) -> float:
+    try:
+        v = float(tok)
+    except ValueError:
+        raise MocapError(where(path, line) + f"not a number: {tok[:20]!r}") from None
+    if not np.isfinite(v):
+        raise MocapError(where(path, line) + f"not a finite number: {tok[:20]!r}")
+    return v
