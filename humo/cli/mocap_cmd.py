@@ -1,9 +1,14 @@
-"""``humo mocap``: not built yet (issue: mocap library)."""
+"""``humo mocap``: index a folder of motion capture into a posture database, summarise one,
+fetch CMU's ASF/AMC files, and measure retargeting accuracy."""
 from __future__ import annotations
+
+from pathlib import Path
 
 import click
 
-from humo.errors import NotBuiltYet
+from humo import model as model_mod
+
+from humo.progress import Progress
 
 
 @click.group("mocap")
@@ -11,13 +16,122 @@ def mocap() -> None:
     """Motion capture: readers, retargeting, the posture database."""
 
 
-for _name in ("index", "info", "fetch"):
-    def _make(n):
-        @mocap.command(n, context_settings={"ignore_unknown_options": True, "allow_extra_args": True},
-                       help=f"NOT BUILT YET: exits 2.")
-        def _cmd(**_):
-            raise NotBuiltYet(f"'humo mocap {n}' is not built yet")
-        return _cmd
-    _make(_name)
+def _model(path, height, mass):
+    return model_mod.load(path, height=height, mass=mass)
+
+
+_model_options = [
+    click.option("--model", "model_path", type=click.Path(dir_okay=False), default=None,
+                 help="Model YAML (default: configs/human38.yaml)."),
+    click.option("--height", type=float, default=None, help="Body height [m] to retarget to."),
+    click.option("--mass", type=float, default=None, help="Body mass [kg]."),
+]
+
+
+def model_options(f):
+    for opt in reversed(_model_options):
+        f = opt(f)
+    return f
+
+
+@mocap.command("index")
+@click.argument("folder", type=click.Path(exists=True, file_okay=True))
+@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False), help="Database to write (.npz).")
+@click.option("--threshold", type=float, default=None, show_default="0.25",
+              help="Clustering threshold [rad] (Euclidean over a component's joint angles).")
+@click.option("--joint-map", default=None, help="Joint map for BVH files: a built-in name or a YAML file "
+              "(default: detected per file).")
+@click.option("--no-clip", is_flag=True, help="Keep joint angles outside the model's limits (default: clip, and say so).")
+@click.option("--jobs", type=int, default=None, help="Worker processes (default: CPU count, at most 4).")
+@model_options
+def index_cmd(folder, output, threshold, joint_map, no_clip, jobs, model_path, height, mass) -> None:
+    """Index a folder tree of ASF/AMC, BVH or DeepMimic files into a posture database."""
+    from humo.mocap import database, library
+
+    m = _model(model_path, height, mass)
+    th = database.DEFAULT_THRESHOLD if threshold is None else threshold
+    if not th > 0:
+        raise click.BadParameter("must be positive", param_hint="--threshold")
+    bar = Progress("index")
+    try:
+        db = library.index(folder, m, threshold=th, joint_map=joint_map, clip=not no_clip, jobs=jobs, progress=bar)
+    finally:
+        bar.close()
+    db.save(output)
+    click.echo(database.describe(db))
+    click.echo(f"\nwrote {output}")
+
+
+@mocap.command("info")
+@click.argument("db", type=click.Path(dir_okay=False))
+@click.option("--clips", is_flag=True, help="List every clip.")
+def info(db, clips) -> None:
+    """Summarise a posture database: clips, frames, postures per component, compression."""
+    from humo.mocap.database import PostureDB, describe
+
+    click.echo(describe(PostureDB.load(db), per_clip=clips))
+
+
+@mocap.command("fetch")
+@click.option("--subjects", required=True, multiple=True, help="Subject numbers, e.g. --subjects 02 14 16.")
+@click.option("-o", "--output", required=True, type=click.Path(file_okay=False), help="Folder to fill (SS/SS_TT.amc).")
+@click.option("--trials", multiple=True, type=int, help="Only these trials (default: all, found by probing).")
+@click.option("--base-url", default=None, help="Server in CMU's layout (default http://mocap.cs.cmu.edu).")
+@click.option("--max-missing", type=int, default=3, show_default=True,
+              help="Stop probing a subject's trials after this many missing in a row.")
+def fetch_cmd(subjects, output, trials, base_url, max_missing) -> None:
+    """Download CMU ASF/AMC files (subjects/SS/SS.asf, subjects/SS/SS_TT.amc), resumable."""
+    from humo.mocap import fetch
+
+    # click gives "--subjects 02 14 16" as one value per flag; accept spaces and commas too
+    subs = [s for item in subjects for s in item.replace(",", " ").split()]
+    bar = Progress("fetch")
+    try:
+        rep = fetch.fetch(subs, output, base_url=base_url or fetch.DEFAULT_BASE_URL, trials=list(trials) or None,
+                          max_missing=max_missing, progress=bar)
+    finally:
+        bar.close()
+    click.echo(rep.summary())
+    for ss, tt in rep.trials.items():
+        click.echo(f"  {ss}: {', '.join(tt) if tt else 'no trials'}")
+
+
+@mocap.command("accuracy")
+@click.argument("paths", nargs=-1, required=True, type=click.Path(exists=True))
+@click.option("--joint-map", default=None, help="Joint map for BVH files (default: detected).")
+@model_options
+def accuracy_cmd(paths, joint_map, model_path, height, mass) -> None:
+    """Retargeting error per segment (humo FK vs the source skeleton's FK) over all frames."""
+    from humo.mocap.accuracy import accuracy
+    from humo.mocap.jointmap import load_joint_map
+
+    m = _model(model_path, height, mass)
+    jm = load_joint_map(joint_map, m) if joint_map else None
+    bar = Progress("accuracy")
+    try:
+        t = accuracy(paths, m, jm, progress=bar)
+    finally:
+        bar.close()
+    click.echo(t.format())
+
+
+@mocap.command("compare")
+@click.argument("a", type=click.Path(exists=True, dir_okay=False))
+@click.argument("b", type=click.Path(exists=True, dir_okay=False))
+@click.option("--skip", type=int, default=0, show_default=True, help="Leave out the first frames.")
+@click.option("--joint-map", default=None, help="Joint map for B (default: detected).")
+@model_options
+def compare_cmd(a, b, skip, joint_map, model_path, height, mass) -> None:
+    """Compare one take read from two files (e.g. ASF/AMC and BVH), segment by segment."""
+    from humo.mocap.accuracy import compare
+    from humo.mocap.jointmap import load_joint_map
+
+    m = _model(model_path, height, mass)
+    jm = load_joint_map(joint_map, m) if joint_map else None
+    if skip < 0:
+        raise click.BadParameter("must not be negative", param_hint="--skip")
+    click.echo(compare(a, b, m, skip, jm).format(f"{Path(a).name} vs {Path(b).name}"))
+
 
 COMMANDS = [mocap]
+

@@ -11,7 +11,7 @@ from humo.mocap.asfamc import read_amc, read_asf
 from humo.mocap.bvh import read_bvh
 from humo.mocap.database import DEFAULT_THRESHOLD, Clip, PostureDB, build
 from humo.mocap.deepmimic import read_deepmimic
-from humo.mocap.index import cache_dir, discover, index, load_database, read_motion
+from humo.mocap.library import cache_dir, discover, index, load_database, read_motion
 from humo.mocap.jointmap import JointMap, load_joint_map
 from humo.mocap.retarget import Retargeted, retarget, segment_errors
 from humo.mocap.source import Motion, Skeleton

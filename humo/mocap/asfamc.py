@@ -452,7 +452,10 @@ def _amc_fast(lines, start, n_dof):
     numeric = " ".join(itertools.compress(tokens, keep * T))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        nums = np.fromstring(numeric, dtype=float, sep=" ")
+        try:
+            nums = np.fromstring(numeric, dtype=float, sep=" ")
+        except ValueError:  # newer numpy raises on junk instead of stopping
+            return None
     width = P - len(pattern)
     if nums.size != T * width:
         return None

@@ -234,7 +234,10 @@ def _motion(path, lines, motion_line, n_ch):
         return T, dt, np.zeros((T, 0))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        nums = np.fromstring(" ".join(body), dtype=float, sep=" ")
+        try:
+            nums = np.fromstring(" ".join(body), dtype=float, sep=" ")
+        except ValueError:  # newer numpy raises on junk; the line parser says where
+            nums = np.zeros(0)
     if nums.size == T * n_ch:
         return T, dt, nums.reshape(T, n_ch)
     # Something is off: find the line and say what.

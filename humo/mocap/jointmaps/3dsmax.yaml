@@ -21,7 +21,7 @@ bodies:
   lowerback: {joint: [LowerBack, lowerback], to: Chest}
   upperback: {joint: Chest, to: Chest2}
   thorax: {joint: Chest2, rest: none}
-  lowerneck: {joint: Head, from: [lowerneck, LowerNeck, Neck], to: Head.end}
+  lowerneck: {joint: Head, from: [lowerneck, LowerNeck, Neck], to: Head.end, aim: true}
   lhumerus: {joint: LeftShoulder, to: LeftElbow}
   lradius: {joint: LeftElbow, to: LeftWrist}
   lwrist: {joint: LeftWrist, rest: inherit}

@@ -21,7 +21,7 @@ bodies:
   lowerback: {joint: [LowerBack, Spine], to: [Spine, Spine1]}
   upperback: {joint: Spine, to: Spine1}
   thorax: {joint: Spine1, to: [Neck, end]}
-  lowerneck: {joint: Head, from: [Neck, Head], to: Head.end}
+  lowerneck: {joint: Head, from: [Neck, Head], to: Head.end, aim: true}
   lhumerus: {joint: LeftArm, to: LeftForeArm}
   lradius: {joint: LeftForeArm, to: LeftHand}
   lwrist: {joint: LeftHand, to: end}
