@@ -40,6 +40,8 @@ _AXES = {"x": 0, "y": 1, "z": 2}
 _ROT_DOFS = ("rx", "ry", "rz")
 _BAD_NUMBER = re.compile(r"^[-+]?(1\.#(ind|qnan|snan|inf)\d*|nan|inf|infinity)$", re.IGNORECASE)
 CMU_FPS = 120.0
+#: A value this large (degrees or length units) is garbage, like NaN: its frame is broken.
+ABSURD = 1e6
 
 
 @dataclass(frozen=True, eq=False)
@@ -340,11 +342,11 @@ def read_amc(path: str | Path, asf: AsfSkeleton | str | Path | None = None, fps:
         notes.append(f"bones never given a value (held at rest): {', '.join(never)}")
         log.warning("%s: %s", path, notes[-1])
     if broken.all():
-        raise MocapError(where(path) + "every frame is broken (missing bones or non-finite values)")
+        raise MocapError(where(path) + "every frame is broken (missing bones, non-finite or absurd values)")
     if broken.any():
         bad_idx = np.flatnonzero(broken)
         shown = ", ".join(str(i + 1) for i in bad_idx[:10]) + (" ..." if len(bad_idx) > 10 else "")
-        notes.append(f"{len(bad_idx)} broken frame(s) (missing bones or non-finite values), filled from the previous good frame: {shown}")
+        notes.append(f"{len(bad_idx)} broken frame(s) (missing bones, non-finite or absurd values), filled from the previous good frame: {shown}")
         log.warning("%s: %s", path, notes[-1])
     ang = np.radians if degrees else (lambda a: a)
     sk = asf.skeleton
@@ -473,7 +475,7 @@ def _amc_fast(lines, start, n_dof):
             values[n] = np.zeros((T, n_dof[n]))
     bad = np.zeros(T, dtype=bool)
     for n in values:
-        bad |= ~np.all(np.isfinite(values[n]), axis=1)
+        bad |= ~np.all(np.isfinite(values[n]) & (np.abs(values[n]) < ABSURD), axis=1)
     return values, present, bad
 
 
@@ -516,7 +518,7 @@ def _amc_slow(path, lines, start, n_dof):
                 else:
                     raise MocapError(where(path, ln) + f"not a number: {t[:20]!r}") from None
         v = np.array(vals)
-        if not np.all(np.isfinite(v)):
+        if not np.all(np.isfinite(v) & (np.abs(v) < ABSURD)):
             bad[-1] = True
         fr[name] = v
     T = len(frames)

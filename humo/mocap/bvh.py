@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from humo.errors import MocapError
-from humo.mocap.asfamc import _BAD_NUMBER, _read_lines
+from humo.mocap.asfamc import _BAD_NUMBER, ABSURD, _read_lines
 from humo.mocap.rotfit import elementary
 from humo.mocap.source import Motion, Skeleton, fill_broken, nice_fps, where
 
@@ -46,13 +46,13 @@ def read_bvh(path: str | Path, drop_rest_frame: str | bool = "auto") -> Motion:
     names, parent, offset, tail, channels, motion_line = _hierarchy(path, lines)
     n_ch = sum(len(c) for c in channels)
     T, dt, data = _motion(path, lines, motion_line, n_ch)
-    bad = ~np.all(np.isfinite(data), axis=1)
+    bad = ~np.all(np.isfinite(data) & (np.abs(data) < ABSURD), axis=1)
     notes = []
     if bad.all():
-        raise MocapError(where(path) + "every frame is broken (non-finite values)")
+        raise MocapError(where(path) + "every frame is broken (non-finite or absurd values)")
     if bad.any():
         idx = np.flatnonzero(bad)
-        notes.append(f"{len(idx)} broken frame(s) (non-finite values), filled from the previous good frame: "
+        notes.append(f"{len(idx)} broken frame(s) (non-finite or absurd values), filled from the previous good frame: "
                      + ", ".join(str(i) for i in idx[:10]) + (" ..." if len(idx) > 10 else ""))
         log.warning("%s: %s", path, notes[-1])
         data = fill_broken(data, bad)
@@ -107,7 +107,6 @@ def _hierarchy(path, lines):
     end_sites: dict[int, np.ndarray] = {}
     stack: list[int | None] = []   # joint index, or None for an End Site block
     pending: int | None | str = "none"   # what the next '{' opens
-    cur: int | None = None          # joint (or None = End Site) whose fields we are reading
     seen_root = False
     started = False
     for i, raw in enumerate(lines):
@@ -116,6 +115,9 @@ def _hierarchy(path, lines):
         if not tok:
             continue
         key = tok[0].upper()
+        if pending != "none" and key != "{":
+            what = "End Site" if pending is None else f"{'ROOT' if parent[pending] < 0 else 'JOINT'} {names[pending]}"
+            raise MocapError(where(path, ln) + f"expected '{{' after {what}")
         if not started:
             if key != "HIERARCHY":
                 raise MocapError(where(path, ln) + "a BVH file starts with HIERARCHY")
@@ -133,6 +135,9 @@ def _hierarchy(path, lines):
                 elif j in end_sites:
                     tails[j] = end_sites[j]
             return names, parent, off, tails, channels, i
+        opens = len(tok) > 1 and tok[-1] == "{" and key in ("ROOT", "JOINT", "END")
+        if opens:  # "JOINT name {" on one line
+            tok = tok[:-1]
         if key in ("ROOT", "JOINT"):
             if key == "ROOT" and (seen_root or stack):
                 raise MocapError(where(path, ln) + "only one ROOT is supported")
@@ -149,15 +154,20 @@ def _hierarchy(path, lines):
             offsets.append(None)
             channels.append([])
             pending = len(names) - 1
+            if opens:
+                stack.append(pending)
+                pending = "none"
         elif key == "END":
             if not stack or stack[-1] is None:
                 raise MocapError(where(path, ln) + "End Site outside a joint block")
             pending = None
+            if opens:
+                stack.append(None)
+                pending = "none"
         elif key == "{":
-            if pending == "none":
+            if pending == "none" or len(tok) > 1:
                 raise MocapError(where(path, ln) + "'{' without a ROOT, JOINT or End Site")
             stack.append(pending)
-            cur = pending
             pending = "none"
         elif key == "}":
             if not stack:
@@ -165,7 +175,6 @@ def _hierarchy(path, lines):
             closed = stack.pop()
             if closed is not None and offsets[closed] is None:
                 raise MocapError(where(path, ln) + f"joint {names[closed]!r} has no OFFSET")
-            cur = stack[-1] if stack else None
         elif key == "OFFSET":
             if not stack:
                 raise MocapError(where(path, ln) + "OFFSET outside a block")

@@ -25,6 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from humo.errors import MocapError
+from humo.mocap.asfamc import ABSURD
 from humo.mocap.rotfit import elementary
 from humo.mocap.source import Motion, Skeleton, nice_fps, where
 from humo.model.rotations import quat_to_matrix
@@ -113,7 +114,9 @@ def read_deepmimic(path: str | Path) -> Motion:
                              "quaternions and angles)")
     data = np.array(frames, dtype=float)
     T = data.shape[0]
-    bad = ~np.all(np.isfinite(data), axis=1)
+    # non-finite or absurd (a root a thousand km away, a quaternion that overflows) values
+    bad = ~np.all(np.isfinite(data) & (np.abs(data) < ABSURD), axis=1)
+    data = np.where(np.isfinite(data) & (np.abs(data) < ABSURD), data, 0.0)
     sk = skeleton()
     local = np.empty((T, sk.n_joints, 3, 3))
     for k, (_, _, _, col, kind, _) in enumerate(_JOINTS):
@@ -121,17 +124,17 @@ def read_deepmimic(path: str | Path) -> Motion:
             q = data[:, col:col + 4]
             n = np.linalg.norm(q, axis=1)
             bad |= ~(n > 1e-6)
-            local[:, k] = quat_to_matrix(np.where((n > 1e-6)[:, None] & np.isfinite(q), q, [1.0, 0, 0, 0]))
+            local[:, k] = quat_to_matrix(np.where((n > 1e-6)[:, None], q, [1.0, 0, 0, 0]))
         else:
-            local[:, k] = elementary(2, np.nan_to_num(data[:, col]))
+            local[:, k] = elementary(2, data[:, col])
     notes = []
     if bad.all():
-        raise MocapError(where(path) + "every frame is broken (zero quaternions or non-finite values)")
+        raise MocapError(where(path) + "every frame is broken (zero quaternions, non-finite or absurd values)")
     if bad.any():
         from humo.mocap.source import fill_broken
 
         idx = np.flatnonzero(bad)
-        notes.append(f"{len(idx)} broken frame(s) (zero quaternions or non-finite values), filled from the "
+        notes.append(f"{len(idx)} broken frame(s) (zero quaternions, non-finite or absurd values), filled from the "
                      "previous good frame: " + ", ".join(map(str, idx[:10])) + (" ..." if len(idx) > 10 else ""))
         log.warning("%s: %s", path, notes[-1])
         local = fill_broken(local, bad)

@@ -62,6 +62,14 @@ def test_world_positions_follow_offsets(tmp_path):
     assert m.fps == 120.0
 
 
+def test_brace_on_the_joint_line(tmp_path):
+    p = tmp_path / "t.bvh"
+    p.write_text(TINY_BVH.replace("JOINT LeftLeg\n    {", "JOINT LeftLeg {").replace("End Site\n      {", "End Site {"))
+    m = read_bvh(p, drop_rest_frame=False)
+    assert m.skeleton.names == ("Hips", "LeftUpLeg", "LeftLeg")
+    np.testing.assert_allclose(m.skeleton.tail[2], [0, -16.0, 0])
+
+
 def test_rest_frame_detection(tmp_path):
     rng = np.random.default_rng(3)
     T = 6
@@ -96,6 +104,7 @@ def test_broken_frames(tmp_path, caplog):
     (lambda t: t.replace("HIERARCHY", "HIERARCH"), "starts with HIERARCHY", 1),
     (lambda t: t.replace("  }\n}\nMOTION", "  }\nMOTION"), "MOTION before the hierarchy is closed", 20),
     (lambda t: t.replace("Frame Time: 0.0083333", "Frame Time: 0"), "Frame Time must be positive", 23),
+    (lambda t: t.replace("  JOINT LeftUpLeg\n  {\n", "  JOINT LeftUpLeg\n"), "expected '{' after JOINT LeftUpLeg", 7),
 ])
 def test_errors_name_file_and_line(tmp_path, mutate, message, line):
     p = tmp_path / "e.bvh"
