@@ -34,8 +34,17 @@ def model_options(f):
     return f
 
 
+def mocap_option(default: str = "deepmimic"):
+    """``--mocap SPEC`` for the stages that use the posture database (map, criteria, blend):
+    a folder (indexed on first use, cached), a db.npz, or 'deepmimic'.  Pass the value to
+    :func:`humo.mocap.load_database`."""
+    return click.option("--mocap", "mocap_spec", default=default, show_default=True, metavar="DIR|DB.npz|deepmimic",
+                        help="Motion capture: a folder of ASF/AMC, BVH or DeepMimic files (indexed on first "
+                             "use and cached), a posture database .npz, or 'deepmimic' (pybullet's clips).")
+
+
 @mocap.command("index")
-@click.argument("folder", type=click.Path(exists=True, file_okay=True))
+@click.argument("folder")
 @click.option("-o", "--output", required=True, type=click.Path(dir_okay=False), help="Database to write (.npz).")
 @click.option("--threshold", type=float, default=None, show_default="0.25",
               help="Clustering threshold [rad] (Euclidean over a component's joint angles).")
@@ -45,16 +54,26 @@ def model_options(f):
 @click.option("--jobs", type=int, default=None, help="Worker processes (default: CPU count, at most 4).")
 @model_options
 def index_cmd(folder, output, threshold, joint_map, no_clip, jobs, model_path, height, mass) -> None:
-    """Index a folder tree of ASF/AMC, BVH or DeepMimic files into a posture database."""
-    from humo.mocap import database, library
+    """Index a folder tree of ASF/AMC, BVH or DeepMimic files into a posture database.
 
+    FOLDER may also be the word 'deepmimic': the DeepMimic clips shipped with pybullet."""
+    from humo.errors import MocapError
+    from humo.mocap import database, deepmimic, library
+
+    files = None
+    if folder == "deepmimic" and not Path(folder).exists():
+        files = deepmimic.pybullet_clips()
+        folder = deepmimic.pybullet_motions_dir()
+    elif not Path(folder).exists():
+        raise MocapError(f"{folder}: no such file or folder (give a folder of motion files, or 'deepmimic')")
     m = _model(model_path, height, mass)
     th = database.DEFAULT_THRESHOLD if threshold is None else threshold
     if not th > 0:
         raise click.BadParameter("must be positive", param_hint="--threshold")
     bar = Progress("index")
     try:
-        db = library.index(folder, m, threshold=th, joint_map=joint_map, clip=not no_clip, jobs=jobs, progress=bar)
+        db = library.index(folder, m, threshold=th, joint_map=joint_map, clip=not no_clip, jobs=jobs, progress=bar,
+                           files=files)
     finally:
         bar.close()
     db.save(output)
@@ -120,17 +139,24 @@ def accuracy_cmd(paths, joint_map, model_path, height, mass) -> None:
 @click.argument("b", type=click.Path(exists=True, dir_okay=False))
 @click.option("--skip", type=int, default=0, show_default=True, help="Leave out the first frames.")
 @click.option("--joint-map", default=None, help="Joint map for B (default: detected).")
+@click.option("--rest-auto", is_flag=True, help="Use B's joint map with geometric rest compensation only "
+              "(rest: auto), ignoring its calibrated rest angles.")
 @model_options
-def compare_cmd(a, b, skip, joint_map, model_path, height, mass) -> None:
+def compare_cmd(a, b, skip, joint_map, rest_auto, model_path, height, mass) -> None:
     """Compare one take read from two files (e.g. ASF/AMC and BVH), segment by segment."""
     from humo.mocap.accuracy import compare
-    from humo.mocap.jointmap import load_joint_map
+    from humo.mocap.calibrate import with_rest
+    from humo.mocap.jointmap import detect_map, load_joint_map
+    from humo.mocap.library import read_motion
 
     m = _model(model_path, height, mass)
-    jm = load_joint_map(joint_map, m) if joint_map else None
     if skip < 0:
         raise click.BadParameter("must not be negative", param_hint="--skip")
-    click.echo(compare(a, b, m, skip, jm).format(f"{Path(a).name} vs {Path(b).name}"))
+    jm = load_joint_map(joint_map, m) if joint_map else None
+    if rest_auto:
+        jm = with_rest(jm or detect_map(read_motion(b).skeleton, b, m), "auto")
+    click.echo(compare(a, b, m, skip, jm).format(f"{Path(a).name} vs {Path(b).name}"
+                                                 + (" (rest: auto)" if rest_auto else "")))
 
 
 COMMANDS = [mocap]

@@ -1,0 +1,66 @@
+"""``humo mocap index / info / accuracy / compare`` through the CLI entry point."""
+from __future__ import annotations
+
+import shutil
+
+import numpy as np
+import pytest
+
+from humo.cli.main import main
+from humo.mocap.database import PostureDB
+
+
+@pytest.fixture(scope="module")
+def small_tree(cmu, tmp_path_factory):
+    root = tmp_path_factory.mktemp("tree")
+    (root / "16").mkdir()
+    for f in ("16.asf", "16_33.amc"):
+        shutil.copy(cmu / "16" / f, root / "16" / f)
+    return root
+
+
+def test_index_then_info(small_tree, tmp_path, capsys):
+    out = tmp_path / "db.npz"
+    assert main(["-q", "mocap", "index", str(small_tree), "-o", str(out), "--threshold", "0.3", "--jobs", "1"]) == 0
+    text = capsys.readouterr().out
+    assert "1 clips, 285 frames" in text and "threshold 0.300 rad" in text and f"wrote {out}" in text
+    db = PostureDB.load(out)
+    assert db.threshold == 0.3 and db.meta["files"][0]["path"] == "16/16_33.amc"
+    assert db.meta["files"][0]["sha256"] and db.meta["files"][0]["asf_sha256"]
+    assert main(["mocap", "info", str(out), "--clips"]) == 0
+    info = capsys.readouterr().out
+    for c in ("A1", "A2", "A3", "A4", "A5"):
+        assert f"\n{c} " in info
+    assert "16_33" in info and "compression" in info and "joint limits" in info
+    assert main(["mocap", "index", str(small_tree), "-o", str(tmp_path / "raw.npz"), "--no-clip", "--jobs", "1"]) == 0
+    raw = PostureDB.load(tmp_path / "raw.npz")
+    assert not raw.meta["limits"]["clipped"]
+    assert not np.array_equal(raw.clips[0].q, db.clips[0].q)
+
+
+def test_bad_inputs_are_one_line_errors(small_tree, tmp_path, capsys):
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    out = tmp_path / "x.npz"
+    for argv, expect in [
+        (["mocap", "index", str(empty), "-o", str(out)], "no motion files"),
+        (["mocap", "info", str(small_tree / "16" / "16.asf")], "not a readable .npz"),
+        (["mocap", "index", str(small_tree), "-o", str(out), "--threshold", "-1"], "--threshold"),
+        (["mocap", "index", str(small_tree), "-o", str(out), "--joint-map", "dazz"], "did you mean 'daz'"),
+    ]:
+        rc = main(argv)
+        err = capsys.readouterr().err
+        assert rc == 2, argv
+        assert err.startswith("error: ") and err.count("\n") == 1 and expect in err, err
+        assert not out.exists()
+
+
+def test_accuracy_and_compare(small_tree, cmu, cmu_bvh, capsys):
+    assert main(["-q", "mocap", "accuracy", str(small_tree)]) == 0
+    out = capsys.readouterr().out
+    rows = {ln.split()[0]: [float(x) for x in ln.split()[1:4]] for ln in out.splitlines()[1:] if ln[:1].isalpha()
+            and len(ln.split()) == 4}
+    assert rows["lfemur"][0] < 1e-3 and rows["upperback"][0] < 5 and rows["lhand"][0] > 5
+    assert main(["mocap", "compare", str(cmu / "02" / "02_02.amc"), str(cmu_bvh / "02_02.bvh"), "--skip", "3"]) == 0
+    out = capsys.readouterr().out
+    assert "295 frames" in out and "lfemur" in out
