@@ -17,7 +17,7 @@ import time
 from pathlib import Path
 
 from humo import model as model_mod
-from humo.mocap import asfamc, library
+from humo.mocap import amcframes, asfamc, library, text
 from humo.mocap.accuracy import accuracy, compare
 from humo.mocap.database import describe
 
@@ -50,11 +50,11 @@ def main() -> int:
     big = max(cmu.rglob("*.amc"), key=lambda p: p.stat().st_size)
     asf = asfamc.read_asf(asfamc.find_asf(big))
     t_fast = common.best_of(lambda: asfamc.read_amc(big, asf), repeat=3)
-    lines = asfamc._read_lines(big)
-    start, _ = asfamc._amc_header(big, lines, True)
+    lines = text.read_lines(big)
+    start, _ = amcframes.amc_header(big, lines, True)
     n_dof = {"root": len(asf.root_order), **{b.name: len(b.dofs) for b in asf.bones if b.dofs}}
-    t_slow = common.best_of(lambda: asfamc._amc_slow(big, lines, start, n_dof), repeat=2)
-    t_fast_parse = common.best_of(lambda: asfamc._amc_fast(lines, start, n_dof), repeat=3)
+    t_slow = common.best_of(lambda: amcframes.amc_slow(big, lines, start, n_dof), repeat=2)
+    t_fast_parse = common.best_of(lambda: amcframes.amc_fast(lines, start, n_dof), repeat=3)
     mb = big.stat().st_size / 1e6
     rows.append((f"read_amc {big.name} ({mb:.1f} MB), parse + rotations", f"{t_fast:.3f} s", "< 1 s",
                  "yes" if t_fast < 1 else "NO"))

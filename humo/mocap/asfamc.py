@@ -21,10 +21,7 @@ reported (``Motion.broken`` and a warning naming them) and filled from the previ
 """
 from __future__ import annotations
 
-import itertools
 import logging
-import re
-import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -32,16 +29,15 @@ import numpy as np
 
 from humo.errors import MocapError
 from humo.mocap import source as src
+from humo.mocap.amcframes import amc_fast, amc_header, amc_slow
 from humo.mocap.source import Motion, Skeleton, fill_broken, where
+from humo.mocap.text import number, read_lines
 
 log = logging.getLogger(__name__)
 
 _AXES = {"x": 0, "y": 1, "z": 2}
 _ROT_DOFS = ("rx", "ry", "rz")
-_BAD_NUMBER = re.compile(r"^[-+]?(1\.#(ind|qnan|snan|inf)\d*|nan|inf|infinity)$", re.IGNORECASE)
 CMU_FPS = 120.0
-#: A value this large (degrees or length units) is garbage, like NaN: its frame is broken.
-ABSURD = 1e6
 
 
 @dataclass(frozen=True, eq=False)
@@ -101,7 +97,7 @@ def euler_in_order(angles: np.ndarray, order: str) -> np.ndarray:
 def read_asf(path: str | Path) -> AsfSkeleton:
     """Parse an ASF skeleton file.  Raises :class:`MocapError` naming the file and line."""
     path = Path(path)
-    lines = _read_lines(path)
+    lines = read_lines(path)
     section = None
     name = ""
     length_scale, degrees = 1.0, True
@@ -131,7 +127,7 @@ def read_asf(path: str | Path) -> AsfSkeleton:
         if section == "units":
             _need(len(tok) >= 2, path, ln, f"expected 'key value' in :units, got {line!r}")
             if tok[0].lower() == "length":
-                length_scale = _num(tok[1], path, ln)
+                length_scale = number(tok[1], path, ln)
                 _need(length_scale > 0, path, ln, "length scale must be positive")
             elif tok[0].lower() == "angle":
                 unit = tok[1].lower()
@@ -151,7 +147,7 @@ def read_asf(path: str | Path) -> AsfSkeleton:
                 root["axis"] = _axis_order(tok[1], path, ln)
             elif k in ("position", "orientation"):
                 _need(len(tok) == 4, path, ln, f"root {k} needs 3 numbers")
-                root[k] = np.array([_num(t, path, ln) for t in tok[1:]])
+                root[k] = np.array([number(t, path, ln) for t in tok[1:]])
             else:
                 raise MocapError(where(path, ln) + f"unknown root field {tok[0]!r}")
         elif section == "bonedata":
@@ -179,14 +175,14 @@ def read_asf(path: str | Path) -> AsfSkeleton:
                 cur["name"] = tok[1]
             elif k == "direction":
                 _need(len(tok) == 4, path, ln, "direction needs 3 numbers")
-                cur["direction"] = np.array([_num(t, path, ln) for t in tok[1:]])
+                cur["direction"] = np.array([number(t, path, ln) for t in tok[1:]])
             elif k == "length":
                 _need(len(tok) == 2, path, ln, "length needs 1 number")
-                cur["length"] = _num(tok[1], path, ln)
+                cur["length"] = number(tok[1], path, ln)
                 _need(cur["length"] >= 0, path, ln, "length must not be negative")
             elif k == "axis":
                 _need(len(tok) == 5, path, ln, "axis needs 3 angles and an order, e.g. '0 0 20 XYZ'")
-                cur["axis"] = np.array([_num(t, path, ln) for t in tok[1:4]])
+                cur["axis"] = np.array([number(t, path, ln) for t in tok[1:4]])
                 cur["axis_order"] = _axis_order(tok[4], path, ln)
             elif k == "dof":
                 dofs = tuple(t.lower() for t in tok[1:])
@@ -201,7 +197,7 @@ def read_asf(path: str | Path) -> AsfSkeleton:
                 nums = body.replace("(", " ").replace(")", " ").split()
                 _need(len(nums) % 2 == 0 and nums, path, ln, "limits are pairs '(lo hi)'")
                 for a, b in zip(nums[::2], nums[1::2]):
-                    cur["limits"].append((_num(a, path, ln, allow_inf=True), _num(b, path, ln, allow_inf=True)))
+                    cur["limits"].append((number(a, path, ln, allow_inf=True), number(b, path, ln, allow_inf=True)))
                 k = "limits"
             elif k in ("bodymass", "cofmass"):
                 pass
@@ -319,13 +315,13 @@ def read_amc(path: str | Path, asf: AsfSkeleton | str | Path | None = None, fps:
         asf = find_asf(path)
     if not isinstance(asf, AsfSkeleton):
         asf = _read_asf_cached(Path(asf))
-    lines = _read_lines(path)
-    start, degrees = _amc_header(path, lines, asf.degrees)
+    lines = read_lines(path)
+    start, degrees = amc_header(path, lines, asf.degrees)
     n_dof = {"root": len(asf.root_order)}
     n_dof.update({b.name: len(b.dofs) for b in asf.bones if b.dofs})
-    parsed = _amc_fast(lines, start, n_dof)
+    parsed = amc_fast(lines, start, n_dof)
     if parsed is None:
-        parsed = _amc_slow(path, lines, start, n_dof)
+        parsed = amc_slow(path, lines, start, n_dof)
     values, present, bad_value = parsed  # dict name -> (T, n); present (T, nb) bool; bad (T,)
     names = list(n_dof)
     T = bad_value.shape[0]
@@ -396,166 +392,9 @@ def _read_asf_cached(path: Path) -> AsfSkeleton:
     return _ASF_CACHE[key]
 
 
-def _amc_header(path, lines, degrees) -> tuple[int, bool]:
-    for i, raw in enumerate(lines):
-        s = raw.strip()
-        if not s or s.startswith("#"):
-            continue
-        if s.startswith(":"):
-            key = s[1:].split()[0].upper() if len(s) > 1 else ""
-            if key == "DEGREES":
-                degrees = True
-            elif key == "RADIANS":
-                degrees = False
-            continue
-        if s.isdigit():
-            return i, degrees
-        raise MocapError(where(path, i + 1) + f"expected a frame number, got {s[:40]!r}")
-    raise MocapError(where(path) + "no frames")
-
-
-def _amc_fast(lines, start, n_dof):
-    """Vectorised parse of a regular AMC: every frame lists the same bones in the same order.
-    Returns None when the file is not regular (the slow parser then explains why)."""
-    pattern = []
-    i = start + 1
-    while i < len(lines):
-        tok = lines[i].split()
-        if not tok:
-            i += 1
-            continue
-        if len(tok) == 1 and tok[0].isdigit():
-            break
-        pattern.append((tok[0], len(tok) - 1))
-        i += 1
-    if not pattern or any(n not in n_dof or n_dof[n] != k for n, k in pattern) \
-            or len({n for n, _ in pattern}) != len(pattern):
-        return None
-    P = 1 + sum(1 + k for _, k in pattern)
-    tokens = "\n".join(lines[start:]).split()
-    if not tokens or len(tokens) % P:
-        return None
-    T = len(tokens) // P
-    pos = 1
-    for n, k in pattern:  # every frame names the same bone at the same place
-        if set(tokens[pos::P]) != {n}:
-            return None
-        pos += 1 + k
-    frame_tok = tokens[0::P]
-    if not all(t.isdigit() for t in frame_tok):
-        return None
-    if np.any(np.diff(np.array(frame_tok, dtype=np.int64)) != 1):
-        return None
-    # The numbers without the names, parsed in C; anything odd (nan, 1.#IND, junk) makes the
-    # count come out wrong and sends the file to the line parser.
-    keep = [True]
-    for _, k in pattern:
-        keep += [False] + [True] * k
-    numeric = " ".join(itertools.compress(tokens, keep * T))
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        try:
-            nums = np.fromstring(numeric, dtype=float, sep=" ")
-        except ValueError:  # newer numpy raises on junk instead of stopping
-            return None
-    width = P - len(pattern)
-    if nums.size != T * width:
-        return None
-    tab = nums.reshape(T, width)
-    values = {}
-    col = 1
-    for n, k in pattern:
-        values[n] = tab[:, col:col + k]
-        col += k
-    present = np.ones((T, len(n_dof)), dtype=bool)
-    names = list(n_dof)
-    for k, n in enumerate(names):
-        if n not in values:
-            present[:, k] = False
-            values[n] = np.zeros((T, n_dof[n]))
-    bad = np.zeros(T, dtype=bool)
-    for n in values:
-        bad |= ~np.all(np.isfinite(values[n]) & (np.abs(values[n]) < ABSURD), axis=1)
-    return values, present, bad
-
-
-def _amc_slow(path, lines, start, n_dof):
-    names = list(n_dof)
-    col = {n: k for k, n in enumerate(names)}
-    frames: list[dict] = []
-    bad: list[bool] = []
-    expect = None
-    for ln0 in range(start, len(lines)):
-        ln = ln0 + 1
-        tok = lines[ln0].split()
-        if not tok:
-            continue
-        if len(tok) == 1 and tok[0].isdigit():
-            num = int(tok[0])
-            if expect is not None and num != expect:
-                raise MocapError(where(path, ln) + f"frame count mismatch: expected frame {expect}, found {num}")
-            expect = num + 1
-            frames.append({})
-            bad.append(False)
-            continue
-        name = tok[0]
-        if name not in n_dof:
-            if name[:1].isdigit() or name[:1] in "+-.":
-                raise MocapError(where(path, ln) + f"malformed line {lines[ln0].strip()[:40]!r} (expected a bone name or a frame number)")
-            raise MocapError(where(path, ln) + f"unknown bone {name!r}")
-        if len(tok) - 1 != n_dof[name]:
-            raise MocapError(where(path, ln) + f"bone {name!r} takes {n_dof[name]} values, got {len(tok) - 1}")
-        fr = frames[-1]
-        if name in fr:
-            raise MocapError(where(path, ln) + f"bone {name!r} appears twice in one frame")
-        vals = []
-        for t in tok[1:]:
-            try:
-                vals.append(float(t))
-            except ValueError:
-                if _BAD_NUMBER.match(t):
-                    vals.append(np.nan)
-                else:
-                    raise MocapError(where(path, ln) + f"not a number: {t[:20]!r}") from None
-        v = np.array(vals)
-        if not np.all(np.isfinite(v) & (np.abs(v) < ABSURD)):
-            bad[-1] = True
-        fr[name] = v
-    T = len(frames)
-    present = np.zeros((T, len(names)), dtype=bool)
-    values = {n: np.zeros((T, n_dof[n])) for n in names}
-    for t, fr in enumerate(frames):
-        for n, v in fr.items():
-            present[t, col[n]] = True
-            values[n][t] = v
-    return values, present, np.array(bad, dtype=bool)
-
-
 # ------------------------------------------------------------------------------------------
-def _read_lines(path: Path) -> list[str]:
-    try:
-        data = path.read_bytes()
-    except FileNotFoundError:
-        raise MocapError(f"{path}: no such file") from None
-    except OSError as exc:
-        raise MocapError(f"{path}: cannot read ({exc.strerror})") from None
-    if b"\x00" in data[:4096]:
-        raise MocapError(f"{path}: not a text file")
-    return data.decode("utf-8", errors="replace").splitlines()
-
-
 def _need(cond, path, line, message):
     src.require(bool(cond), path, line, message)
-
-
-def _num(tok: str, path, line, allow_inf: bool = False) -> float:
-    try:
-        v = float(tok)
-    except ValueError:
-        raise MocapError(where(path, line) + f"not a number: {tok[:20]!r}") from None
-    if not np.isfinite(v) and not (allow_inf and np.isinf(v)):
-        raise MocapError(where(path, line) + f"not a finite number: {tok[:20]!r}")
-    return v
 
 
 def _axis_order(tok: str, path, line) -> str:

@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from humo.errors import MocapError
-from humo.mocap.asfamc import _BAD_NUMBER, ABSURD, _read_lines
+from humo.mocap.text import ABSURD, BAD_NUMBER, read_lines
 from humo.mocap.rotfit import elementary
 from humo.mocap.source import Motion, Skeleton, fill_broken, nice_fps, where
 
@@ -42,7 +42,7 @@ def read_bvh(path: str | Path, drop_rest_frame: str | bool = "auto") -> Motion:
     """Read a BVH file into a :class:`Motion` (source units and axes).  Raises
     :class:`MocapError` naming the file and line."""
     path = Path(path)
-    lines = _read_lines(path)
+    lines = read_lines(path)
     names, parent, offset, tail, channels, motion_line = _hierarchy(path, lines)
     n_ch = sum(len(c) for c in channels)
     T, dt, data = _motion(path, lines, motion_line, n_ch)
@@ -263,7 +263,7 @@ def _motion(path, lines, motion_line, n_ch):
             try:
                 data[k, c] = float(t)
             except ValueError:
-                if _BAD_NUMBER.match(t):
+                if BAD_NUMBER.match(t):
                     data[k, c] = np.nan
                 else:
                     raise MocapError(where(path, ln) + f"not a number: {t[:20]!r}") from None

@@ -77,6 +77,11 @@ class PostureDB:
         n = self.n_frames
         return {c: n / max(len(p), 1) for c, p in self.postures.items()}
 
+    def fps_of(self, component: str) -> np.ndarray:
+        """(K_c,) frame rate [Hz] of the clip each posture of ``component`` came from."""
+        fps = np.array([c.fps for c in self.clips])
+        return fps[self.source[component][:, 0]]
+
     def clip_index(self, name: str) -> int:
         for i, c in enumerate(self.clips):
             if c.name == name:
@@ -259,11 +264,13 @@ def describe(db: PostureDB, per_clip: bool = False) -> str:
         lines.append(f"joint limits: {lim['frames_outside']} of {n} frames had a DOF outside the model's limits"
                      + (" (clipped)" if lim.get("clipped") else " (kept)"))
         worst = sorted(lim["per_dof"].items(), key=lambda kv: -kv[1])[:6]
+        exc = lim.get("max_excess_deg", {})
         if worst:
-            lines.append("  most often: " + ", ".join(f"{k} {100 * v / n:.1f}%" for k, v in worst))
+            lines.append("  most often: " + ", ".join(
+                f"{k} {100 * v / n:.1f}%" + (f" (up to {exc[k]:.0f} deg beyond)" if k in exc else "") for k, v in worst))
     broken = [f for f in files if f.get("broken")]
     if broken:
-        lines.append(f"broken frames (filled): " + ", ".join(f"{f['path']} {f['broken']}" for f in broken[:8]))
+        lines.append("broken frames (filled): " + ", ".join(f"{f['path']} {f['broken']}" for f in broken[:8]))
     for s in db.meta.get("skipped", [])[:8]:
         lines.append(f"skipped {s['path']}: {s['error']}")
     if per_clip:

@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from humo.errors import MocapError
-from humo.mocap.asfamc import ABSURD
+from humo.mocap.text import ABSURD
 from humo.mocap.rotfit import elementary
 from humo.mocap.source import Motion, Skeleton, nice_fps, where
 from humo.model.rotations import quat_to_matrix

@@ -127,6 +127,7 @@ def index(root: str | Path, model: HumanModel, *, threshold: float = DEFAULT_THR
     names = [f.stem for f in files]
     dup = {n for n in names if names.count(n) > 1}
     per_dof = np.zeros(model.dof, dtype=np.int64)
+    excess = np.zeros(model.dof)
     frames_outside = 0
     for f, res in zip(files, results):
         rel = _rel(f, root)
@@ -138,6 +139,7 @@ def index(root: str | Path, model: HumanModel, *, threshold: float = DEFAULT_THR
         name = str(Path(rel).with_suffix("")) if f.stem in dup else f.stem
         clips.append(Clip(name, rel, r.fps, r.q))
         per_dof += r.outside
+        excess = np.maximum(excess, r.excess)
         frames_outside += r.frames_outside
         entry = {"path": rel, "sha256": next(e["sha256"] for e in entries if e["path"] == rel),
                  "frames": int(len(r.q)), "fps": r.fps, "joint_map": r.joint_map,
@@ -155,7 +157,9 @@ def index(root: str | Path, model: HumanModel, *, threshold: float = DEFAULT_THR
         "files": file_meta,
         "skipped": skipped,
         "limits": {"clipped": clip, "frames_outside": int(frames_outside),
-                   "per_dof": {model.dof_names[i]: int(v) for i, v in enumerate(per_dof) if v}},
+                   "per_dof": {model.dof_names[i]: int(v) for i, v in enumerate(per_dof) if v},
+                   "max_excess_deg": {model.dof_names[i]: round(float(np.degrees(excess[i])), 2)
+                                      for i, v in enumerate(per_dof) if v and i >= 3}},
         "joint_map": joint_map.name if joint_map is not None else "auto",
         "index_version": INDEX_VERSION,
     }
@@ -223,7 +227,7 @@ def load_database(spec: str | Path, model: HumanModel, progress=None, *, thresho
 
     Raises :class:`MocapError` / :class:`ArtifactError` naming the problem.
     """
-    if str(spec) == "deepmimic":
+    if str(spec) == "deepmimic" and not Path(spec).exists():
         clips = deepmimic.pybullet_clips()
         return _cached(deepmimic.pybullet_motions_dir(), model, progress, threshold, joint_map, cache, clips)
     path = Path(spec)

@@ -151,7 +151,6 @@ def write_bvh(path: Path, names, parent, offsets, end_sites, orders, root_pos, l
         out.append(f"{pad}}}")
 
     emit(0, 0)
-    T = local.shape[0]
     cols = [root_pos]
     for j in emitted:
         cols.append(euler_for_channels(local[:, j], orders[j]))

@@ -9,7 +9,7 @@ import pytest
 from mocap_helpers import TINY_ASF, tiny_amc
 
 from humo.errors import MocapError
-from humo.mocap import asfamc
+from humo.mocap import amcframes, text
 from humo.mocap.asfamc import euler_in_order, read_amc, read_asf
 from humo.mocap.bvh import read_bvh
 from humo.model.rotations import rot_x, rot_y, rot_z, rotation_angle
@@ -63,11 +63,11 @@ def test_amc_values_and_rotation_build(cmu):
 
 def test_vectorised_parse_equals_line_parser(cmu):
     asf = read_asf(cmu / "16" / "16.asf")
-    lines = asfamc._read_lines(cmu / "16" / "16_33.amc")
-    start, _ = asfamc._amc_header("x", lines, True)
+    lines = text.read_lines(cmu / "16" / "16_33.amc")
+    start, _ = amcframes.amc_header("x", lines, True)
     n_dof = {"root": 6, **{b.name: len(b.dofs) for b in asf.bones if b.dofs}}
-    fast = asfamc._amc_fast(lines, start, n_dof)
-    slow = asfamc._amc_slow("x", lines, start, n_dof)
+    fast = amcframes.amc_fast(lines, start, n_dof)
+    slow = amcframes.amc_slow("x", lines, start, n_dof)
     assert fast is not None
     for n in n_dof:
         np.testing.assert_array_equal(fast[0][n], slow[0][n])
