@@ -9,8 +9,8 @@ frames it counts, and the conditional distance ``||q_i - q_d,i||_C`` of the blen
 can be evaluated on it).  Distances are Euclidean over joint angles [rad].  For A1 (the
 lower body with the root) the root's horizontal translation and yaw are left out (the
 paper's metric is invariant to them): A1 clusters on root height [m], pitch, roll and the
-leg joints.  Each kept posture is the full 38-vector of its leader frame, with the clip and
-frame it came from.
+leg joints.  Each kept posture is the full 38-vector of its leader frame (its yaw wrapped
+into (-pi, pi]), with the clip and frame it came from.
 """
 from __future__ import annotations
 
@@ -203,6 +203,7 @@ def build(clips: Sequence[Clip], model: HumanModel, threshold: float = DEFAULT_T
         pv = Q[:, component_key(model, par)] if par is not None else None
         leaders, labels = greedy_cluster(own, pv, threshold)
         postures[c] = Q[leaders].copy()
+        postures[c][:, 3] = np.angle(np.exp(1j * postures[c][:, 3]))  # a posture's yaw in (-pi, pi]
         counts[c] = np.bincount(labels, minlength=len(leaders)).astype(np.int64)
         source[c] = np.stack([clip_of[leaders], frame_of[leaders]], axis=1)
         if progress is not None:

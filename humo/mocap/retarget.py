@@ -7,7 +7,8 @@ For every frame and every humo body b (parents first):
 2. the local target is ``R_parent^T target``, with R_parent the humo parent's *achieved*
    orientation, so what a parent cannot reach its children make up for;
 3. the local target is fitted on the body's kept DOFs: three DOFs decompose exactly
-   (Z-Y-X in the joint frame A, of the two Euler solutions the one inside the limits); one or
+   (Z-Y-X in the joint frame A; the principal Euler solution, or the other one where only
+   it lies inside the limits); one or
    two DOFs take the closest rotation they can make, weighted towards the bone direction
    (:mod:`humo.mocap.rotfit`).  A dropped CMU DOF is thereby folded into its kept neighbours
    by composing rotations (the clavicle into the humerus, upperneck and head into lowerneck,
@@ -199,7 +200,10 @@ def solve(motion: Motion, model: HumanModel, binding: Binding) -> np.ndarray:
             if model.body_dof[b, s] >= 0:
                 q[:, model.body_dof[b, s]] = angles[:, s]
         Rw[b] = Lfit if Rpar is None else Rpar @ Lfit
+    # yaw: continuous over the clip, its range centred on zero by whole turns (a clip that
+    # spins up to two turns stays inside the model's +-360 degrees)
     q[:, 3] = np.unwrap(q[:, 3])
+    q[:, 3] -= 2 * np.pi * np.round(0.5 * (q[:, 3].min() + q[:, 3].max()) / (2 * np.pi))
     q[:, 0:3] = (motion.root @ P.T) * binding.scale
     return q
 
@@ -224,9 +228,12 @@ def fit_joint(model: HumanModel, b: int, L: np.ndarray) -> tuple[np.ndarray, np.
         second = np.stack([first[:, 0] + np.pi, np.pi - first[:, 1], first[:, 2] + np.pi], axis=1)
         first = rotfit.wrap_to_interval(first, lo, hi)
         second = rotfit.wrap_to_interval(second, lo, hi)
+        # The principal solution (middle angle within +-90 deg) unless only the other one is
+        # inside the limits: switching on anything less flips the angles back and forth
+        # between frames where both are outside.
         v1 = rotfit.violation(first, lo, hi).sum(axis=1)
         v2 = rotfit.violation(second, lo, hi).sum(axis=1)
-        ang = np.where((v2 < v1 - 1e-12)[:, None], second, first)
+        ang = np.where(((v2 == 0) & (v1 > 0))[:, None], second, first)
     else:
         d = model.body_bone[b]
         n = np.linalg.norm(d)

@@ -68,7 +68,9 @@ def test_build_counts_sources_and_invariant_key(two_clips, model):
         assert db.counts[c].sum() == db.n_frames
         for k in range(0, len(P), max(1, len(P) // 7)):  # a posture is its leader frame
             ci, fr = db.source[c][k]
-            np.testing.assert_array_equal(P[k], db.clips[ci].q[fr])
+            q = db.clips[ci].q[fr]
+            np.testing.assert_array_equal(np.delete(P[k], 3), np.delete(q, 3))
+            assert np.cos(P[k, 3] - q[3]) == pytest.approx(1.0) and abs(P[k, 3]) <= np.pi
     assert 0 not in component_key(model, "A1") and 3 not in component_key(model, "A1")
     assert 2 in component_key(model, "A1")
     # A1's postures do not depend on where the clip walks or which way it faces

@@ -212,3 +212,11 @@ def test_deepmimic_walk(pybullet_motions, model):
     assert np.all(local[:, 1] > 0.1)
     assert np.percentile(lowest_points(model, q), 5) == pytest.approx(0.0, abs=1e-9)
     assert abs(q[-1, 0] - q[0, 0]) > 0.5  # it walks forward (+x)
+
+
+def test_a_full_turn_stays_continuous_and_inside_the_yaw_limits(pybullet_motions, model):
+    r = retarget(read_deepmimic(pybullet_motions / "humanoid3d_spinkick.txt"), model)
+    yaw = r.q[:, 3]
+    assert np.ptp(yaw) > 2 * np.pi  # a full turn, without a wrap
+    assert np.all(np.abs(np.diff(yaw)) < np.radians(15))
+    assert np.all((yaw >= model.lower[3]) & (yaw <= model.upper[3]))
