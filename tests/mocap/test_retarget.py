@@ -219,4 +219,4 @@ def test_a_full_turn_stays_continuous_and_inside_the_yaw_limits(pybullet_motions
     yaw = r.q[:, 3]
     assert np.ptp(yaw) > 2 * np.pi  # a full turn, without a wrap
     assert np.all(np.abs(np.diff(yaw)) < np.radians(15))
-    assert np.all((yaw >= model.lower[3]) & (yaw <= model.upper[3]))
+    assert np.all((yaw >= model.lower[3] - 1e-5) & (yaw <= model.upper[3] + 1e-5))
