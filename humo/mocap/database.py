@@ -165,17 +165,24 @@ def greedy_cluster(own: np.ndarray, parent: np.ndarray | None, threshold: float)
         sample = np.linspace(0, N - 1, min(N, 48)).astype(int)
         sizes = [sum(len(r) for r in t.query_ball_point(x[sample], threshold)) for t, x in zip(trees, parts)]
         pick = int(np.argmin(sizes))
-    tree, X = trees[pick], parts[pick]
+    X = parts[pick]
     other = None if parent is None else parts[1 - pick]
     labels = np.full(N, -1, dtype=np.int64)
     leaders = []
     nxt = 0
+    # The tree holds the frames still unassigned when it was built; rebuilt when half of
+    # those are taken, so dense regions do not keep answering with assigned frames.
+    alive = np.arange(N)
+    tree = trees[pick]
     while True:
         free = np.flatnonzero(labels[nxt:] < 0)  # the next unassigned frame, found in C
         if free.size == 0:
             break
         nxt += int(free[0])
-        cand = np.asarray(tree.query_ball_point(X[nxt], threshold), dtype=np.int64)
+        if len(leaders) % 64 == 0 and (labels[nxt:] < 0).sum() < 0.5 * len(alive):
+            alive = np.flatnonzero(labels < 0)
+            tree = cKDTree(X[alive])
+        cand = alive[np.asarray(tree.query_ball_point(X[nxt], threshold), dtype=np.int64)]
         cand = cand[labels[cand] < 0]
         if other is not None:
             cand = cand[np.linalg.norm(other[cand] - other[nxt], axis=1) <= threshold]

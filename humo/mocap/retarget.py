@@ -240,7 +240,7 @@ def fit_joint(model: HumanModel, b: int, L: np.ndarray) -> tuple[np.ndarray, np.
         W = np.eye(3) + (DIRECTION_WEIGHT * np.outer(d, d) / n**2 if n > 1e-9 else 0.0)
         M = Lp @ (A.T @ W @ A)
         if len(kept) == 2:
-            a_out, a_in = rotfit.fit_two_axes(M, kept[1], kept[0])
+            a_out, a_in = rotfit.fit_two_axes(M, kept[1], kept[0], init=Lp)
             ang[:, kept[1]], ang[:, kept[0]] = a_out, a_in
         else:
             ang[:, kept[0]] = rotfit.best_angle(M, kept[0])

@@ -34,14 +34,16 @@ def best_angle(N: np.ndarray, axis: int) -> np.ndarray:
     return np.arctan2(N[..., k, j] - N[..., j, k], N[..., j, j] + N[..., k, k])
 
 
-def fit_two_axes(M: np.ndarray, outer: int, inner: int, sweeps: int = 12) -> tuple[np.ndarray, np.ndarray]:
+def fit_two_axes(M: np.ndarray, outer: int, inner: int, sweeps: int = 12,
+                 init: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Angles (a, b) maximising ``tr((R_outer(a) R_inner(b))^T M)``, (..., 3, 3) -> 2 x (...,).
 
-    Starts from the matching angles of an exact Z-Y-X decomposition of M's orthogonal part,
-    then alternates the two closed-form single-axis steps (each cannot lower the score) until
-    the angles stop moving or ``sweeps`` is reached.
+    Starts from the matching angles of an exact Z-Y-X decomposition of ``init`` (a rotation
+    near the answer; default: M's orthogonal part), then alternates the two closed-form
+    single-axis steps (each cannot lower the score) until the angles stop moving or
+    ``sweeps`` is reached.
     """
-    zyx = matrix_to_euler_zyx(project_to_rotation(M))
+    zyx = matrix_to_euler_zyx(project_to_rotation(M) if init is None else init)
     by_axis = {2: zyx[..., 0], 1: zyx[..., 1], 0: zyx[..., 2]}
     a, b = by_axis[outer], by_axis[inner]
     for _ in range(sweeps):
