@@ -14,6 +14,7 @@ into (-pi, pi]), with the clip and frame it came from.
 """
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
@@ -199,6 +200,7 @@ def build(clips: Sequence[Clip], model: HumanModel, threshold: float = DEFAULT_T
         raise ValueError("no clips to build a posture database from")
     if not threshold > 0:
         raise ValueError("the clustering threshold must be positive")
+    t0 = time.perf_counter()
     Q = np.concatenate([c.q for c in clips])
     clip_of = np.repeat(np.arange(len(clips)), [c.n_frames for c in clips])
     frame_of = np.concatenate([np.arange(c.n_frames) for c in clips])
@@ -216,6 +218,8 @@ def build(clips: Sequence[Clip], model: HumanModel, threshold: float = DEFAULT_T
         if progress is not None:
             progress.update(k + 1, len(comps), f"clustered {c}: {len(leaders)} postures")
     m = dict(meta or {})
+    m["seconds"] = {**dict(m.get("seconds", {})), "mocap_cluster": round(time.perf_counter() - t0, 3)}
+    m["threshold"] = float(threshold)
     m.setdefault("model", model.source)
     m.setdefault("model_sha256", model.sha256)
     m.setdefault("model_height", model.height)

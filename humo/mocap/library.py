@@ -18,13 +18,14 @@ import hashlib
 import json
 import logging
 import os
+import time
 from pathlib import Path
 from typing import Any, Sequence
 
 import numpy as np
 
 from humo.errors import ArtifactError, HumoError, MocapError
-from humo.io.artifacts import sha256_file
+from humo.io.artifacts import make_meta, sha256_file
 from humo.mocap import asfamc, bvh, deepmimic
 from humo.mocap.database import DEFAULT_THRESHOLD, Clip, PostureDB, build, for_model
 from humo.mocap.jointmap import JointMap, load_joint_map
@@ -113,6 +114,7 @@ def index(root: str | Path, model: HumanModel, *, threshold: float = DEFAULT_THR
     processes (default: the CPU count, at most 4).  Raises :class:`MocapError` when nothing
     under ``root`` could be read.
     """
+    t0 = time.perf_counter()
     root = Path(root)
     if not root.exists():
         raise MocapError(f"{root}: no such file or folder")
@@ -152,7 +154,8 @@ def index(root: str | Path, model: HumanModel, *, threshold: float = DEFAULT_THR
     if not clips:
         raise MocapError(f"{root}: none of the {len(files)} motion files could be read; first problem: "
                          f"{skipped[0]['error']}")
-    meta: dict[str, Any] = {
+    meta: dict[str, Any] = make_meta(model=model, seconds={"mocap_index": round(time.perf_counter() - t0, 3)})
+    meta.update({
         "root": str(root.resolve()),
         "files": file_meta,
         "skipped": skipped,
@@ -162,7 +165,7 @@ def index(root: str | Path, model: HumanModel, *, threshold: float = DEFAULT_THR
                                       for i, v in enumerate(per_dof) if v and i >= 3}},
         "joint_map": joint_map.name if joint_map is not None else "auto",
         "index_version": INDEX_VERSION,
-    }
+    })
     return build(clips, model, threshold, meta, progress=None)
 
 
