@@ -181,7 +181,7 @@ def _retarget_all(files, model, joint_map, clip, jobs, progress) -> list[Retarge
                 progress.update(done, len(files), f.name)
         return out
     spec = (model.source, model.height, model.mass, joint_map.source if joint_map is not None else None, clip)
-    with concurrent.futures.ProcessPoolExecutor(max_workers=jobs) as ex:
+    with concurrent.futures.ProcessPoolExecutor(max_workers=jobs, initializer=_quiet_worker) as ex:
         futs = {ex.submit(_worker, str(f), spec): i for i, f in enumerate(files)}
         for fut in concurrent.futures.as_completed(futs):
             i = futs[fut]
@@ -189,7 +189,16 @@ def _retarget_all(files, model, joint_map, clip, jobs, progress) -> list[Retarge
             done += 1
             if progress is not None:
                 progress.update(done, len(files), files[i].name)
+    for f, r in zip(files, out):  # the workers kept quiet; say here what the readers noted
+        if isinstance(r, Retargeted):
+            for note in r.notes:
+                if "broken" in note or "never" in note or "vary" in note:
+                    log.warning("%s: %s", f, note)
     return out
+
+
+def _quiet_worker() -> None:
+    logging.getLogger("humo.mocap").setLevel(logging.ERROR)
 
 
 def _one(path: Path, model: HumanModel, joint_map: JointMap | None, clip: bool) -> Retargeted | str:
