@@ -5,7 +5,7 @@ model, and the posture database.
 >>> m = model.load()
 >>> db = mocap.load_database("../shared/cmu", m)          # doctest: +SKIP
 >>> db.postures["A4"].shape                               # doctest: +SKIP
-(1234, 38)
+(943, 38)
 """
 from humo.mocap.asfamc import read_amc, read_asf
 from humo.mocap.bvh import read_bvh

@@ -124,6 +124,7 @@ def index(root: str | Path, model: HumanModel, *, threshold: float = DEFAULT_THR
     if not files:
         raise MocapError(f"{root}: no motion files (.amc with .asf, .bvh, DeepMimic .txt) found")
     _, entries = content_key(files, root, model, threshold, clip, joint_map)
+    digest = {e["path"]: e["sha256"] for e in entries}
     results = _retarget_all(files, model, joint_map, clip, jobs, progress)
     clips, file_meta, skipped = [], [], []
     names = [f.stem for f in files]
@@ -143,13 +144,13 @@ def index(root: str | Path, model: HumanModel, *, threshold: float = DEFAULT_THR
         per_dof += r.outside
         excess = np.maximum(excess, r.excess)
         frames_outside += r.frames_outside
-        entry = {"path": rel, "sha256": next(e["sha256"] for e in entries if e["path"] == rel),
+        entry = {"path": rel, "sha256": digest[rel],
                  "frames": int(len(r.q)), "fps": r.fps, "joint_map": r.joint_map,
                  "broken": int(len(r.broken)), "notes": list(r.notes)}
         if f.suffix.lower() == ".amc":
             asf = asfamc.find_asf(f)
             entry["asf"] = _rel(asf, root)
-            entry["asf_sha256"] = next(e["sha256"] for e in entries if e["path"] == entry["asf"])
+            entry["asf_sha256"] = digest[entry["asf"]]
         file_meta.append(entry)
     if not clips:
         raise MocapError(f"{root}: none of the {len(files)} motion files could be read; first problem: "
