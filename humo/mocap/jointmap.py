@@ -196,9 +196,9 @@ class Segment:
         return v
 
 
-def segment(skeleton: Skeleton, frm: tuple[str, ...], to: tuple[str, ...], where: str) -> Segment:
+def segment(skeleton: Skeleton, frm: tuple[str, ...], to: tuple[str, ...], where: str, map_name: str = "") -> Segment:
     """Resolve ``from``/``to`` names against a skeleton.  Raises :class:`MocapError`."""
-    a = joint_index(skeleton, frm, where)
+    a = joint_index(skeleton, frm, where, map_name)
     names = set(skeleton.names)
     for t in to:
         if t == "end":
@@ -207,17 +207,29 @@ def segment(skeleton: Skeleton, frm: tuple[str, ...], to: tuple[str, ...], where
             return Segment(a, skeleton.index(t[:-4]), True)
         if t in names:
             return Segment(a, skeleton.index(t), False)
-    raise MocapError(f"{where}: the joint map's segment end {' or '.join(to)!r} is not a joint of the file"
-                     f"{suggest(to[0].removesuffix('.end'), skeleton.names)}")
+    raise MocapError(f"{where}: {_label(map_name)}'s segment end {' or '.join(to)!r} is not a joint of the file"
+                     f"{_suggest(to[0].removesuffix('.end'), skeleton.names)}")
 
 
-def joint_index(skeleton: Skeleton, names: tuple[str, ...], where: str) -> int:
+def joint_index(skeleton: Skeleton, names: tuple[str, ...], where: str, map_name: str = "") -> int:
     """Index of the first of ``names`` the skeleton has.  Raises :class:`MocapError`."""
     for n in names:
         if n in skeleton.names:
             return skeleton.index(n)
-    raise MocapError(f"{where}: the joint map names joint {' or '.join(names)!r}, which the file does not have"
-                     f"{suggest(names[0], skeleton.names)}")
+    raise MocapError(f"{where}: {_label(map_name)} names joint {' or '.join(names)!r}, which the file does not have"
+                     f"{_suggest(names[0], skeleton.names)}")
+
+
+def _label(map_name: str) -> str:
+    return f"the joint map {map_name!r}" if map_name else "the joint map"
+
+
+def _suggest(name: str, names) -> str:
+    """A "did you mean", or the first few of the file's joints."""
+    hint = suggest(name, names)
+    if "did you mean" in hint or len(names) <= 10:
+        return hint
+    return f"; the file's joints: {', '.join(names[:10])}, ... ({len(names)} in all)"
 
 
 def _names(node) -> tuple[str, ...]:

@@ -85,9 +85,9 @@ def bind(jmap: JointMap, skeleton: Skeleton, model: HumanModel, where: str = "")
         bm = jmap.bodies.get(name)
         if bm is None:
             continue
-        joint[b] = joint_index(skeleton, bm.joint, where)
+        joint[b] = joint_index(skeleton, bm.joint, where, jmap.name)
         if bm.to is not None:
-            seg[b] = segment(skeleton, bm.frm, bm.to, where)
+            seg[b] = segment(skeleton, bm.frm, bm.to, where, jmap.name)
     O = np.empty((B, 3, 3))
     for b, name in enumerate(model.body_names):
         bm = jmap.bodies.get(name)
@@ -110,7 +110,7 @@ def bind(jmap: JointMap, skeleton: Skeleton, model: HumanModel, where: str = "")
     L_h, L_src = np.mean(lens, axis=0)
     if not L_src > 0:
         raise MocapError(f"{where}: the source's leg segments have zero length; cannot scale the root path")
-    report = {n: (model.body(bn), segment(skeleton, f, t, where)) for n, (bn, f, t) in jmap.report.items()}
+    report = {n: (model.body(bn), segment(skeleton, f, t, where, jmap.name)) for n, (bn, f, t) in jmap.report.items()}
     aim = np.array([name in jmap.bodies and jmap.bodies[name].aim for name in model.body_names])
     return Binding(jmap, joint, O, seg, report, float(L_h / L_src), aim)
 
