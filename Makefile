@@ -14,7 +14,7 @@ install: $(STAMP)
 $(STAMP): pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[dev]'
+	$(BIN)/python -m pip install --quiet -e '.[dev,demo]'
 	@command -v npm >/dev/null 2>&1 && npm install --silent --prefix .cache/node gltf-validator >/dev/null 2>&1 || echo "note: no npm: the glTF validator test will skip"
 	@touch $(STAMP)
 

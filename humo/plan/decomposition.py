@@ -5,11 +5,10 @@ Step 1 plans A1 (root + legs) with RRT-Connect in :class:`LowerBodySpace`.  Step
 Ă_k = Ă_(k-1) ∪ A_k in the (1 + |A_k|)-dimensional :class:`ConstrainedSpace`.  When a step
 fails because Ă_(k-1), moving along M_(k-1), blocks A_k, M_(k-1) is perturbed in its
 neighbourhood (smooth random bumps that keep its ends, re-projected and re-checked) and the
-step retried; when that fails too, the next decomposition is tried: another order of the
-components, a first step that drags the components not planned yet along their
-interpolation rule *and checks them* ("A1*": the hips may then not trap the torso under a
-table), or a coarser scheme that plans some components together ("A1+A2": lower body and
-torso as one 25-DOF first step).
+step retried; when that fails too, another decomposition is tried (see :func:`plan_phase`):
+the previous step planned again while *dragging* the blocked component along its rule and
+checking it ("A2>A3": the torso must leave the head room), the two steps merged ("A2+A3"),
+another order of the components, or a first step that drags everything ("A1*").
 Every step's path is shortcut with the same checks as planning.
 
 Search effort is budgeted in RRT iterations, not seconds, so that a seed gives the same path
@@ -38,9 +37,9 @@ class DecompositionConfig:
     # A decomposition is a sequence of steps; a step plans one component or several joined
     # by "+".  The first step must contain A1.
     order: tuple[str, ...] = ("A1", "A2", "A3", "A4", "A5")
-    alternative_orders: tuple[tuple[str, ...], ...] = (("A1*", "A2", "A3", "A4", "A5"),
-                                                       ("A1", "A2", "A5", "A4", "A3"),
-                                                       ("A1+A2*", "A3", "A4", "A5"),
+    # Tried after the adaptive repairs of the configured order (see plan_phase).
+    alternative_orders: tuple[tuple[str, ...], ...] = (("A1", "A2", "A5", "A4", "A3"),
+                                                       ("A1*", "A2", "A3", "A4", "A5"),
                                                        ("A1+A2+A3", "A5", "A4"))
     first_iterations: int = 1500      # RRT iterations of step 1, per attempt
     step_iterations: int = 600        # RRT iterations of a later step, per attempt
@@ -85,78 +84,96 @@ def plan_phase(ctx: StepContext, q_start: np.ndarray, q_goal: np.ndarray, cfg: D
     """Plan from q_start to q_goal (both (38,), valid) with every component, feet held at
     ``ctx.anchor``.  ``first_space(ctx, q_start, q_goal)`` makes step 1's space (default: a
     :class:`LowerBodySpace` with the feet held).  Raises PlanningFailed naming the step and
-    component that failed."""
+    component that failed.
+
+    Decompositions are tried from a queue: the configured order, then, each time a step k
+    fails on component c after its path perturbations, two repairs of that order go to the
+    front of the queue: step k-1 planned again while *dragging* c (c follows its rule and is
+    checked, so M_(k-1) cannot block it), and step k-1 merged with c; then the configured
+    alternatives.  Steps shared with an order already tried are reused, not planned again.
+    """
     failures = []
-    tried = []
-    for order in (cfg.order,) + tuple(cfg.alternative_orders):
-        if time.perf_counter() > deadline:
-            break
+    tried: list[tuple[str, ...]] = []
+    queue = [tuple(cfg.order)] + [tuple(o) for o in cfg.alternative_orders]
+    cache: dict = {}
+    while queue and time.perf_counter() < deadline:
+        order = queue.pop(0)
+        if order in tried:
+            continue
         tried.append(order)
-        result, failure = _try_order(ctx, q_start, q_goal, order, cfg, rng, deadline, progress, first_space)
+        result, failure = _try_order(ctx, q_start, q_goal, order, cfg, rng, deadline, progress, first_space, cache)
         if result is not None:
             result.orders_tried = tried
             return result
         failures.append(failure)
         log.info("order %s failed at %s", "-".join(order), failure)
+        queue = [o for o in _repairs(order, failure[0] - 1) if o not in tried] + queue
     step, comp = failures[-1] if failures else (1, cfg.order[0])
     raise PlanningFailed(
         f"no path found within the time limit: step {step} (component {comp}) failed"
-        f" after trying {len(tried)} decomposition order(s) ({'; '.join('-'.join(o) for o in tried)})")
+        f" after trying {len(tried)} decomposition(s) ({'; '.join('-'.join(o) for o in tried)})")
 
 
-def _try_order(ctx, q_start, q_goal, order, cfg, rng, deadline, progress, first_space):
-    m = ctx.model
-    records: list[StepRecord] = []
-    first = group_dofs(m, order[0])
-    if first_space is None:
-        space = LowerBodySpace(ctx, q_start, q_goal, first, _root_box(q_start, q_goal, cfg.root_box, m),
-                               drag=order[0].endswith("*"))
+def parse_step(spec: str) -> tuple[list[str], list[str] | str]:
+    """"A1+A2>A3" -> (["A1", "A2"], ["A3"]): the components a step plans, and those it drags
+    (follow their rule and are collision-checked); "A1*" drags every component not planned."""
+    if spec.endswith("*"):
+        return spec[:-1].split("+"), "*"
+    own, _, drag = spec.partition(">")
+    return own.split("+"), [d for d in drag.split(",") if d]
+
+
+def _repairs(order: tuple[str, ...], i: int) -> list[tuple[str, ...]]:
+    """Repairs of a decomposition whose step i (0-based, i >= 1) failed."""
+    if i < 1:
+        return []
+    prev_own, prev_drag = parse_step(order[i - 1])
+    own, _ = parse_step(order[i])
+    out = []
+    if prev_drag != "*" and not set(own) <= set(prev_drag):
+        drag = ",".join(list(prev_drag) + [c for c in own if c not in prev_drag])
+        out.append(order[: i - 1] + ("+".join(prev_own) + ">" + drag,) + order[i:])
+    merged = "+".join(prev_own + [c for c in own if c not in prev_own])
+    out.append(order[: i - 1] + (merged,) + order[i + 1:])
+    return out
+
+
+def _step_dofs(model, spec: str, planned: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(DOFs a step plans, DOFs of the components it drags)."""
+    own, drag = parse_step(spec)
+    dofs = np.sort(np.concatenate([np.asarray(model.components[c]) for c in own]))
+    if drag == "*":
+        rest = np.setdiff1d(np.arange(DOF), np.concatenate([planned, dofs]))
     else:
-        space = first_space(ctx, q_start, q_goal)
-        first = np.asarray(m.components["A1"])  # the walk space determines all of A1
-    rec = StepRecord(1, order[0], len(first))
-    records.append(rec)
-    X, stats = rrt_connect(space, q_start[space.dofs], q_goal[space.dofs], rng, deadline=deadline,
-                           max_iterations=cfg.first_iterations, step=cfg.step, goal_bias=cfg.goal_bias,
-                           progress=_tick(progress, 1, len(order)))
-    rec.samples, rec.iterations, rec.nodes, rec.seconds = stats.samples, stats.iterations, stats.nodes, stats.seconds
-    if X is None:
-        log.info("step 1 (%s) failed: %s", order[0], rec)
-        return None, (1, order[0])
-    t0 = time.perf_counter()
-    X, rec.shortcuts = shortcut(space, X, rng, deadline=deadline, attempts=cfg.shortcut_attempts)
-    rec.seconds += time.perf_counter() - t0
-    rec.solved = True
-    planned = first
-    M = Path.from_nodes(space.full(X), _owned(ctx.weights, planned))
-    rec.path_nodes, rec.path_length = len(M.q), M.length
-    for k, comp in enumerate(order[1:], start=2):
-        dofs = group_dofs(m, comp)
-        rec = StepRecord(k, comp, len(dofs))
+        rest = np.concatenate([np.asarray(model.components[c]) for c in drag]) if drag else np.zeros(0, int)
+    return dofs, np.asarray(rest, int)
+
+
+def _try_order(ctx, q_start, q_goal, order, cfg, rng, deadline, progress, first_space, cache=None):
+    m = ctx.model
+    cache = {} if cache is None else cache
+    # Reuse the longest prefix of steps already planned by an earlier decomposition.
+    k0, M, planned, records = 0, None, np.zeros(0, int), []
+    for k in range(len(order), 0, -1):
+        if order[:k] in cache:
+            M, planned, records = cache[order[:k]]
+            records = [StepRecord(**asdict(r)) for r in records]
+            k0 = k
+            break
+    for k in range(k0 + 1, len(order) + 1):
+        spec = order[k - 1]
+        dofs, drag = _step_dofs(m, spec, planned)
+        rec = StepRecord(k, spec, len(dofs))
         records.append(rec)
-        X = None
-        for attempt in range(cfg.perturbations + 1):
-            if attempt > 0:
-                M2 = perturb_path(ctx, M, planned, cfg.perturb_sigma * attempt, rng)
-                if M2 is None:
-                    continue
-                M = M2
-                rec.perturbations += 1
-            space = ConstrainedSpace(ctx, M, dofs, planned, q_start, q_goal)
-            xs, xg = space.endpoints()
-            if not space.states_valid(np.stack([xs, xg])).all():
-                break  # the component's own start or goal is invalid on this sub-model
-            X, stats = rrt_connect(space, xs, xg, rng, deadline=deadline, max_iterations=cfg.step_iterations,
-                                   step=cfg.step, goal_bias=cfg.goal_bias, progress=_tick(progress, k, len(order)))
-            rec.samples += stats.samples
-            rec.iterations += stats.iterations
-            rec.nodes += stats.nodes
-            rec.seconds += stats.seconds
-            if X is not None or time.perf_counter() > deadline:
-                break
+        if k == 1:
+            X, space = _first_step(ctx, q_start, q_goal, spec, dofs, drag, cfg, rng, deadline, progress,
+                                   first_space, rec, len(order))
+        else:
+            X, space, M = _later_step(ctx, q_start, q_goal, M, planned, dofs, drag, cfg, rng, deadline,
+                                      progress, rec, k, len(order))
         if X is None:
-            log.info("step %d (%s) failed: %s", k, comp, rec)
-            return None, (k, comp)
+            log.info("step %d (%s) failed: %s", k, spec, rec)
+            return None, (k, spec)
         t0 = time.perf_counter()
         X, rec.shortcuts = shortcut(space, X, rng, deadline=deadline, attempts=cfg.shortcut_attempts)
         rec.seconds += time.perf_counter() - t0
@@ -164,7 +181,47 @@ def _try_order(ctx, q_start, q_goal, order, cfg, rng, deadline, progress, first_
         planned = np.concatenate([planned, dofs])
         M = Path.from_nodes(space.full(X), _owned(ctx.weights, planned))
         rec.path_nodes, rec.path_length = len(M.q), M.length
+        cache[order[:k]] = (M, planned, [StepRecord(**asdict(r)) for r in records])
     return PhaseResult(M, order, records), None
+
+
+def _first_step(ctx, q_start, q_goal, spec, dofs, drag, cfg, rng, deadline, progress, first_space, rec, n):
+    m = ctx.model
+    if first_space is None:
+        space = LowerBodySpace(ctx, q_start, q_goal, dofs, _root_box(q_start, q_goal, cfg.root_box, m), drag=drag)
+    else:
+        # A custom first space (walking) samples only some of A1; every other DOF of the step
+        # follows its rule, and with the dragged ones it is checked.
+        space = first_space(ctx, q_start, q_goal, np.concatenate([dofs, drag]))
+    X, stats = rrt_connect(space, q_start[space.dofs], q_goal[space.dofs], rng, deadline=deadline,
+                           max_iterations=cfg.first_iterations, step=cfg.step, goal_bias=cfg.goal_bias,
+                           progress=_tick(progress, 1, n))
+    rec.samples, rec.iterations, rec.nodes, rec.seconds = stats.samples, stats.iterations, stats.nodes, stats.seconds
+    return X, space
+
+
+def _later_step(ctx, q_start, q_goal, M, planned, dofs, drag, cfg, rng, deadline, progress, rec, k, n):
+    X, space = None, None
+    for attempt in range(cfg.perturbations + 1):
+        if attempt > 0:
+            M2 = perturb_path(ctx, M, planned, cfg.perturb_sigma * attempt, rng)
+            if M2 is None:
+                continue
+            M = M2
+            rec.perturbations += 1
+        space = ConstrainedSpace(ctx, M, dofs, planned, q_start, q_goal, drag=drag)
+        xs, xg = space.endpoints()
+        if not space.states_valid(np.stack([xs, xg])).all():
+            break  # the component's own start or goal is invalid on this sub-model
+        X, stats = rrt_connect(space, xs, xg, rng, deadline=deadline, max_iterations=cfg.step_iterations,
+                               step=cfg.step, goal_bias=cfg.goal_bias, progress=_tick(progress, k, n))
+        rec.samples += stats.samples
+        rec.iterations += stats.iterations
+        rec.nodes += stats.nodes
+        rec.seconds += stats.seconds
+        if X is not None or time.perf_counter() > deadline:
+            break
+    return X, space, M
 
 
 def perturb_path(ctx: StepContext, M: Path, planned: np.ndarray, sigma: float,
@@ -220,9 +277,9 @@ def _root_box(q_start, q_goal, margin, model):
 
 
 def group_dofs(model, group: str) -> np.ndarray:
-    """DOF indices of a step: one component ("A2") or several joined by "+" ("A1+A2"); a
-    trailing "*" (drag the rest, checked) does not change the DOFs."""
-    return np.sort(np.concatenate([np.asarray(model.components[c]) for c in group.rstrip("*").split("+")]))
+    """DOF indices a step plans: one component ("A2") or several joined by "+" ("A1+A2");
+    what it drags (">A3", "*") does not change them."""
+    return np.sort(np.concatenate([np.asarray(model.components[c]) for c in parse_step(group)[0]]))
 
 
 def _tick(progress, k, n):

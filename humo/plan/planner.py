@@ -96,7 +96,7 @@ def plan(scene, base_model: HumanModel, *, seed: int = 0, time_limit: float = 60
         gait = gait_envelope(model)
         result = plan_phase(ctx_w, q_start, q_stance, cfg.decomposition, rng, deadline,
                             _phase_progress(progress, "walk"),
-                            first_space=lambda c, a, b: WalkSpace(c, a, b, gait, box))
+                            first_space=lambda c, a, b, checked: WalkSpace(c, a, b, gait, box, checked))
         walk_path, kept_w = smooth_path(ctx_w, result.path)
         Qw, sw, tw = retime(walk_path, default_duration(walk_path, cfg.timing), cfg.timing.fps)
         phases.append((Qw, tw, 0))

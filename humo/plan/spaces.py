@@ -176,17 +176,17 @@ class _Base:
 
 class LowerBodySpace(_Base):
     """Step 1: A1's 18 DOFs (or a group containing A1), feet held by IK, the rest
-    interpolated by progress.  With ``drag`` the interpolated components are checked too."""
+    interpolated by progress.  Components in ``drag`` (their DOFs) are checked too."""
 
     def __init__(self, ctx: StepContext, q_start: np.ndarray, q_goal: np.ndarray,
-                 dofs: np.ndarray, root_box: tuple[np.ndarray, np.ndarray], drag: bool = False):
+                 dofs: np.ndarray, root_box: tuple[np.ndarray, np.ndarray], drag=()):
         self.ctx = ctx
         self.q_start, self.q_goal = np.asarray(q_start, float), np.asarray(q_goal, float)
         self.dofs = np.asarray(dofs)
         self.dim = len(self.dofs)
         self.weights = ctx.weights[self.dofs]
-        # drag: the components not planned yet follow the rule and are collision-checked too
-        self.mask = np.ones(len(ctx.model.capsule_names), bool) if drag else ctx.capsule_mask(self.dofs)
+        # drag: DOFs of components that follow the rule and are collision-checked too
+        self.mask = ctx.capsule_mask(np.concatenate([self.dofs, np.asarray(drag, int)]))
         self.root_box = root_box
         self.movable = np.zeros(DOF, bool)
         self.movable[self.dofs] = True
@@ -232,13 +232,13 @@ class ConstrainedSpace(_Base):
     """Step k: (s along M_(k-1), A_k's joints)."""
 
     def __init__(self, ctx: StepContext, prev: Path, dofs: np.ndarray, planned: np.ndarray,
-                 q_start: np.ndarray, q_goal: np.ndarray):
+                 q_start: np.ndarray, q_goal: np.ndarray, drag=()):
         self.ctx = ctx
         self.prev = prev
         self.dofs = np.asarray(dofs)
         self.dim = 1 + len(self.dofs)
         self.weights = np.concatenate([[max(prev.length, 1e-6)], ctx.weights[self.dofs]])
-        self.mask = ctx.capsule_mask(np.concatenate([planned, self.dofs]))
+        self.mask = ctx.capsule_mask(np.concatenate([planned, self.dofs, np.asarray(drag, int)]))
         self.theta_start = np.asarray(q_start, float)[self.dofs]
         self.theta_goal = np.asarray(q_goal, float)[self.dofs]
         self.movable = np.zeros(DOF, bool)
@@ -301,10 +301,11 @@ class WalkSpace(LowerBodySpace):
     ramp = 0.6  # [m] about one stride
 
     def __init__(self, ctx: StepContext, q_start: np.ndarray, q_end: np.ndarray, gait: np.ndarray,
-                 box: tuple[np.ndarray, np.ndarray]):
+                 box: tuple[np.ndarray, np.ndarray], checked: np.ndarray = ()):
         dofs = np.array([0, 1, 3])
         super().__init__(ctx, q_start, q_end, dofs, root_box=box)
-        self.mask = ctx.capsule_mask(ctx.model.components["A1"])
+        # checked: DOFs of the components collision-checked here (A1 and any dragged or merged)
+        self.mask = ctx.capsule_mask(np.concatenate([ctx.model.components["A1"], np.asarray(checked, int)]))
         self.gait = np.asarray(gait, float)
         self.blend_dofs = np.setdiff1d(ctx.model.components["A1"], dofs)
 
