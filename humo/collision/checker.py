@@ -36,6 +36,8 @@ from humo.model.skeleton import DOF, HumanModel
 
 log = logging.getLogger(__name__)
 
+DEPTH_CAP = 0.25  # [m] how deep inside a solid the clearance looks for the surface
+
 
 class Checker:
     """Collision checking of ``model`` (the scene's held model, ``scene.model(base)``) in
@@ -60,6 +62,7 @@ class Checker:
         from trimesh.ray.ray_pyembree import RayMeshIntersector
 
         self._rays = RayMeshIntersector(everything)  # the Embree BVH over every obstacle
+        self._rays.intersects_any(np.zeros((1, 3)), np.array([[0.0, 0.0, 1.0]]))  # build it now, not at first use
         solid = np.concatenate([np.full(len(o.mesh.faces), o.watertight) for o in scene.obstacles])
         self.solids = Solids(everything, self._rays, solid) if solid.any() else None
         self.body = tables(model, sample_spacing)
@@ -243,7 +246,7 @@ class Checker:
         skin penetrates a surface but its axis does not, the value is exact too (axis
         distance minus radius, in (-r, 0)).  When the axis itself touches a surface the
         value is -r; when it lies inside a solid, -(r + the distance from its first end point
-        to the surface).  The floor is not an obstacle here (in_collision and explain
+        to the surface, capped at DEPTH_CAP = 0.25 m).  The floor is not an obstacle here (in_collision and explain
         enforce it); held objects count as body.
         """
         Qf, lead = self._flat(Q)
@@ -258,31 +261,40 @@ class Checker:
         for k, c in enumerate(caps):
             lower[k], upper[k] = self._field_bounds(A[c], B[c], c, r[c])
         best = upper.min(0)  # an upper bound of the answer (inf where nothing is known)
+        kk, nn = np.nonzero(lower <= best[None, :])  # the capsules the field cannot rule out
+        c = caps[kk]
+        a, b = A[c, :, nn], B[c, :, nn]                  # (K, 3)
+        R = np.where(np.isfinite(best[nn]), np.maximum(best[nn] + r[c], 0.0), 1e3)
+        d = self.tri.batch_distance(a, b, R)
+        val = d - r[c]
+        val[d <= 0.0] = -r[c][d <= 0.0]
+        if self.solids is not None:
+            # An axis that reaches no surface lies wholly inside or outside each solid: one
+            # end point decides.  The field proves most of them outside without a ray.
+            e, ok = self.field.lookup(a.T)
+            test = (d > 0.0) & ~(ok & (e - self.field.slack_lo > 0.0))
+            if test.any():
+                idx = np.flatnonzero(test)
+                inside = idx[self.solids.points_inside(a[idx])]
+                if len(inside):
+                    val[inside] = -(r[c[inside]] + self._depth(a[inside]))
         out = np.full(N, np.inf)
-        order = np.argsort(lower, axis=0)
-        for n in range(N):  # exact work only on the capsules the field cannot rule out
-            for k in order[:, n]:
-                if lower[k, n] > min(out[n], best[n]):
-                    break
-                c = caps[k]
-                out[n] = min(out[n], self._capsule_clearance(A[c, :, n], B[c, :, n], r[c], min(out[n], best[n]) + r[c]))
+        np.minimum.at(out, nn, val)
         return out.reshape(lead)
 
-    def _capsule_clearance(self, a, b, r, R) -> float:
-        R = R if np.isfinite(R) else 1e3
-        d, _ = self.tri.segment_distance(a, b, R)
-        if not np.isfinite(d):
-            # No surface within the field's upper bound: only possible deep inside a solid.
-            if self.solids is not None and self.solids.points_inside(a[None])[0]:
-                dd, _ = self.tri.segment_distance(a, a, 1e3)
-                return -(r + dd)
-            return np.inf
-        if d <= 0.0:
-            return -r
-        if self.solids is not None and self._maybe_inside(a) and self.solids.points_inside(a[None])[0]:
-            dd, _ = self.tri.segment_distance(a, a, 1e3)
-            return -(r + dd)
-        return d - r
+    def _depth(self, p: np.ndarray) -> np.ndarray:
+        """Distance [m] from points (K, 3) inside solids to the nearest surface, searched out
+        to DEPTH_CAP (beyond that the value is DEPTH_CAP)."""
+        out = np.full(len(p), DEPTH_CAP)
+        todo = np.arange(len(p))
+        for R in (0.05, DEPTH_CAP):
+            if len(todo) == 0:
+                break
+            d = self.tri.batch_distance(p[todo], p[todo], np.full(len(todo), R))
+            found = np.isfinite(d)
+            out[todo[found]] = d[found]
+            todo = todo[~found]
+        return out
 
     def _maybe_inside(self, p: np.ndarray) -> bool:
         """False when the field proves the point (3,) outside every solid."""
@@ -348,8 +360,7 @@ class Checker:
             if self.solids is not None and not np.isfinite(per).any():
                 if self.solids.points_inside(A[c][None])[0]:
                     owner = self._solid_owner(A[c])
-                    dd, _ = self.tri.segment_distance(A[c], A[c], 1e3)
-                    out.append((names[c], owner, float(r[c] + dd)))
+                    out.append((names[c], owner, float(r[c] + self._depth(A[c][None])[0])))
         for i, j in self.body.pairs:
             d = float(np.sqrt(seg_seg_sq(*(tuple(x[:, None]) for x in (A[i], B[i] - A[i], A[j], B[j] - A[j]))))[0])
             if d <= r[i] + r[j]:

@@ -57,6 +57,8 @@ def seg_seg_sq(p1, d1, p2, d2, a=None, e=None):
     a_safe = np.where(a_ok, a, 1.0)
     t = (b * s + f) / e_safe
     t[~e_ok] = 0.0
+    # The second segment is a point: the closest point of the first one to it.
+    s = np.where(e_ok, s, np.clip(-c / a_safe, 0.0, 1.0))
     # t outside [0, 1]: clamp it and recompute s for the clamped t.
     lo = t < 0.0
     hi = t > 1.0

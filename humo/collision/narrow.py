@@ -49,11 +49,15 @@ class _Grid:
         flat = ((I * self.shape[1] + J) * self.shape[2] + K).ravel()
         return flat, flat.size
 
-    def pairs(self, items: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(item, triangle) pairs for the boxes [lo_k, hi_k] (k, 3) of ``items`` (k,)."""
+    def pairs(self, items: np.ndarray, P: np.ndarray, Q: np.ndarray, R: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(item, triangle) pairs, grouped by item, for segments [P_k, Q_k] (k, 3) of
+        ``items`` (k,) and radii R (k,): the triangles of every non-empty cell that may hold
+        a point within R_k of the segment (cell centre within R_k + half the cell diagonal)."""
+        lo = np.minimum(P, Q) - R[:, None]
+        hi = np.maximum(P, Q) + R[:, None]
         a = np.clip(np.floor((lo - self.origin) / self.g).astype(np.int64), 0, self.shape - 1)
         b = np.clip(np.floor((hi - self.origin) / self.g).astype(np.int64), 0, self.shape - 1)
-        n = b - a + 1
+        n = np.maximum(b - a + 1, 0)
         cnt = n.prod(1)
         rep = np.repeat(np.arange(len(items)), cnt)
         local = np.arange(int(cnt.sum())) - np.repeat(np.cumsum(cnt) - cnt, cnt)
@@ -63,6 +67,21 @@ class _Grid:
         ck = a[rep, 2] + local % nk
         cell = (ci * self.shape[1] + cj) * self.shape[2] + ck
         s, e = self.start[cell], self.start[cell + 1]
+        full = e > s
+        rep, ci, cj, ck, s, e = rep[full], ci[full], cj[full], ck[full], s[full], e[full]
+        # Keep the cells near the segment itself, not just its bounding box (a diagonal
+        # segment's box is mostly far from it).
+        cx = self.origin[0] + (ci + 0.5) * self.g - P[rep, 0]
+        cy = self.origin[1] + (cj + 0.5) * self.g - P[rep, 1]
+        cz = self.origin[2] + (ck + 0.5) * self.g - P[rep, 2]
+        D = Q - P
+        dx, dy, dz = D[rep, 0], D[rep, 1], D[rep, 2]
+        L2 = dx * dx + dy * dy + dz * dz
+        t = np.clip((cx * dx + cy * dy + cz * dz) / np.where(L2 > 0, L2, 1.0), 0.0, 1.0)
+        ex, ey, ez = cx - t * dx, cy - t * dy, cz - t * dz
+        reach = R[rep] + 0.5 * np.sqrt(3.0) * self.g
+        near = ex * ex + ey * ey + ez * ez <= reach * reach
+        rep, s, e = rep[near], s[near], e[near]
         m = e - s
         tot = int(m.sum())
         if tot == 0:
@@ -171,7 +190,7 @@ class TriangleSet:
             if len(items) == 0:
                 continue
             grid = fine if which == 0 else self.grids[1]
-            it, tri = grid.pairs(items, lo[items], hi[items])
+            it, tri = grid.pairs(items, P[items], Q[items], R[items])
             if len(it) == 0:
                 continue
             # Pairs come grouped by item (``pairs`` emits them in item order), so per-item

@@ -1,0 +1,127 @@
+"""The exact distance kernels against dense brute force, and the distance field's proven
+bounds against exact distances."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from humo.collision import field as fieldmod
+from humo.collision import geometry as geo
+from humo.collision.narrow import TriangleSet
+
+coords = st.floats(-1.0, 1.0, allow_nan=False, allow_infinity=False)
+point = st.tuples(coords, coords, coords).map(np.array)
+
+
+def _triangle_samples(a, b, c, n=60):
+    u, v = np.meshgrid(np.linspace(0, 1, n), np.linspace(0, 1, n))
+    keep = u + v <= 1
+    u, v = u[keep], v[keep]
+    return a + u[:, None] * (b - a) + v[:, None] * (c - a)
+
+
+@settings(max_examples=80, deadline=None)
+@given(point, point, point, point)
+def test_point_triangle_is_the_minimum_over_the_triangle(p, a, b, c):
+    d = geo.point_triangle_distance(p, a, b, c)
+    S = _triangle_samples(a, b, c)
+    brute = np.linalg.norm(S - p, axis=1).min()
+    spacing = max(np.linalg.norm(b - a), np.linalg.norm(c - a), np.linalg.norm(c - b)) / 59
+    assert d <= brute + 1e-9                 # no sample is closer than the exact minimum
+    assert d >= brute - spacing - 1e-9       # and the minimum is not below the samples' reach
+
+
+@settings(max_examples=80, deadline=None)
+@given(point, point, point, point, point)
+def test_segment_triangle_is_the_minimum_over_the_segment(p, q, a, b, c):
+    d = geo.segment_triangle_distance(p, q, a, b, c)
+    t = np.linspace(0, 1, 401)[:, None]
+    along = geo.point_triangle_distance(p + t * (q - p), a, b, c)
+    assert d <= along.min() + 1e-9
+    assert d >= along.min() - np.linalg.norm(q - p) / 400 - 1e-9
+
+
+@settings(max_examples=80, deadline=None)
+@given(point, point, point, point)
+def test_segment_segment_is_the_minimum(p1, q1, p2, q2):
+    d = geo.segment_segment_distance(p1, q1, p2, q2)
+    t = np.linspace(0, 1, 301)
+    A = p1 + t[:, None] * (q1 - p1)
+    B = p2 + t[:, None] * (q2 - p2)
+    brute = np.linalg.norm(A[:, None] - B[None], axis=-1).min()
+    step = (np.linalg.norm(q1 - p1) + np.linalg.norm(q2 - p2)) / 300
+    assert brute - step - 1e-9 <= d <= brute + 1e-9
+
+
+def test_degenerate_inputs():
+    a, b, c = np.array([0.0, 0, 0]), np.array([1.0, 0, 0]), np.array([2.0, 0, 0])  # zero area
+    p = np.array([1.5, 1.0, 0.0])
+    assert geo.point_triangle_distance(p, a, b, c) == pytest.approx(1.0)
+    q = np.array([0.5, 0.5, 0.0])  # a zero-length segment is a point
+    assert geo.segment_triangle_distance(q, q, a, b, c) == pytest.approx(0.5)
+    assert geo.segment_segment_distance(q, q, a, c) == pytest.approx(0.5)
+    # a segment piercing a triangle's interior is at distance 0
+    tri = (np.array([0.0, 0, 0]), np.array([1.0, 0, 0]), np.array([0.0, 1, 0]))
+    assert geo.segment_triangle_distance(np.array([0.2, 0.2, -1]), np.array([0.2, 0.2, 1]), *tri) == 0.0
+
+
+def test_batch_distance_matches_brute_force(rng):
+    import trimesh
+
+    m = trimesh.creation.icosphere(subdivisions=3, radius=0.3)
+    tris = np.asarray(m.triangles)
+    ts = TriangleSet(tris, np.zeros(len(tris), int))
+    P = rng.uniform(-0.6, 0.6, (300, 3))
+    Q = P + rng.normal(0, 0.2, (300, 3))
+    R = rng.uniform(0.0, 0.8, 300)
+    d = ts.batch_distance(P, Q, R)
+    brute = geo.segment_triangle_distance(P[:, None], Q[:, None], tris[None, :, 0], tris[None, :, 1], tris[None, :, 2]).min(1)
+    within = brute <= R
+    assert np.allclose(d[within], brute[within], atol=1e-12)
+    assert np.all(np.isinf(d[~within]))
+
+
+def test_surface_samples_cover_every_triangle(rng):
+    tris = rng.uniform(-0.5, 0.5, (200, 3, 3))
+    tris[:20, 2] = tris[:20, 0] + 1e-4 * (tris[:20, 1] - tris[:20, 0])  # slivers
+    pts, rho = fieldmod.surface_samples(tris, 0.02)
+    assert rho <= 0.02 + 1e-12
+    k = rng.integers(0, len(tris), 3000)
+    u = rng.random((3000, 2))
+    u[u.sum(1) > 1] = 1 - u[u.sum(1) > 1]
+    x = tris[k, 0] + u[:, :1] * (tris[k, 1] - tris[k, 0]) + u[:, 1:] * (tris[k, 2] - tris[k, 0])
+    from scipy.spatial import cKDTree
+
+    d, _ = cKDTree(pts).query(x)
+    assert d.max() <= rho + 1e-12
+
+
+def test_field_bounds_hold_and_cache(tmp_path, rng):
+    import trimesh
+
+    from humo.collision.inside import Solids
+    from trimesh.ray.ray_pyembree import RayMeshIntersector
+
+    box = trimesh.creation.box(extents=[0.6, 0.4, 0.3])
+    sheet = trimesh.Trimesh([[0.5, -0.5, -0.3], [0.5, 0.5, -0.3], [0.5, -0.5, 0.3]], [[0, 1, 2]])
+    mesh = trimesh.util.concatenate([box, sheet])
+    solid = np.r_[np.ones(12, bool), np.zeros(1, bool)]
+    solids = Solids(mesh, RayMeshIntersector(mesh), solid)
+    tris = np.asarray(mesh.triangles)
+    lo, hi = np.array([-0.8, -0.7, -0.6]), np.array([0.8, 0.7, 0.6])
+    f = fieldmod.build(tris, solids, lo, hi, h_min=0.02, cache_dir=tmp_path)
+    assert not f.cached
+    g = fieldmod.build(tris, solids, lo, hi, h_min=0.02, cache_dir=tmp_path)
+    assert g.cached and np.array_equal(f.counts, g.counts)
+    P = rng.uniform(lo, hi, (4000, 3))
+    e, ok, off = f.lookup(P.T, offsets=True)
+    assert ok.all()
+    ts = TriangleSet(tris, np.zeros(len(tris), int))
+    surf = ts.batch_distance(P, P, np.full(len(P), 5.0))
+    inside = np.all(np.abs(P) <= [0.3, 0.2, 0.15], axis=1)
+    exact = np.where(inside, 0.0, surf)  # distance to the solid box and the open sheet
+    assert np.all(e - off - f.centre_lo <= exact + 1e-9)
+    assert np.all(exact <= e + off + f.centre_hi + 1e-9)
+    assert np.mean(e - off - f.centre_lo > exact - 0.05) > 0.85  # and they are not vacuous
