@@ -25,16 +25,16 @@ def _bvh(mesh):
     return b
 
 
-def _frame(a, b):
-    d = b - a
-    L = float(np.linalg.norm(d))
-    if L < 1e-12:
-        return np.eye(3), L
-    z = d / L
-    t = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+def _frames(A, B):
+    """Rotations (..., 3, 3) taking z onto each capsule axis B - A (..., 3), and lengths."""
+    d = B - A
+    L = np.linalg.norm(d, axis=-1)
+    z = d / np.where(L > 1e-12, L, 1.0)[..., None]
+    z[L <= 1e-12] = [0.0, 0.0, 1.0]
+    t = np.where((np.abs(z[..., 0]) < 0.9)[..., None], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0])
     x = np.cross(t, z)
-    x /= np.linalg.norm(x)
-    return np.stack([x, np.cross(z, x), z], 1), L
+    x /= np.linalg.norm(x, axis=-1, keepdims=True)
+    return np.stack([x, np.cross(z, x), z], -1), L
 
 
 def winding(tris: np.ndarray, p: np.ndarray) -> float:
@@ -57,51 +57,52 @@ class Reference:
         self.I = coal.Transform3s()
         self._shapes = {}
 
-    def _capsule(self, a, b, r):
-        R, L = _frame(a, b)
-        key = (round(float(r), 9), round(L, 9))
+    def prepare(self, A, B, r):
+        """Per-configuration capsule frames and box gaps for A, B (N, C, 3)."""
+        self.R, self.L = _frames(A, B)
+        self.M = 0.5 * (A + B)
+        lo = np.stack([b[0] for b in self.box])
+        hi = np.stack([b[1] for b in self.box])
+        g = np.maximum(np.maximum(lo - np.maximum(A, B)[..., None, :], np.minimum(A, B)[..., None, :] - hi), 0.0)
+        self.gap = np.linalg.norm(g, axis=-1) - r[:, None]  # (N, C, K) lower bound of the distance
+
+    def _capsule(self, n, c, r):
+        key = (round(float(r), 9), round(float(self.L[n, c]), 9))
         if key not in self._shapes:
-            self._shapes[key] = coal.Capsule(r, L)
-        return self._shapes[key], coal.Transform3s(R, 0.5 * (a + b))
+            self._shapes[key] = coal.Capsule(r, self.L[n, c])
+        return self._shapes[key], coal.Transform3s(self.R[n, c], self.M[n, c])
 
     def _inside(self, k, p) -> bool:
         return any(np.all(p >= lo) and np.all(p <= hi) and winding(t, p) > 0.5 for t, (lo, hi) in self.parts[k])
 
-    def _box_gap(self, a, b, r, k):
-        lo, hi = self.box[k]
-        g = np.maximum(np.maximum(lo - np.maximum(a, b), np.minimum(a, b) - hi), 0.0)
-        return float(np.linalg.norm(g)) - r
-
-    def obstacle_hit(self, A, B, r) -> bool:
-        """A, B (C, 3) capsule end points of one configuration."""
-        lo = np.stack([b[0] for b in self.box])  # (K, 3): cull by boxes in one numpy pass
-        hi = np.stack([b[1] for b in self.box])
-        g = np.maximum(np.maximum(lo[None] - np.maximum(A, B)[:, None], np.minimum(A, B)[:, None] - hi[None]), 0.0)
-        near = np.linalg.norm(g, axis=-1) <= r[:, None]
-        for c, k in zip(*np.nonzero(near)):
-            cap, T = self._capsule(A[c], B[c], r[c])
+    def obstacle_hit(self, n, A, r) -> bool:
+        """Configuration n (of ``prepare``); A (C, 3) its capsules' first end points."""
+        for c, k in zip(*np.nonzero(self.gap[n] <= 0.0)):
+            cap, T = self._capsule(n, c, r[c])
             if coal.collide(cap, T, self.bvh[k], self.I, coal.CollisionRequest(), coal.CollisionResult()):
                 return True
             if self._inside(k, A[c]):
                 return True
         return False
 
-    def self_hit(self, A, B, r) -> bool:
-        shapes = [self._capsule(A[c], B[c], r[c]) for c in range(len(r))]
+    def self_hit(self, n, r) -> bool:
+        shapes = [self._capsule(n, c, r[c]) for c in range(len(r))]
         for i, j in self.pairs:
             (ci, Ti), (cj, Tj) = shapes[i], shapes[j]
             if coal.collide(ci, Ti, cj, Tj, coal.CollisionRequest(), coal.CollisionResult()):
                 return True
         return False
 
-    def clearance(self, A, B, r) -> float:
-        """Min over capsules and obstacles of coal's distance, visiting pairs by box distance."""
-        gaps = sorted((self._box_gap(A[c], B[c], r[c], k), c, k) for c in range(len(r)) for k in range(len(self.bvh)))
+    def clearance(self, n, r) -> float:
+        """Min over capsules and obstacles of coal's distance, visiting pairs by box gap."""
+        gap = self.gap[n]
+        order = np.argsort(gap, axis=None)
         best = np.inf
-        for gap, c, k in gaps:
-            if gap > best:
+        for flat in order:
+            c, k = np.unravel_index(flat, gap.shape)
+            if gap[c, k] > best:
                 break
-            cap, T = self._capsule(A[c], B[c], r[c])
+            cap, T = self._capsule(n, c, r[c])
             best = min(best, coal.distance(cap, T, self.bvh[k], self.I, coal.DistanceRequest(), coal.DistanceResult()))
         return best
 
@@ -118,11 +119,12 @@ def test_checker_matches_coal(name, scene_checker, near_configs):
     ref = Reference(sc, m, ch.body.pairs)
     sup = ch.body.support_capsules(m, sc.start_support)
     floor = ((np.minimum(A[..., 2], B[..., 2]) - r)[:, ~sup] < sc.floor_z).any(1)
-    obst = np.array([ref.obstacle_hit(A[n], B[n], r) for n in range(len(Q))])
+    ref.prepare(A, B, r)
+    obst = np.array([ref.obstacle_hit(n, A[n], r) for n in range(len(Q))])
     # Self-collision decides the answer only where neither the floor nor an obstacle does.
     selfc = np.zeros(len(Q), bool)
     for n in np.flatnonzero(~floor & ~obst):
-        selfc[n] = ref.self_hit(A[n], B[n], r)
+        selfc[n] = ref.self_hit(n, r)
     expected = floor | obst | selfc
     missed = np.flatnonzero(expected & ~mine)
     assert len(missed) == 0, f"{len(missed)} colliding configurations reported free, e.g. {missed[:5]}"
@@ -133,7 +135,7 @@ def test_checker_matches_coal(name, scene_checker, near_configs):
     # Clearance: negative exactly where an obstacle is hit; equal to coal's distance otherwise.
     assert np.all((clr < 0) == obst)
     free = np.flatnonzero(~obst)
-    ref_clr = np.array([ref.clearance(A[n], B[n], r) for n in free])
+    ref_clr = np.array([ref.clearance(n, r) for n in free])
     err = np.abs(clr[free] - ref_clr)
     assert err.max() <= TOLERANCE, f"clearance off by {err.max() * 1000:.2f} mm"
     near = ref_clr < 0.05
