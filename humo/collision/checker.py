@@ -112,15 +112,23 @@ class Checker:
         g = np.maximum(np.maximum(lo - P, P - hi), 0.0)
         return np.sqrt((g * g).sum(0))
 
-    def _field_bounds(self, a: np.ndarray, b: np.ndarray, c: int, rr: float, fine: bool = False):
+    def _field_bounds(self, a: np.ndarray, b: np.ndarray, c: int, rr: float, fine: int = 0):
         """Lower and upper bounds of (axis distance - rr) for capsule c's segments a, b (3, n),
-        from field samples along the axis (every ``sample_spacing``, or 1 cm with ``fine``)."""
+        from field samples along the axis: every ``sample_spacing`` at the nearest voxel
+        centre (fine=0), every centimetre (fine=1), every centimetre with the best of the
+        eight surrounding centres (fine=2)."""
         t = self.body.fine_samples[c] if fine else self.body.samples[c]
         spacing = self.body.fine_spacing[c] if fine else self.body.spacing[c]
         P = a[:, None, :] + t[None, :, None] * (b - a)[:, None, :]  # (3, K, n)
-        e, ok, off = self.field.lookup(P, offsets=True)
-        lo_pt = np.where(ok, e - off - self.field.centre_lo, self._outside_lower(P) if not ok.all() else 0.0)
-        hi_pt = np.where(ok, e + off + self.field.centre_hi, np.inf)
+        if fine == 2:
+            lo_pt, hi_pt, ok = self.field.corner_bounds(P)
+        else:
+            e, ok, off = self.field.lookup(P, offsets=True)
+            lo_pt = e - off - self.field.centre_lo
+            hi_pt = np.where(ok, e + off + self.field.centre_hi, np.inf)
+        if not ok.all():
+            out = ~ok
+            lo_pt[out] = self._outside_lower(P[:, out])
         lower = lo_pt.min(0) - 0.5 * spacing - rr
         upper = hi_pt.min(0) - rr
         return lower, upper
@@ -165,13 +173,15 @@ class Checker:
             lower, upper = self._field_bounds(a[:, sel], b[:, sel], c, rr)
             hit[rest[upper < 0.0]] = True
             amb = np.flatnonzero((lower <= 0.0) & (upper >= 0.0))
-            if len(amb):  # sample those axes every centimetre before giving up on the field
-                sel = np.flatnonzero(~sure_free)[amb]
-                lower, upper = self._field_bounds(a[:, sel], b[:, sel], c, rr, fine=True)
+            sel = np.flatnonzero(~sure_free)
+            for fine in (1, 2):  # sample those axes every centimetre, then with 8 centres each
+                if len(amb) == 0:
+                    break
+                lower, upper = self._field_bounds(a[:, sel[amb]], b[:, sel[amb]], c, rr, fine=fine)
                 hit[rest[amb[upper < 0.0]]] = True
                 amb = amb[(lower <= 0.0) & (upper >= 0.0)]
-                if len(amb):
-                    open_items.append((c, rest[amb]))
+            if len(amb):
+                open_items.append((c, rest[amb]))
         # 4. self-collision
         live = np.flatnonzero(~hit)
         pairs = self.body.pairs

@@ -24,6 +24,7 @@ import logging
 import os
 import time
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -33,7 +34,7 @@ log = logging.getLogger(__name__)
 
 UNIT = 1e-4            # [m] per stored count
 FORMAT_VERSION = 3
-MAX_VOXELS = 9_000_000
+MAX_VOXELS = 16_000_000
 
 
 @dataclass(frozen=True, eq=False)
@@ -51,21 +52,21 @@ class DistanceField:
     def shape(self) -> tuple[int, int, int]:
         return self.counts.shape
 
-    @property
+    @cached_property
     def slack_lo(self) -> float:
         """What to subtract from e(c) for a lower bound at any point of c's voxel [m]."""
         return self.rho + np.sqrt(3.0) * self.h + UNIT
 
-    @property
+    @cached_property
     def slack_hi(self) -> float:
         return np.sqrt(3.0) * self.h + UNIT
 
-    @property
+    @cached_property
     def centre_lo(self) -> float:
         """What to subtract from e(c) for a lower bound of d at the centre c itself [m]."""
         return self.rho + 0.5 * np.sqrt(3.0) * self.h + UNIT
 
-    @property
+    @cached_property
     def centre_hi(self) -> float:
         return 0.5 * np.sqrt(3.0) * self.h + UNIT
 
@@ -73,19 +74,52 @@ class DistanceField:
         """Nearest-centre values for points P (3, ...) [m]: (e [m], inside-grid bool), same
         trailing shape, and with ``offsets`` the distance |p - c| [m] to that centre.
         Points outside the grid get e = 0 and False."""
-        f = (P - self.origin.reshape((3,) + (1,) * (P.ndim - 1))) * (1.0 / self.h)
-        r = np.rint(f)
-        idx = r.astype(np.intp)
+        inv = 1.0 / self.h
         nx, ny, nz = self.counts.shape
-        ok = (idx[0] >= 0) & (idx[0] < nx) & (idx[1] >= 0) & (idx[1] < ny) & (idx[2] >= 0) & (idx[2] < nz)
-        flat = (np.clip(idx[0], 0, nx - 1) * ny + np.clip(idx[1], 0, ny - 1)) * nz + np.clip(idx[2], 0, nz - 1)
+        f0 = (P[0] - self.origin[0]) * inv
+        f1 = (P[1] - self.origin[1]) * inv
+        f2 = (P[2] - self.origin[2]) * inv
+        r0, r1, r2 = np.rint(f0), np.rint(f1), np.rint(f2)
+        i0, i1, i2 = r0.astype(np.intp), r1.astype(np.intp), r2.astype(np.intp)
+        # One unsigned comparison per axis: negative indices wrap to huge values.
+        ok = (i0.view(np.uintp) < nx) & (i1.view(np.uintp) < ny) & (i2.view(np.uintp) < nz)
+        flat = (i0 * ny + i1) * nz + i2
+        flat[~ok] = 0
         e = self.counts.reshape(-1)[flat] * UNIT
-        e = np.where(ok, e, 0.0)
+        e[~ok] = 0.0
         if not offsets:
             return e, ok
-        f -= r
-        off = np.sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]) * self.h
+        f0 -= r0
+        f1 -= r1
+        f2 -= r2
+        off = np.sqrt(f0 * f0 + f1 * f1 + f2 * f2) * self.h
         return e, ok, off
+
+    def corner_bounds(self, P: np.ndarray):
+        """Tighter bounds from the 8 voxel centres around each point P (3, ...): every centre
+        c_i gives d(p) >= e_i - centre_lo - |p - c_i| and d(p) <= e_i + centre_hi + |p - c_i|;
+        take the best of the eight.  Returns (lower, upper, inside-grid) [m]."""
+        f = (P - self.origin.reshape((3,) + (1,) * (P.ndim - 1))) * (1.0 / self.h)
+        i0 = np.floor(f)
+        u = f - i0
+        i0 = i0.astype(np.intp)
+        nx, ny, nz = self.counts.shape
+        ok = (i0[0].view(np.uintp) < nx - 1) & (i0[1].view(np.uintp) < ny - 1) & (i0[2].view(np.uintp) < nz - 1)
+        base = (i0[0] * ny + i0[1]) * nz + i0[2]
+        base[~ok] = 0
+        flat = self.counts.reshape(-1)
+        lo = np.full(P.shape[1:], -np.inf)
+        hi = np.full(P.shape[1:], np.inf)
+        for dx in (0, 1):
+            ux = (u[0] - dx) ** 2
+            for dy in (0, 1):
+                uxy = ux + (u[1] - dy) ** 2
+                for dz in (0, 1):
+                    dist = np.sqrt(uxy + (u[2] - dz) ** 2) * self.h
+                    e = flat[base + (dx * ny + dy) * nz + dz] * UNIT
+                    lo = np.maximum(lo, e - dist)
+                    hi = np.minimum(hi, e + dist)
+        return np.where(ok, lo - self.centre_lo, 0.0), np.where(ok, hi + self.centre_hi, np.inf), ok
 
 
 def surface_samples(tris: np.ndarray, spacing: float) -> tuple[np.ndarray, float]:

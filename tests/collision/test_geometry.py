@@ -125,3 +125,6 @@ def test_field_bounds_hold_and_cache(tmp_path, rng):
     assert np.all(e - off - f.centre_lo <= exact + 1e-9)
     assert np.all(exact <= e + off + f.centre_hi + 1e-9)
     assert np.mean(e - off - f.centre_lo > exact - 0.05) > 0.85  # and they are not vacuous
+    lo8, hi8, ok8 = f.corner_bounds(P.T)  # the best of the 8 surrounding centres
+    assert ok8.all() and np.all(lo8 <= exact + 1e-9) and np.all(exact <= hi8 + 1e-9)
+    assert np.all(lo8 >= e - off - f.centre_lo - 1e-12) and np.all(hi8 <= e + off + f.centre_hi + 1e-12)
