@@ -174,7 +174,7 @@ class Checker:
             hit[rest[upper < 0.0]] = True
             amb = np.flatnonzero((lower <= 0.0) & (upper >= 0.0))
             sel = np.flatnonzero(~sure_free)
-            for fine in (1, 2):  # sample those axes every centimetre, then with 8 centres each
+            for fine in (2,):  # then every centimetre, each with the best of 8 voxel centres
                 if len(amb) == 0:
                     break
                 lower, upper = self._field_bounds(a[:, sel[amb]], b[:, sel[amb]], c, rr, fine=fine)
@@ -196,11 +196,15 @@ class Checker:
     def _self_hits(self, A, B, pairs, margin) -> np.ndarray:
         """(n,) bool for segments A, B (C, 3, n)."""
         r, hl = self.body.radius, self.body.half_length
-        M = 0.5 * (A + B)
         i, j = pairs[:, 0], pairs[:, 1]
-        d = M[i] - M[j]                                          # (P, 3, n)
-        reach = (hl[i] + hl[j] + r[i] + r[j] + margin)[:, None]
-        near = (d * d).sum(1) < reach * reach                    # (P, n)
+        # Bounding spheres in float32 (half the memory traffic); the 1 mm pad covers rounding.
+        reach = (hl[i] + hl[j] + r[i] + r[j] + margin + 1e-3).astype(np.float32)[:, None]
+        dist2 = None
+        for k in range(3):
+            Mk = (0.5 * (A[:, k] + B[:, k])).astype(np.float32)  # (C, n)
+            dk = Mk[i] - Mk[j]                                   # (P, n)
+            dist2 = dk * dk if dist2 is None else dist2 + dk * dk
+        near = dist2 < reach * reach                             # (P, n)
         out = np.zeros(A.shape[2], bool)
         pk, nk = np.nonzero(near)
         if len(pk) == 0:
