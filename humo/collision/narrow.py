@@ -212,7 +212,9 @@ class TriangleSet:
             it, tri = it[keep], tri[keep]
             if len(it) == 0:
                 continue
-            key = np.unique(it * len(self.tris) + tri)  # a triangle sits in several cells
+            key = it * len(self.tris) + tri  # a triangle sits in several cells: drop repeats
+            key.sort()
+            key = key[np.r_[True, key[1:] != key[:-1]]]
             it, tri = key // len(self.tris), key % len(self.tris)
             sq = geo.seg_tri_sq(tuple(P[:, k][it] for k in range(3)), tuple(D[:, k][it] for k in range(3)),
                                 tuple(x[tri] for x in self.a), tuple(x[tri] for x in self.ab), tuple(x[tri] for x in self.ac))
