@@ -36,6 +36,8 @@ from humo.model.skeleton import DOF, HumanModel
 
 log = logging.getLogger(__name__)
 
+DEPTH_CAP = 0.25  # [m] how deep inside a solid the clearance looks for the surface
+
 
 class Checker:
     """Collision checking of ``model`` (the scene's held model, ``scene.model(base)``) in
@@ -60,6 +62,7 @@ class Checker:
         from trimesh.ray.ray_pyembree import RayMeshIntersector
 
         self._rays = RayMeshIntersector(everything)  # the Embree BVH over every obstacle
+        self._rays.intersects_any(np.zeros((1, 3)), np.array([[0.0, 0.0, 1.0]]))  # build it now, not at first use
         solid = np.concatenate([np.full(len(o.mesh.faces), o.watertight) for o in scene.obstacles])
         self.solids = Solids(everything, self._rays, solid) if solid.any() else None
         self.body = tables(model, sample_spacing)
@@ -109,15 +112,23 @@ class Checker:
         g = np.maximum(np.maximum(lo - P, P - hi), 0.0)
         return np.sqrt((g * g).sum(0))
 
-    def _field_bounds(self, a: np.ndarray, b: np.ndarray, c: int, rr: float, fine: bool = False):
+    def _field_bounds(self, a: np.ndarray, b: np.ndarray, c: int, rr: float, fine: int = 0):
         """Lower and upper bounds of (axis distance - rr) for capsule c's segments a, b (3, n),
-        from field samples along the axis (every ``sample_spacing``, or 1 cm with ``fine``)."""
+        from field samples along the axis: every ``sample_spacing`` at the nearest voxel
+        centre (fine=0), every centimetre (fine=1), every centimetre with the best of the
+        eight surrounding centres (fine=2)."""
         t = self.body.fine_samples[c] if fine else self.body.samples[c]
         spacing = self.body.fine_spacing[c] if fine else self.body.spacing[c]
         P = a[:, None, :] + t[None, :, None] * (b - a)[:, None, :]  # (3, K, n)
-        e, ok, off = self.field.lookup(P, offsets=True)
-        lo_pt = np.where(ok, e - off - self.field.centre_lo, self._outside_lower(P) if not ok.all() else 0.0)
-        hi_pt = np.where(ok, e + off + self.field.centre_hi, np.inf)
+        if fine == 2:
+            lo_pt, hi_pt, ok = self.field.corner_bounds(P)
+        else:
+            e, ok, off = self.field.lookup(P, offsets=True)
+            lo_pt = e - off - self.field.centre_lo
+            hi_pt = np.where(ok, e + off + self.field.centre_hi, np.inf)
+        if not ok.all():
+            out = ~ok
+            lo_pt[out] = self._outside_lower(P[:, out])
         lower = lo_pt.min(0) - 0.5 * spacing - rr
         upper = hi_pt.min(0) - rr
         return lower, upper
@@ -162,13 +173,15 @@ class Checker:
             lower, upper = self._field_bounds(a[:, sel], b[:, sel], c, rr)
             hit[rest[upper < 0.0]] = True
             amb = np.flatnonzero((lower <= 0.0) & (upper >= 0.0))
-            if len(amb):  # sample those axes every centimetre before giving up on the field
-                sel = np.flatnonzero(~sure_free)[amb]
-                lower, upper = self._field_bounds(a[:, sel], b[:, sel], c, rr, fine=True)
+            sel = np.flatnonzero(~sure_free)
+            for fine in (2,):  # then every centimetre, each with the best of 8 voxel centres
+                if len(amb) == 0:
+                    break
+                lower, upper = self._field_bounds(a[:, sel[amb]], b[:, sel[amb]], c, rr, fine=fine)
                 hit[rest[amb[upper < 0.0]]] = True
                 amb = amb[(lower <= 0.0) & (upper >= 0.0)]
-                if len(amb):
-                    open_items.append((c, rest[amb]))
+            if len(amb):
+                open_items.append((c, rest[amb]))
         # 4. self-collision
         live = np.flatnonzero(~hit)
         pairs = self.body.pairs
@@ -183,11 +196,15 @@ class Checker:
     def _self_hits(self, A, B, pairs, margin) -> np.ndarray:
         """(n,) bool for segments A, B (C, 3, n)."""
         r, hl = self.body.radius, self.body.half_length
-        M = 0.5 * (A + B)
         i, j = pairs[:, 0], pairs[:, 1]
-        d = M[i] - M[j]                                          # (P, 3, n)
-        reach = (hl[i] + hl[j] + r[i] + r[j] + margin)[:, None]
-        near = (d * d).sum(1) < reach * reach                    # (P, n)
+        # Bounding spheres in float32 (half the memory traffic); the 1 mm pad covers rounding.
+        reach = (hl[i] + hl[j] + r[i] + r[j] + margin + 1e-3).astype(np.float32)[:, None]
+        dist2 = None
+        for k in range(3):
+            Mk = (0.5 * (A[:, k] + B[:, k])).astype(np.float32)  # (C, n)
+            dk = Mk[i] - Mk[j]                                   # (P, n)
+            dist2 = dk * dk if dist2 is None else dist2 + dk * dk
+        near = dist2 < reach * reach                             # (P, n)
         out = np.zeros(A.shape[2], bool)
         pk, nk = np.nonzero(near)
         if len(pk) == 0:
@@ -243,7 +260,7 @@ class Checker:
         skin penetrates a surface but its axis does not, the value is exact too (axis
         distance minus radius, in (-r, 0)).  When the axis itself touches a surface the
         value is -r; when it lies inside a solid, -(r + the distance from its first end point
-        to the surface).  The floor is not an obstacle here (in_collision and explain
+        to the surface, capped at DEPTH_CAP = 0.25 m).  The floor is not an obstacle here (in_collision and explain
         enforce it); held objects count as body.
         """
         Qf, lead = self._flat(Q)
@@ -258,31 +275,40 @@ class Checker:
         for k, c in enumerate(caps):
             lower[k], upper[k] = self._field_bounds(A[c], B[c], c, r[c])
         best = upper.min(0)  # an upper bound of the answer (inf where nothing is known)
+        kk, nn = np.nonzero(lower <= best[None, :])  # the capsules the field cannot rule out
+        c = caps[kk]
+        a, b = A[c, :, nn], B[c, :, nn]                  # (K, 3)
+        R = np.where(np.isfinite(best[nn]), np.maximum(best[nn] + r[c], 0.0), 1e3)
+        d = self.tri.batch_distance(a, b, R)
+        val = d - r[c]
+        val[d <= 0.0] = -r[c][d <= 0.0]
+        if self.solids is not None:
+            # An axis that reaches no surface lies wholly inside or outside each solid: one
+            # end point decides.  The field proves most of them outside without a ray.
+            e, ok = self.field.lookup(a.T)
+            test = (d > 0.0) & ~(ok & (e - self.field.slack_lo > 0.0))
+            if test.any():
+                idx = np.flatnonzero(test)
+                inside = idx[self.solids.points_inside(a[idx])]
+                if len(inside):
+                    val[inside] = -(r[c[inside]] + self._depth(a[inside]))
         out = np.full(N, np.inf)
-        order = np.argsort(lower, axis=0)
-        for n in range(N):  # exact work only on the capsules the field cannot rule out
-            for k in order[:, n]:
-                if lower[k, n] > min(out[n], best[n]):
-                    break
-                c = caps[k]
-                out[n] = min(out[n], self._capsule_clearance(A[c, :, n], B[c, :, n], r[c], min(out[n], best[n]) + r[c]))
+        np.minimum.at(out, nn, val)
         return out.reshape(lead)
 
-    def _capsule_clearance(self, a, b, r, R) -> float:
-        R = R if np.isfinite(R) else 1e3
-        d, _ = self.tri.segment_distance(a, b, R)
-        if not np.isfinite(d):
-            # No surface within the field's upper bound: only possible deep inside a solid.
-            if self.solids is not None and self.solids.points_inside(a[None])[0]:
-                dd, _ = self.tri.segment_distance(a, a, 1e3)
-                return -(r + dd)
-            return np.inf
-        if d <= 0.0:
-            return -r
-        if self.solids is not None and self._maybe_inside(a) and self.solids.points_inside(a[None])[0]:
-            dd, _ = self.tri.segment_distance(a, a, 1e3)
-            return -(r + dd)
-        return d - r
+    def _depth(self, p: np.ndarray) -> np.ndarray:
+        """Distance [m] from points (K, 3) inside solids to the nearest surface, searched out
+        to DEPTH_CAP (beyond that the value is DEPTH_CAP)."""
+        out = np.full(len(p), DEPTH_CAP)
+        todo = np.arange(len(p))
+        for R in (0.05, DEPTH_CAP):
+            if len(todo) == 0:
+                break
+            d = self.tri.batch_distance(p[todo], p[todo], np.full(len(todo), R))
+            found = np.isfinite(d)
+            out[todo[found]] = d[found]
+            todo = todo[~found]
+        return out
 
     def _maybe_inside(self, p: np.ndarray) -> bool:
         """False when the field proves the point (3,) outside every solid."""
@@ -348,8 +374,7 @@ class Checker:
             if self.solids is not None and not np.isfinite(per).any():
                 if self.solids.points_inside(A[c][None])[0]:
                     owner = self._solid_owner(A[c])
-                    dd, _ = self.tri.segment_distance(A[c], A[c], 1e3)
-                    out.append((names[c], owner, float(r[c] + dd)))
+                    out.append((names[c], owner, float(r[c] + self._depth(A[c][None])[0])))
         for i, j in self.body.pairs:
             d = float(np.sqrt(seg_seg_sq(*(tuple(x[:, None]) for x in (A[i], B[i] - A[i], A[j], B[j] - A[j]))))[0])
             if d <= r[i] + r[j]:
