@@ -35,17 +35,18 @@ log = logging.getLogger(__name__)
 @dataclass(frozen=True)
 class DecompositionConfig:
     # A decomposition is a sequence of steps; a step plans one component or several joined
-    # by "+".  The first step must contain A1.
+    # by "+", and may drag others (">A3": they follow their rule and are checked; "*": all the
+    # components not planned yet).  The first step must contain A1.
     order: tuple[str, ...] = ("A1", "A2", "A3", "A4", "A5")
     # Tried after the adaptive repairs of the configured order (see plan_phase).
     alternative_orders: tuple[tuple[str, ...], ...] = (("A1", "A2", "A5", "A4", "A3"),
-                                                       ("A1*", "A2", "A3", "A4", "A5"),
+                                                       ("A1*", "A2*", "A3*", "A4*", "A5"),
                                                        ("A1+A2+A3", "A5", "A4"))
-    first_iterations: int = 1500      # RRT iterations of step 1, per attempt
-    step_iterations: int = 600        # RRT iterations of a later step, per attempt
+    first_iterations: int = 3000      # RRT extensions of step 1, per attempt
+    step_iterations: int = 2000       # RRT extensions of a later step, per attempt
     step: float = 0.25                # RRT extension [m of body travel]
     goal_bias: float = 0.1
-    perturbations: int = 3            # path perturbations of M_(k-1) before changing order
+    perturbations: int = 2            # path perturbations of M_(k-1) before changing order
     perturb_sigma: float = 0.06       # [rad] (root translation: [m]) amplitude of the bumps
     shortcut_attempts: int = 40
     root_box: float = 0.35            # root samples within this distance [m] of start/goal xy
@@ -65,6 +66,7 @@ class StepRecord:
     solved: bool = False
     path_nodes: int = 0
     path_length: float = 0.0
+    method: str = ""              # how the step was solved
 
 
 @dataclass
@@ -213,6 +215,7 @@ def _later_step(ctx, q_start, q_goal, M, planned, dofs, drag, cfg, rng, deadline
         xs, xg = space.endpoints()
         if not space.states_valid(np.stack([xs, xg])).all():
             break  # the component's own start or goal is invalid on this sub-model
+        rec.method = "rrt-connect"
         X, stats = rrt_connect(space, xs, xg, rng, deadline=deadline, max_iterations=cfg.step_iterations,
                                step=cfg.step, goal_bias=cfg.goal_bias, progress=_tick(progress, k, n))
         rec.samples += stats.samples

@@ -50,3 +50,35 @@ def travel_weights(model: HumanModel) -> np.ndarray:
 def travel(model: HumanModel, Qa: np.ndarray, Qb: np.ndarray) -> np.ndarray:
     """Bound [m] on body-point travel between configurations (..., 38) -> (...,)."""
     return np.abs(np.asarray(Qb) - np.asarray(Qa)) @ travel_weights(model)
+
+
+def body_reach(model: HumanModel) -> np.ndarray:
+    """(38, B) R[j, b]: a bound [m per rad, or 1 per m for translations] on how far a unit
+    change of DOF j moves any capsule surface point of body b (0 when j does not move b).
+    ``max_b sum_j R[j, b] |dq_j|`` over the bodies one cares about is a tighter travel bound
+    than :func:`travel`, which takes the worst body of each DOF separately."""
+    if "reach" in model._cache:
+        return model._cache["reach"]
+    B = model.n_bodies
+    desc = model.descendants()
+    cap_extent = np.zeros(B)
+    for c, b in enumerate(model.capsule_body):
+        e = max(np.linalg.norm(model.capsule_a[c]), np.linalg.norm(model.capsule_b[c])) + model.capsule_radius[c]
+        cap_extent[b] = max(cap_extent[b], e)
+    R = np.zeros((DOF, B))
+    R[0:3] = 1.0
+    db = model.dof_body()
+    for b in range(B):
+        # distance bound from each ancestor joint to body b's origin: sum of offsets below it
+        acc, p, chain = 0.0, b, {b: 0.0}
+        while model.body_parent[p] >= 0:
+            acc += float(np.linalg.norm(model.body_origin[p]))
+            p = model.body_parent[p]
+            chain[p] = acc
+        for j in range(3, DOF):
+            a = db[j]
+            if desc[a, b]:
+                R[j, b] = chain[a] + cap_extent[b]
+    R.setflags(write=False)
+    model._cache["reach"] = R
+    return R

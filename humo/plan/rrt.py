@@ -80,7 +80,7 @@ class SearchStats:
 
 def rrt_connect(space: Space, x_start: np.ndarray, x_goal: np.ndarray, rng: np.random.Generator, *,
                 deadline: float, step: float, goal_bias: float = 0.05, batch: int = 32,
-                parallel: int = 8, max_iterations: int | None = None,
+                parallel: int = 24, max_iterations: int | None = None,
                 progress=None) -> tuple[np.ndarray | None, SearchStats]:
     """Search a path from x_start to x_goal (both (d,), valid).
 

@@ -24,6 +24,7 @@ from humo.model import kinematics as kin
 from humo.model.skeleton import DOF, HumanModel
 from humo.plan import ik
 from humo.plan.balance import com_margin, hull_margin, support_hull
+from humo.plan.metric import body_reach
 from humo.plan.ik import _com_xy
 from humo.plan.path import Path
 
@@ -94,16 +95,28 @@ def check_configurations(ctx: StepContext, Q: np.ndarray, mask: np.ndarray | Non
     return ok
 
 
-def _line(xa: np.ndarray, xb: np.ndarray, w: np.ndarray, max_len: float, res: float):
-    """Points (m, d) from xa towards xb every ``res`` of metric, at most ``max_len`` long,
-    and whether the last point is xb."""
-    d = float(np.abs(xb - xa) @ w)
+def _line(space, xa: np.ndarray, xb: np.ndarray, max_len: float, res: float):
+    """Points (m, d) from xa towards xb, at most ``max_len`` long in the space's metric, spaced
+    so that no checked body point travels more than ``res`` between two of them (the space's
+    ``travel`` bound); and whether the last point is xb."""
+    d = float(np.abs(xb - xa) @ space.weights)
     if d <= 1e-12:
         return xb[None].copy(), True
     L = min(d, max_len)
-    n = max(int(np.ceil(L / res)), 1)
+    end = xa + (L / d) * (xb - xa)
+    n = max(int(np.ceil(float(space.travel(xa[None], end[None])[0]) / res)), 1)
     f = (np.arange(1, n + 1) / n) * (L / d)
     return xa + f[:, None] * (xb - xa), L >= d
+
+
+def _interp_rows(x: np.ndarray, xp: np.ndarray, F: np.ndarray) -> np.ndarray:
+    """Linear interpolation of every column of F (n, B) at x (m,) -> (m, B)."""
+    i = np.clip(np.searchsorted(xp, x, side="right") - 1, 0, len(xp) - 2) if len(xp) > 1 else np.zeros(len(x), int)
+    if len(xp) == 1:
+        return np.repeat(F[:1], len(x), axis=0)
+    dx = xp[i + 1] - xp[i]
+    f = np.where(dx > 0, (x - xp[i]) / np.where(dx > 0, dx, 1.0), 0.0)[:, None]
+    return F[i] + f * (F[i + 1] - F[i])
 
 
 def _prefix(valid: np.ndarray) -> int:
@@ -120,6 +133,19 @@ class _Base:
 
     def full(self, X: np.ndarray) -> np.ndarray:
         raise NotImplementedError
+
+    def _reach(self) -> np.ndarray:
+        """(38, b) body reach restricted to the bodies this space checks."""
+        if "_reach_cache" not in self.__dict__:
+            bodies = np.unique(self.ctx.model.capsule_body[self.mask])
+            self._reach_cache = body_reach(self.ctx.model)[:, bodies]
+        return self._reach_cache
+
+    def travel(self, XA: np.ndarray, XB: np.ndarray) -> np.ndarray:
+        """(n,) bound [m] on how far a checked body point moves on the straight moves
+        XA -> XB (n, d): the largest over the checked bodies of sum_j R[j, b] |dq_j|."""
+        dQ = np.abs(self.full(XB) - self.full(XA))
+        return (dQ @ self._reach()).max(axis=1)
 
     def project(self, X: np.ndarray) -> np.ndarray:
         """Projected states (n, d); the default moves the space's own DOFs only."""
@@ -138,7 +164,7 @@ class _Base:
         and checks the next chunk of every live line in one call; chunks double in size, so a
         blocked line stops costing at its first invalid chunk and a long free one takes
         O(log n) rounds."""
-        lines = [_line(xa, xb, self.weights, max_len, self.ctx.resolution) for xa, xb in zip(XA, XB)]
+        lines = [_line(self, xa, xb, max_len, self.ctx.resolution) for xa, xb in zip(XA, XB)]
         out = [[] for _ in lines]
         done = [len(p) == 0 for p, _ in lines]
         blocked = [False] * len(lines)
@@ -156,7 +182,7 @@ class _Base:
                 a += len(part)
                 # Continuity: a projected point may not jump away from its predecessor.
                 before = np.concatenate([prev[i][None], Xi[:-1]])
-                oki = oki & ((np.abs(Xi - before) @ self.weights) <= 2.5 * self.ctx.resolution)
+                oki = oki & (self.travel(before, Xi) <= 2.5 * self.ctx.resolution)
                 k = _prefix(oki)
                 out[i].append(Xi[:k])
                 if k < len(Xi):
@@ -243,6 +269,18 @@ class ConstrainedSpace(_Base):
         self.theta_goal = np.asarray(q_goal, float)[self.dofs]
         self.movable = np.zeros(DOF, bool)
         self.movable[self.dofs] = True
+        # travel of every checked body along M_(k-1), cumulative at its nodes
+        R = self._reach()
+        others = np.setdiff1d(np.arange(DOF), self.dofs)
+        seg = np.abs(np.diff(prev.q[:, others], axis=0)) @ R[others]
+        self._cum = np.concatenate([np.zeros((1, R.shape[1])), np.cumsum(seg, axis=0)])
+
+    def travel(self, XA: np.ndarray, XB: np.ndarray) -> np.ndarray:
+        """Along-M travel between the two s plus A_k's own joint travel, per checked body."""
+        sa, sb = XA[:, 0], XB[:, 0]
+        along = np.abs(_interp_rows(sb, self.prev.s, self._cum) - _interp_rows(sa, self.prev.s, self._cum))
+        own = np.abs(XB[:, 1:] - XA[:, 1:]) @ self._reach()[self.dofs]
+        return (along + own).max(axis=1)
 
     def full(self, X: np.ndarray) -> np.ndarray:
         Q = self.prev.at(X[:, 0])
