@@ -57,7 +57,10 @@ class Checker:
         self.names = tuple(o.name for o in scene.obstacles)
         tris = np.concatenate([np.asarray(o.mesh.triangles, float) for o in scene.obstacles])
         owner = np.concatenate([np.full(len(o.mesh.faces), k) for k, o in enumerate(scene.obstacles)])
-        self.tri = TriangleSet(tris, owner)
+        import hashlib
+
+        digest = hashlib.sha256(np.ascontiguousarray(tris).tobytes()).hexdigest()[:32]
+        self.tri = TriangleSet(tris, owner, cache_key=digest, cache_dir=cache_dir)
         everything = trimesh.util.concatenate([o.mesh for o in scene.obstacles])
         from trimesh.ray.ray_pyembree import RayMeshIntersector
 

@@ -243,6 +243,29 @@ def _fill_solids(marked: np.ndarray, origin: np.ndarray, h: float, solids) -> No
     marked[I[:, None], J[:, None], np.arange(nz)[None, :]] |= inside
 
 
+def cached_arrays(name: str, builder, cache_dir=None) -> dict:
+    """Arrays from ``<cache>/<name>.npz``, or ``builder()`` (a dict of arrays) saved there.
+    ``name`` must carry a content hash of everything the arrays depend on."""
+    folder = _cache_folder(cache_dir)
+    path = folder / f"{name}.npz" if folder is not None else None
+    if path is not None and path.is_file():
+        try:
+            with np.load(path) as z:
+                return {k: z[k] for k in z.files}
+        except (OSError, ValueError) as exc:
+            log.warning("ignoring unreadable cache %s: %s", path, exc)
+    arrays = builder()
+    if path is not None:
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+            tmp = path.with_suffix(f".tmp{os.getpid()}.npz")
+            np.savez(tmp, **arrays)
+            os.replace(tmp, path)
+        except OSError as exc:
+            log.warning("cannot write the cache %s: %s", path, exc)
+    return arrays
+
+
 def _cache_folder(cache_dir: Path | None) -> Path | None:
     if cache_dir is not None:
         return Path(cache_dir) if str(cache_dir) else None  # "" turns the cache off

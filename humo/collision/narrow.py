@@ -17,10 +17,13 @@ from humo.collision import geometry as geo
 class _Grid:
     """Triangles binned by cell: CSR ``start`` (cells + 1,), ``ids`` (pairs,)."""
 
-    def __init__(self, lo: np.ndarray, hi: np.ndarray, tlo: np.ndarray, thi: np.ndarray, g: float):
+    def __init__(self, lo: np.ndarray, hi: np.ndarray, tlo: np.ndarray, thi: np.ndarray, g: float, cached=None):
         self.g = g
         self.origin = lo
         self.shape = np.maximum(1, np.ceil((hi - lo) / g).astype(np.int64))
+        if cached is not None and len(cached["start"]) == int(self.shape.prod()) + 1:
+            self.ids, self.start = cached["ids"], cached["start"]
+            return
         i0 = np.clip(np.floor((tlo - lo) / g).astype(np.int64), 0, self.shape - 1)
         i1 = np.clip(np.floor((thi - lo) / g).astype(np.int64), 0, self.shape - 1)
         n = i1 - i0 + 1
@@ -102,7 +105,8 @@ class _Grid:
 class TriangleSet:
     """All obstacle triangles (T, 3, 3) [m] with ``owner`` (T,) obstacle index."""
 
-    def __init__(self, tris: np.ndarray, owner: np.ndarray, fine: float = 0.04, coarse: float = 0.16):
+    def __init__(self, tris: np.ndarray, owner: np.ndarray, fine: float = 0.04, coarse: float = 0.16,
+                 cache_key: str | None = None, cache_dir=None):
         tris = np.asarray(tris, float)
         self.tris = tris
         self.owner = np.asarray(owner, np.int64)
@@ -116,7 +120,14 @@ class TriangleSet:
         tlo, thi = np.minimum(np.minimum(v0, v1), v2), np.maximum(np.maximum(v0, v1), v2)
         lo, hi = tlo.min(0) - 1e-6, thi.max(0) + 1e-6
         self.lo, self.hi = lo, hi
-        self._fine = _Grid(lo, hi, tlo, thi, fine)
+        from humo.collision.field import cached_arrays
+
+        def build_fine():
+            grid = _Grid(lo, hi, tlo, thi, fine)
+            return {"ids": grid.ids, "start": grid.start}
+
+        arrays = cached_arrays(f"grid-{fine}-{cache_key}", build_fine, cache_dir) if cache_key else None
+        self._fine = _Grid(lo, hi, tlo, thi, fine, cached=arrays)
         self._coarse_args = (lo, hi, tlo, thi, coarse)
         self._coarse = None
 
