@@ -8,7 +8,8 @@ How a batch is decided, cheapest first, each stage only on what is still open:
   1. forward kinematics of all capsules, batch last;
   2. floor: the lowest point of each capsule, min(a_z, b_z) - r;
   3. the distance field (:mod:`humo.collision.field`), per capsule: one lookup at the
-     segment's midpoint with the bounding sphere, then lookups at samples along the axis;
+     segment's midpoint with the bounding sphere, then lookups every 3 cm along the axis,
+     then every centimetre with the best of the 8 surrounding voxel centres;
      from the field's proven lower and upper bounds a capsule is certainly free, certainly
      hitting, or open;
   4. self-collision: bounding spheres, then exact segment-segment distances;
@@ -118,8 +119,8 @@ class Checker:
     def _field_bounds(self, a: np.ndarray, b: np.ndarray, c: int, rr: float, fine: int = 0):
         """Lower and upper bounds of (axis distance - rr) for capsule c's segments a, b (3, n),
         from field samples along the axis: every ``sample_spacing`` at the nearest voxel
-        centre (fine=0), every centimetre (fine=1), every centimetre with the best of the
-        eight surrounding centres (fine=2)."""
+        centre (fine=0), every centimetre at the nearest centre (fine=1), or every centimetre
+        with the best of the eight surrounding centres (fine=2, what the checker uses)."""
         t = self.body.fine_samples[c] if fine else self.body.samples[c]
         spacing = self.body.fine_spacing[c] if fine else self.body.spacing[c]
         P = a[:, None, :] + t[None, :, None] * (b - a)[:, None, :]  # (3, K, n)

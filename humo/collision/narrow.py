@@ -155,29 +155,6 @@ class TriangleSet:
                 return grid.gather(cells)
         raise AssertionError("unreachable")
 
-    def segment_distance(self, p: np.ndarray, q: np.ndarray, R: float) -> tuple[float, int]:
-        """Exact distance [m] from segment [p, q] (3,) to the nearest triangle within R, and
-        that triangle's id; (inf, -1) when no triangle is within R."""
-        ids = self.candidates(p, q, R)
-        if len(ids) == 0:
-            return np.inf, -1
-        c = self.center[ids]
-        d = q - p
-        L2 = float(d @ d)
-        t = np.clip(((c - p) @ d) / L2, 0.0, 1.0) if L2 > 0 else np.zeros(len(ids))
-        dc = np.linalg.norm(c - p - t[:, None] * d, axis=1)
-        lb = dc - self.radius[ids]
-        ub = dc.min()  # a centroid is a point of its triangle: an upper bound
-        keep = lb <= min(R, ub)
-        ids = ids[keep]
-        if len(ids) == 0:
-            return np.inf, -1
-        sq = geo.seg_tri_sq(tuple(p[k] for k in range(3)), tuple(d[k] for k in range(3)),
-                            tuple(x[ids] for x in self.a), tuple(x[ids] for x in self.ab), tuple(x[ids] for x in self.ac))
-        k = int(np.argmin(sq))
-        dist = float(np.sqrt(sq[k]))
-        return (dist, int(ids[k])) if dist <= R else (np.inf, -1)
-
     def batch_distance(self, P: np.ndarray, Q: np.ndarray, R: np.ndarray, max_cells: int = 600) -> np.ndarray:
         """Exact distances (K,) [m] from segments [P_k, Q_k] (K, 3) to the nearest triangle,
         for every segment whose nearest triangle is within R_k (K,); inf for the others.

@@ -13,7 +13,6 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
-from humo.errors import ConfigError
 from humo.io.config import Node, read_yaml
 from humo.model.rotations import euler_zyx_to_matrix
 from humo.model.skeleton import DOF, HumanModel, joint_angles, place_on_floor

@@ -39,7 +39,7 @@ def room(tmp_path_factory, model):
     (d / "sheet.obj").write_text("".join(f"v {x} {y} {z}\n" for x, y, z in v) + "".join(f"f {a + 1} {b + 1} {c + 1}\n" for a, b, c in f))
     (d / "room.yaml").write_text(ROOM)
     sc = scene_mod.load(d / "room.yaml", model)
-    return sc, Checker(sc, model, cache_dir=d / "cache")
+    return sc, Checker(sc, model, cache_dir=d / "cache", h_min=0.02)  # a coarser field: same answers, faster build
 
 
 def test_batch_shapes_and_basic_answers(room, model):
