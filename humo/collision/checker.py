@@ -67,8 +67,17 @@ class Checker:
 
         self._rays = RayMeshIntersector(everything)  # the Embree BVH over every obstacle
         self._rays.intersects_any(np.zeros((1, 3)), np.array([[0.0, 0.0, 1.0]]))  # build it now, not at first use
-        solid = np.concatenate([np.full(len(o.mesh.faces), o.watertight) for o in scene.obstacles])
-        self.solids = Solids(everything, self._rays, solid) if solid.any() else None
+        part, n = [], 0
+        for o in scene.obstacles:  # o.mesh is its parts concatenated in order
+            if o.watertight:
+                for p in o.parts:
+                    part.append(np.full(len(p.faces), n))
+                    n += 1
+            else:
+                part.append(np.full(len(o.mesh.faces), -1))
+        part = np.concatenate(part)
+        assert len(part) == len(everything.faces)
+        self.solids = Solids(everything, self._rays, part) if n else None
         self.body = tables(model, sample_spacing)
         # Test far-reaching capsules (hands, held objects, feet) first: in a cluttered scene
         # they hit most often, and every hit removes a configuration from the later loops.
@@ -391,8 +400,12 @@ class Checker:
         from humo.collision.inside import _DIR
 
         loc, ray, tri = self._rays.intersects_location(p[None], _DIR[None], multiple_hits=True)
-        step = np.sign(self.solids._normals[tri] @ _DIR) * self.solids.solid[tri]
-        wind = np.zeros(len(self.names))
-        np.add.at(wind, self.tri.owner[tri], step)
-        k = int(np.argmax(wind))
-        return self.names[k] if wind[k] > 0 else "solid"
+        tri = tri[self.solids.solid[tri]]
+        step = np.sign(self.solids._normals[tri] @ _DIR)
+        wind = np.zeros(self.solids.n_parts)
+        np.add.at(wind, self.solids.part[tri], step)
+        inside = np.flatnonzero(wind > 0.5)
+        if len(inside) == 0:
+            return "solid"
+        first = np.flatnonzero(self.solids.part == inside[0])[0]
+        return self.names[self.tri.owner[first]]

@@ -148,7 +148,7 @@ def shelf(width: float, depth: float, height: float, boards: int = 4, board: flo
     parts = []
     for sy in (-1, 1):
         parts.append(rounded_box([depth, board, height], edge_radius, [0, sy * (width - board) / 2, height / 2], detail=detail))
-    parts.append(box([back, width, height], [(depth - back) / 2, 0, height / 2]))
+    parts.append(box([back, width - 0.004, height], [(depth - back) / 2, 0, height / 2]))  # ends inside the sides
     for z in np.linspace(board / 2, height - board / 2, boards):
         parts.append(rounded_box([depth, width - 2 * board + 0.004, board], edge_radius, [0, 0, z], detail=detail))
     return parts
@@ -165,7 +165,7 @@ def chair(seat_height: float = 0.45, seat: float = 0.45, thickness: float = 0.04
             parts.append(cylinder(leg_radius, seat_height - thickness + 0.01, [sx * o, sy * o, (seat_height - thickness) / 2], sections=sections))
     for sy in (-1, 1):  # back posts, then the backrest
         parts.append(cylinder(leg_radius, back_height, [o, sy * o, seat_height + back_height / 2 - 0.01], sections=sections))
-    parts.append(rounded_box([0.03, seat, 0.18], edge_radius, [o, 0, seat_height + back_height - 0.1], detail=detail))
+    parts.append(rounded_box([0.03, seat, 0.18], edge_radius, [o, 0, seat_height + back_height - 0.105], detail=detail))  # top below the posts
     return parts
 
 
@@ -174,7 +174,7 @@ def lamp(height: float = 1.6, base_radius: float = 0.16, pole_radius: float = 0.
     """A floor lamp: a disc base, a pole and a conical shade at the top, standing on z = 0."""
     return [
         cylinder(base_radius, 0.03, [0, 0, 0.015], sections=sections),
-        cylinder(pole_radius, height - shade_height / 2, [0, 0, (height - shade_height / 2) / 2], sections=sections // 2),
+        cylinder(pole_radius, height - shade_height / 2 - 0.01, [0, 0, (height - shade_height / 2 + 0.01) / 2], sections=sections // 2),  # starts inside the base
         frustum(shade_bottom, shade_top, shade_height, [0, 0, height - shade_height / 2], sections=sections),
     ]
 

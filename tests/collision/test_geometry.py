@@ -107,8 +107,8 @@ def test_field_bounds_hold_and_cache(tmp_path, rng):
     box = trimesh.creation.box(extents=[0.6, 0.4, 0.3])
     sheet = trimesh.Trimesh([[0.5, -0.5, -0.3], [0.5, 0.5, -0.3], [0.5, -0.5, 0.3]], [[0, 1, 2]])
     mesh = trimesh.util.concatenate([box, sheet])
-    solid = np.r_[np.ones(12, bool), np.zeros(1, bool)]
-    solids = Solids(mesh, RayMeshIntersector(mesh), solid)
+    part = np.r_[np.zeros(12, int), -np.ones(1, int)]  # the box is part 0, the sheet a surface
+    solids = Solids(mesh, RayMeshIntersector(mesh), part)
     tris = np.asarray(mesh.triangles)
     lo, hi = np.array([-0.8, -0.7, -0.6]), np.array([0.8, 0.7, 0.6])
     f = fieldmod.build(tris, solids, lo, hi, h_min=0.02, cache_dir=tmp_path)
@@ -128,3 +128,26 @@ def test_field_bounds_hold_and_cache(tmp_path, rng):
     lo8, hi8, ok8 = f.corner_bounds(P.T)  # the best of the 8 surrounding centres
     assert ok8.all() and np.all(lo8 <= exact + 1e-9) and np.all(exact <= hi8 + 1e-9)
     assert np.all(lo8 >= e - off - f.centre_lo - 1e-12) and np.all(hi8 <= e + off + f.centre_hi + 1e-12)
+
+
+def test_inside_of_unions_with_coplanar_faces():
+    """A lamp-like union whose parts share a coplanar face: windings are counted per part,
+    so a hit the ray query drops on the shared face cannot flip other parts' insides."""
+    import trimesh
+    from trimesh.ray.ray_pyembree import RayMeshIntersector
+
+    from humo.collision.inside import Solids
+    from humo.scene.primitives import cylinder, frustum
+
+    parts = [cylinder(0.16, 0.03, [0, 0, 0.015]), cylinder(0.015, 1.0, [0, 0, 0.5]),  # both start at z = 0
+             frustum(0.2, 0.12, 0.25, [0, 0, 1.0])]
+    mesh = trimesh.util.concatenate(parts)
+    part = np.concatenate([np.full(len(p.faces), k) for k, p in enumerate(parts)])
+    solids = Solids(mesh, RayMeshIntersector(mesh), part)
+    P = np.array([[0.0, 0.001, 0.5], [0.1, 0.0, 1.0], [0.1, 0.0, 0.5], [0.1, 0.0, 0.01], [0.3, 0.0, 0.01]])
+    assert solids.points_inside(P).tolist() == [True, True, False, True, False]
+    col = solids.column_inside(np.array([0.001, 0.1]), np.array([0.001, 0.0]), -0.0047, 120, 0.01)
+    z = -0.0047 + 0.01 * np.arange(120)  # no sample on a boundary
+    shade = (z > 0.875) & (z < 1.125)   # the shade's radius is >= 0.12 > 0.1 over its height
+    assert np.array_equal(col[0], ((z > 0) & (z < 1.0)) | shade)    # pole (needs the repair) and shade
+    assert np.array_equal(col[1], ((z > 0) & (z < 0.03)) | shade)   # base and shade
