@@ -106,6 +106,8 @@ class Checker:
         Q = np.asarray(Q, float)
         if Q.shape[-1] != DOF:
             raise ValueError(f"configurations must have {DOF} values in the last axis, got {Q.shape}")
+        if not np.isfinite(Q).all():
+            raise ValueError("configurations must be finite (got NaN or inf)")
         return Q.reshape(-1, DOF), Q.shape[:-1]
 
     def _mask(self, capsules) -> np.ndarray:

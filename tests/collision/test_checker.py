@@ -163,3 +163,14 @@ def test_lipschitz_bound_on_body_point_travel(model, seed):
     for P in (A, B):
         path = np.linalg.norm(np.diff(P, axis=0), axis=-1).sum(0)  # (C,) path length of each end point
         assert np.all(path <= travel + 1e-9)
+
+
+def test_empty_batches_and_bad_input(room, model):
+    sc, ch = room
+    E = np.zeros((0, 38))
+    assert ch.in_collision(E).shape == (0,) and ch.clearance(E).shape == (0,) and ch.edge_free(E, E).shape == (0,)
+    assert not ch.in_collision(sc.start[None], capsules=np.zeros(len(model.capsule_names), bool))[0]
+    with pytest.raises(ValueError, match="finite"):
+        ch.in_collision(np.full(38, np.nan))
+    with pytest.raises(ValueError, match="38 values"):
+        ch.clearance(np.zeros((2, 37)))
