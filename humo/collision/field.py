@@ -153,15 +153,20 @@ def surface_samples(tris: np.ndarray, spacing: float) -> tuple[np.ndarray, float
     m = np.maximum(1, np.ceil(lc / step)).astype(np.int64)
     s1, s2 = lb / n, lc / m
     rho = float(np.sqrt(s1 * s1 + s2 * s2 + 2.0 * s1 * s2 * np.abs(cosang)).max())
-    cnt = (n + 1) * (m + 1)
-    tri = np.repeat(i, cnt)
-    local = np.arange(cnt.sum()) - np.repeat(np.cumsum(cnt) - cnt, cnt)
-    mm = m[tri] + 1
-    ii, jj = local // mm, local % mm
-    keep = ii * m[tri] + jj * n[tri] <= n[tri] * m[tri]
-    tri, u, v = tri[keep], ii[keep] / n[tri[keep]], jj[keep] / m[tri[keep]]
-    pts = a[tri] + u[:, None] * ab[tri] + v[:, None] * ac[tri]
-    return np.concatenate([corners, pts]), max(rho, spacing / np.sqrt(3.0))
+    # Rows i = 0..n of the lattice, row i holding j = 0..floor(m (n - i) / n): only the
+    # points inside the triangle are generated.
+    rows = n + 1
+    tri_r = np.repeat(i, rows)
+    ii = np.arange(int(rows.sum())) - np.repeat(np.cumsum(rows) - rows, rows)
+    nn, mm = n[tri_r], m[tri_r]
+    per_row = (mm * (nn - ii)) // nn + 1
+    tri = np.repeat(tri_r, per_row)
+    jj = np.arange(int(per_row.sum())) - np.repeat(np.cumsum(per_row) - per_row, per_row)
+    u = (np.repeat(ii, per_row) / n[tri]).astype(np.float32)[:, None]
+    v = (jj / m[tri]).astype(np.float32)[:, None]
+    # float32 is plenty to find a point's voxel: its rounding (< 1e-6 m here) is far below rho.
+    pts = a.astype(np.float32)[tri] + u * ab.astype(np.float32)[tri] + v * ac.astype(np.float32)[tri]
+    return np.concatenate([corners, pts.astype(float)]), max(rho, spacing / np.sqrt(3.0)) + 1e-6
 
 
 def grid_box(lo: np.ndarray, hi: np.ndarray, h_min: float) -> tuple[np.ndarray, float, tuple[int, int, int]]:
