@@ -33,7 +33,7 @@ from scipy import ndimage
 log = logging.getLogger(__name__)
 
 UNIT = 1e-4            # [m] per stored count
-FORMAT_VERSION = 3
+FORMAT_VERSION = 4
 MAX_VOXELS = 16_000_000
 
 
