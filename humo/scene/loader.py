@@ -137,10 +137,16 @@ def _obstacle(node: Node, folder: Path, digest) -> Obstacle:
             raise o["file"].error(f"only type 'mesh' takes a file; {kind!r} is generated from params")
         fn, spec = PRIMITIVES[kind]
         kwargs = _params(o["params"] if "params" in o else None, spec, node)
+        where = o["params"] if "params" in o else node
         try:
-            parts = fn(**kwargs)
-        except (ValueError, ZeroDivisionError) as exc:
-            raise (o["params"] if "params" in o else node).error(f"cannot build {kind}: {exc}") from None
+            with np.errstate(all="ignore"):
+                parts = fn(**kwargs)
+                ok = bool(parts) and all(len(p.faces) and np.isfinite(p.vertices).all() and p.volume > 1e-12 for p in parts)
+        except (ValueError, ZeroDivisionError, IndexError) as exc:
+            raise where.error(f"cannot build {kind}: {exc}") from None
+        if not ok:
+            raise where.error(f"these parameters give a degenerate {kind} (a part with no volume); "
+                              f"sizes must be positive and fit inside each other")
         source = ""
     T = _pose(o["pose"]) if "pose" in o else np.eye(4)
     S = np.eye(4)

@@ -125,6 +125,12 @@ def test_bad_values_name_file_and_key(tmp_path, model, edit, where, what):
     assert msg.startswith(f"{p}: {where}: ") and what in msg and "\n" not in msg
 
 
+def test_degenerate_generated_obstacle(tmp_path, model):
+    text = GOOD.replace("    type: box\n    params: {size: [0.4, 0.4, 0.4]}", "    type: table\n    params: {length: 0.0, width: 1.0, height: 0.7}")
+    with pytest.raises(ConfigError, match=r"obstacles\[0\]\.params: .*degenerate table"):
+        scene_mod.load(_write(tmp_path, text), model)
+
+
 def test_missing_mesh_file(tmp_path, model):
     text = GOOD.replace("    type: box\n    params: {size: [0.4, 0.4, 0.4]}", "    type: mesh\n    file: meshes/none.stl")
     with pytest.raises(ConfigError, match=r"obstacles\[0\]\.file: mesh file 'meshes/none.stl' not found"):
