@@ -8,7 +8,8 @@ How a batch is decided, cheapest first, each stage only on what is still open:
   1. forward kinematics of all capsules, batch last;
   2. floor: the lowest point of each capsule, min(a_z, b_z) - r;
   3. the distance field (:mod:`humo.collision.field`), per capsule: one lookup at the
-     segment's midpoint with the bounding sphere, then lookups at samples along the axis;
+     segment's midpoint with the bounding sphere, then lookups every 3 cm along the axis,
+     then every centimetre with the best of the 8 surrounding voxel centres;
      from the field's proven lower and upper bounds a capsule is certainly free, certainly
      hitting, or open;
   4. self-collision: bounding spheres, then exact segment-segment distances;
@@ -57,14 +58,26 @@ class Checker:
         self.names = tuple(o.name for o in scene.obstacles)
         tris = np.concatenate([np.asarray(o.mesh.triangles, float) for o in scene.obstacles])
         owner = np.concatenate([np.full(len(o.mesh.faces), k) for k, o in enumerate(scene.obstacles)])
-        self.tri = TriangleSet(tris, owner)
+        import hashlib
+
+        digest = hashlib.sha256(np.ascontiguousarray(tris).tobytes()).hexdigest()[:32]
+        self.tri = TriangleSet(tris, owner, cache_key=digest, cache_dir=cache_dir)
         everything = trimesh.util.concatenate([o.mesh for o in scene.obstacles])
         from trimesh.ray.ray_pyembree import RayMeshIntersector
 
         self._rays = RayMeshIntersector(everything)  # the Embree BVH over every obstacle
         self._rays.intersects_any(np.zeros((1, 3)), np.array([[0.0, 0.0, 1.0]]))  # build it now, not at first use
-        solid = np.concatenate([np.full(len(o.mesh.faces), o.watertight) for o in scene.obstacles])
-        self.solids = Solids(everything, self._rays, solid) if solid.any() else None
+        part, n = [], 0
+        for o in scene.obstacles:  # o.mesh is its parts concatenated in order
+            if o.watertight:
+                for p in o.parts:
+                    part.append(np.full(len(p.faces), n))
+                    n += 1
+            else:
+                part.append(np.full(len(o.mesh.faces), -1))
+        part = np.concatenate(part)
+        assert len(part) == len(everything.faces)
+        self.solids = Solids(everything, self._rays, part) if n else None
         self.body = tables(model, sample_spacing)
         # Test far-reaching capsules (hands, held objects, feet) first: in a cluttered scene
         # they hit most often, and every hit removes a configuration from the later loops.
@@ -93,6 +106,8 @@ class Checker:
         Q = np.asarray(Q, float)
         if Q.shape[-1] != DOF:
             raise ValueError(f"configurations must have {DOF} values in the last axis, got {Q.shape}")
+        if not np.isfinite(Q).all():
+            raise ValueError("configurations must be finite (got NaN or inf)")
         return Q.reshape(-1, DOF), Q.shape[:-1]
 
     def _mask(self, capsules) -> np.ndarray:
@@ -115,8 +130,8 @@ class Checker:
     def _field_bounds(self, a: np.ndarray, b: np.ndarray, c: int, rr: float, fine: int = 0):
         """Lower and upper bounds of (axis distance - rr) for capsule c's segments a, b (3, n),
         from field samples along the axis: every ``sample_spacing`` at the nearest voxel
-        centre (fine=0), every centimetre (fine=1), every centimetre with the best of the
-        eight surrounding centres (fine=2)."""
+        centre (fine=0), every centimetre at the nearest centre (fine=1), or every centimetre
+        with the best of the eight surrounding centres (fine=2, what the checker uses)."""
         t = self.body.fine_samples[c] if fine else self.body.samples[c]
         spacing = self.body.fine_spacing[c] if fine else self.body.spacing[c]
         P = a[:, None, :] + t[None, :, None] * (b - a)[:, None, :]  # (3, K, n)
@@ -387,8 +402,12 @@ class Checker:
         from humo.collision.inside import _DIR
 
         loc, ray, tri = self._rays.intersects_location(p[None], _DIR[None], multiple_hits=True)
-        step = np.sign(self.solids._normals[tri] @ _DIR) * self.solids.solid[tri]
-        wind = np.zeros(len(self.names))
-        np.add.at(wind, self.tri.owner[tri], step)
-        k = int(np.argmax(wind))
-        return self.names[k] if wind[k] > 0 else "solid"
+        tri = tri[self.solids.solid[tri]]
+        step = np.sign(self.solids._normals[tri] @ _DIR)
+        wind = np.zeros(self.solids.n_parts)
+        np.add.at(wind, self.solids.part[tri], step)
+        inside = np.flatnonzero(wind > 0.5)
+        if len(inside) == 0:
+            return "solid"
+        first = np.flatnonzero(self.solids.part == inside[0])[0]
+        return self.names[self.tri.owner[first]]

@@ -17,10 +17,13 @@ from humo.collision import geometry as geo
 class _Grid:
     """Triangles binned by cell: CSR ``start`` (cells + 1,), ``ids`` (pairs,)."""
 
-    def __init__(self, lo: np.ndarray, hi: np.ndarray, tlo: np.ndarray, thi: np.ndarray, g: float):
+    def __init__(self, lo: np.ndarray, hi: np.ndarray, tlo: np.ndarray, thi: np.ndarray, g: float, cached=None):
         self.g = g
         self.origin = lo
         self.shape = np.maximum(1, np.ceil((hi - lo) / g).astype(np.int64))
+        if cached is not None and len(cached["start"]) == int(self.shape.prod()) + 1:
+            self.ids, self.start = cached["ids"], cached["start"]
+            return
         i0 = np.clip(np.floor((tlo - lo) / g).astype(np.int64), 0, self.shape - 1)
         i1 = np.clip(np.floor((thi - lo) / g).astype(np.int64), 0, self.shape - 1)
         n = i1 - i0 + 1
@@ -102,7 +105,8 @@ class _Grid:
 class TriangleSet:
     """All obstacle triangles (T, 3, 3) [m] with ``owner`` (T,) obstacle index."""
 
-    def __init__(self, tris: np.ndarray, owner: np.ndarray, fine: float = 0.04, coarse: float = 0.16):
+    def __init__(self, tris: np.ndarray, owner: np.ndarray, fine: float = 0.04, coarse: float = 0.16,
+                 cache_key: str | None = None, cache_dir=None):
         tris = np.asarray(tris, float)
         self.tris = tris
         self.owner = np.asarray(owner, np.int64)
@@ -116,7 +120,14 @@ class TriangleSet:
         tlo, thi = np.minimum(np.minimum(v0, v1), v2), np.maximum(np.maximum(v0, v1), v2)
         lo, hi = tlo.min(0) - 1e-6, thi.max(0) + 1e-6
         self.lo, self.hi = lo, hi
-        self._fine = _Grid(lo, hi, tlo, thi, fine)
+        from humo.collision.field import cached_arrays
+
+        def build_fine():
+            grid = _Grid(lo, hi, tlo, thi, fine)
+            return {"ids": grid.ids, "start": grid.start}
+
+        arrays = cached_arrays(f"grid-{fine}-{cache_key}", build_fine, cache_dir) if cache_key else None
+        self._fine = _Grid(lo, hi, tlo, thi, fine, cached=arrays)
         self._coarse_args = (lo, hi, tlo, thi, coarse)
         self._coarse = None
 
@@ -143,29 +154,6 @@ class TriangleSet:
                 cells, _ = grid.cells(lo, hi)
                 return grid.gather(cells)
         raise AssertionError("unreachable")
-
-    def segment_distance(self, p: np.ndarray, q: np.ndarray, R: float) -> tuple[float, int]:
-        """Exact distance [m] from segment [p, q] (3,) to the nearest triangle within R, and
-        that triangle's id; (inf, -1) when no triangle is within R."""
-        ids = self.candidates(p, q, R)
-        if len(ids) == 0:
-            return np.inf, -1
-        c = self.center[ids]
-        d = q - p
-        L2 = float(d @ d)
-        t = np.clip(((c - p) @ d) / L2, 0.0, 1.0) if L2 > 0 else np.zeros(len(ids))
-        dc = np.linalg.norm(c - p - t[:, None] * d, axis=1)
-        lb = dc - self.radius[ids]
-        ub = dc.min()  # a centroid is a point of its triangle: an upper bound
-        keep = lb <= min(R, ub)
-        ids = ids[keep]
-        if len(ids) == 0:
-            return np.inf, -1
-        sq = geo.seg_tri_sq(tuple(p[k] for k in range(3)), tuple(d[k] for k in range(3)),
-                            tuple(x[ids] for x in self.a), tuple(x[ids] for x in self.ab), tuple(x[ids] for x in self.ac))
-        k = int(np.argmin(sq))
-        dist = float(np.sqrt(sq[k]))
-        return (dist, int(ids[k])) if dist <= R else (np.inf, -1)
 
     def batch_distance(self, P: np.ndarray, Q: np.ndarray, R: np.ndarray, max_cells: int = 600) -> np.ndarray:
         """Exact distances (K,) [m] from segments [P_k, Q_k] (K, 3) to the nearest triangle,
