@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import logging
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
 
@@ -42,11 +42,12 @@ class DecompositionConfig:
     alternative_orders: tuple[tuple[str, ...], ...] = (("A1", "A2", "A5", "A4", "A3"),
                                                        ("A1*", "A2*", "A3*", "A4*", "A5"),
                                                        ("A1+A2+A3", "A5", "A4"))
-    first_iterations: int = 3000      # RRT extensions of step 1, per attempt
-    step_iterations: int = 2000       # RRT extensions of a later step, per attempt
+    first_iterations: int = 400       # RRT extensions of step 1 per attempt, first round
+    step_iterations: int = 300        # RRT extensions of a later step per attempt, first round
     step: float = 0.25                # RRT extension [m of body travel]
     goal_bias: float = 0.1
-    perturbations: int = 2            # path perturbations of M_(k-1) before changing order
+    perturbations: int = 1            # path perturbations of M_(k-1) before changing order
+    orders_per_round: int = 6         # decompositions tried per budget round
     perturb_sigma: float = 0.06       # [rad] (root translation: [m]) amplitude of the bumps
     shortcut_attempts: int = 40
     root_box: float = 0.35            # root samples within this distance [m] of start/goal xy
@@ -93,27 +94,42 @@ def plan_phase(ctx: StepContext, q_start: np.ndarray, q_goal: np.ndarray, cfg: D
     front of the queue: step k-1 planned again while *dragging* c (c follows its rule and is
     checked, so M_(k-1) cannot block it), and step k-1 merged with c; then the configured
     alternatives.  Steps shared with an order already tried are reused, not planned again.
+    The queue is run in rounds whose search budgets double, until the time limit.
     """
     failures = []
     tried: list[tuple[str, ...]] = []
-    queue = [tuple(cfg.order)] + [tuple(o) for o in cfg.alternative_orders]
     cache: dict = {}
-    while queue and time.perf_counter() < deadline:
-        order = queue.pop(0)
-        if order in tried:
-            continue
-        tried.append(order)
-        result, failure = _try_order(ctx, q_start, q_goal, order, cfg, rng, deadline, progress, first_space, cache)
-        if result is not None:
-            result.orders_tried = tried
-            return result
-        failures.append(failure)
-        log.info("order %s failed at %s", "-".join(order), failure)
-        queue = [o for o in _repairs(order, failure[0] - 1) if o not in tried] + queue
-    step, comp = failures[-1] if failures else (1, cfg.order[0])
+    budget = 1
+    while time.perf_counter() < deadline:
+        # Iterative deepening: every round tries the whole queue with budgets doubled, so a
+        # hard step does not starve the decompositions that would solve the task cheaply.
+        round_cfg = replace(cfg, first_iterations=cfg.first_iterations * budget,
+                            step_iterations=cfg.step_iterations * budget)
+        queue = [tuple(cfg.order)] + [tuple(o) for o in cfg.alternative_orders]
+        seen: list[tuple[str, ...]] = []
+        while queue and time.perf_counter() < deadline:
+            order = queue.pop(0)
+            if order in seen:
+                continue
+            seen.append(order)
+            tried.append(order)
+            result, failure = _try_order(ctx, q_start, q_goal, order, round_cfg, rng, deadline, progress,
+                                         first_space, cache)
+            if result is not None:
+                result.orders_tried = tried
+                return result
+            failures.append(failure)
+            log.info("order %s failed at %s (budget x%d)", "-".join(order), failure, budget)
+            if len(seen) < cfg.orders_per_round:
+                queue = [o for o in _repairs(order, failure[0] - 1) if o not in seen] + queue
+        budget *= 2
+    if not failures:
+        raise PlanningFailed("no path found: the time limit ran out before the first decomposition finished")
+    step, comp = failures[-1]
+    names = sorted(set("-".join(o) for o in tried))
     raise PlanningFailed(
-        f"no path found within the time limit: step {step} (component {comp}) failed"
-        f" after trying {len(tried)} decomposition(s) ({'; '.join('-'.join(o) for o in tried)})")
+        f"no path found within the time limit: step {step} (component {comp}) failed last;"
+        f" {len(tried)} attempts over {len(names)} decompositions ({'; '.join(names)})")
 
 
 def parse_step(spec: str) -> tuple[list[str], list[str] | str]:
