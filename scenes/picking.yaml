@@ -14,7 +14,7 @@ obstacles:
   - name: table
     type: table
     params: {length: 1.2, width: 1.3, height: 1.11, thickness: 0.045, edge_radius: 0.0225, leg: 0.05, inset: 0.05, detail: 8, flat: 2}
-    pose: {translation: [0.85, 0.0, 0.0]}
+    pose: {translation: [0.95, 0.0, 0.0]}
   - name: grate
     type: grate
     params: {width: 1.6, height: 1.3, bar_radius: 0.012, spacing: 0.1, sections: 20}
@@ -26,7 +26,7 @@ obstacles:
   - name: crate
     type: rounded_box
     params: {size: [0.4, 0.6, 0.45], radius: 0.02, detail: 3}
-    pose: {translation: [0.97, 0.1, 0.225], rotation: {z: 10}}
+    pose: {translation: [1.07, 0.1, 0.225], rotation: {z: 10}}
 held:
   - name: can
     body: rwrist

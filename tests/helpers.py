@@ -22,12 +22,12 @@ class FloorOnlyChecker:
     def __init__(self, model, floor: float = 0.0, tol: float = 0.005):
         self.model, self.floor, self.tol = model, floor, tol
 
-    def in_collision(self, Q, support=None, capsules=None):
+    def in_collision(self, Q, support=None, capsules=None, margin=0.0):
         from humo import kinematics as kin
 
         Q = np.atleast_2d(Q)
         p0, p1, r = kin.capsules(self.model, Q)
-        low = np.minimum(p0[..., 2], p1[..., 2]) - r  # (N, C)
+        low = np.minimum(p0[..., 2], p1[..., 2]) - r - margin  # (N, C)
         exempt = np.isin(self.model.capsule_body, [self.model.contacts[s][0] for s in (support or ())])
         test = ~exempt if capsules is None else (~exempt & capsules)
         return np.any((low < self.floor - self.tol) & test, axis=-1)

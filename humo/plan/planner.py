@@ -39,7 +39,7 @@ log = logging.getLogger(__name__)
 @dataclass(frozen=True)
 class PlannerConfig:
     margin: float = 0.01                 # static CoM margin in the support polygon [m]
-    resolution: float | None = None      # body travel between checks [m]; default: the checker's
+    resolution: float = 0.02             # body travel between checked configurations [m]
     decomposition: DecompositionConfig = field(default_factory=DecompositionConfig)
     timing: TimingConfig = field(default_factory=TimingConfig)
     feet_tolerance: float = 0.01         # start and goal feet closer than this: no walking [m]
@@ -69,7 +69,7 @@ def plan(scene, base_model: HumanModel, *, seed: int = 0, time_limit: float = 60
         checker = Checker(scene, model)
     seconds["collision_setup"] = time.perf_counter() - t0
     rng = np.random.default_rng(seed)
-    res = cfg.resolution or float(getattr(checker, "resolution", 0.02))
+    res = cfg.resolution
     weights = travel_weights(model)
 
     q_start = np.asarray(scene.start, float)

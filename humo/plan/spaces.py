@@ -79,7 +79,8 @@ class StepContext:
 def check_configurations(ctx: StepContext, Q: np.ndarray, mask: np.ndarray | None) -> np.ndarray:
     """(n,) bool for full configurations (n, 38): joint limits, contact feet held at the
     anchor (2 mm), static balance, and no collision of the capsules in ``mask`` (all when
-    None) with the scene, the floor (support bodies excepted) or each other."""
+    None), inflated by resolution / 2, with the scene, the floor (support bodies excepted) or
+    each other."""
     ok = ctx.model.within_limits(Q)
     if ctx.balance and ctx.support:
         pose = kin.pose_soa(ctx.model, Q)  # one pose for CoM and feet
@@ -90,7 +91,10 @@ def check_configurations(ctx: StepContext, Q: np.ndarray, mask: np.ndarray | Non
     idx = np.flatnonzero(ok)
     if len(idx):
         ctx.counters.checked += len(idx)
-        hit = ctx.checker.in_collision(Q[idx], support=ctx.support, capsules=mask)
+        # Capsules inflated by half the resolution: points at most ``resolution`` apart along a
+        # move then certify the whole move (every body point stays within resolution / 2 of a
+        # checked one), the same rule as the checker's own edge test.
+        hit = ctx.checker.in_collision(Q[idx], support=ctx.support, capsules=mask, margin=0.5 * ctx.resolution)
         ok[idx[np.asarray(hit, bool)]] = False
     return ok
 
