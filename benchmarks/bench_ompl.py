@@ -143,6 +143,22 @@ def load_scene(name: str, base):
     return sc, checker, time.perf_counter() - t0
 
 
+def _scene_problem(name: str) -> str:
+    """Why ``name`` cannot be run ('' when it can)."""
+    if name in DEV_SCENES:
+        return ""
+    path = Path(name) if name.endswith(".yaml") else REPO / "scenes" / f"{name}.yaml"
+    if not path.exists():
+        known = sorted(p.stem for p in (REPO / "scenes").glob("*.yaml")) + DEV_SCENES
+        return f"{path}: no such scene file; available: {', '.join(known)}"
+    try:
+        import humo.collision  # noqa: F401
+        import humo.scene  # noqa: F401
+    except ImportError:
+        return f"{path}: needs humo.scene and humo.collision, which this checkout lacks (try --dev)"
+    return ""
+
+
 def real_scenes_available() -> bool:
     try:
         import humo.collision  # noqa: F401
@@ -312,24 +328,28 @@ def print_tables(results: list[dict], scenes, seeds: int, limit: float, jobs: in
           f"{limit:.0f} s limit each, {jobs} processes")
     print(f"machine: {common.machine()}\n")
     head = ("scene", "humo success", "humo median", "OMPL success", "OMPL median", "ratio (OMPL / humo)",
-            "OMPL success at batched cost (est.)")
+            "humo search median", "OMPL / humo search", "OMPL success at batched cost (est.)")
     rows = []
     for s in scenes:
         h, o = by[(s, "humo")], by[(s, "ompl")]
         th = _median([r["seconds"] for r in h if r.get("ok")])
+        ts = _median([r["search_seconds"] for r in h if r.get("ok")])
         to = _median([r["seconds"] for r in o if ompl_ok(r)])
         if th == th and to == to:
-            ratio = f"{to / th:.1f}x"
+            ratio, ratio_s = f"{to / th:.2f}x", f"{to / ts:.2f}x"
         elif th == th and o:
-            ratio = f">= {limit / th:.0f}x (OMPL: no path)"
+            ratio, ratio_s = f">= {limit / th:.1f}x (OMPL: no path)", f">= {limit / ts:.1f}x"
         elif to == to:
-            ratio = "humo: no path" if h else "-"
+            ratio = ratio_s = "humo: no path" if h else "-"
         else:
-            ratio = "-"
+            ratio = ratio_s = "-"
         eq = [bool(r.get("ok")) and _batched_equivalent(r) <= limit for r in o]
         eq_s = f"{100 * sum(eq) / len(eq):.0f}% ({sum(eq)}/{len(eq)})" if o else "-"
-        rows.append((_label(s), _rate(h), _fmt_s(th), _rate(o, ompl_ok), _fmt_s(to), ratio, eq_s))
+        rows.append((_label(s), _rate(h), _fmt_s(th), _rate(o, ompl_ok), _fmt_s(to), ratio, _fmt_s(ts), ratio_s, eq_s))
     _print(head, rows)
+    print("\nhumo median: the whole `plan` call (search, shortcuts, smoothing, timing and ZMP pass); "
+          "humo search: its decomposition phases only (shortcuts included), the like-for-like figure for OMPL, "
+          "which neither smooths nor times its path.  Ratios above 1: humo is faster.")
 
     print("\n## where the time goes (medians over the runs of each scene)\n")
     head = ("scene", "planner", "configs checked", "checks/s", "collision share", "paths verified")
@@ -366,7 +386,7 @@ def print_tables(results: list[dict], scenes, seeds: int, limit: float, jobs: in
                      f"({100 * _median([x['projection_failures'] / max(x['projections'], 1) for x in c]):.0f}%)",
                      f"{100 * _median([(x['valid_seconds'] + x['constraint_seconds']) / max(r['seconds'], 1e-9) for x, r in zip(c, rs)]):.0f}%",
                      f"{_fmt_s(e_all)} of {_fmt_s(_median([r['seconds'] for r in rs]))}",
-                     f"{_fmt_s(e_med)} = {e_med / th:.1f}x" if th == th and e_med == e_med else "-"))
+                     f"{_fmt_s(e_med)} = {e_med / th:.2f}x" if th == th and e_med == e_med else "-"))
     _print(head, rows)
     unit = [r["unit_costs"] for r in results if "unit_costs" in r]
     if unit:
@@ -414,6 +434,7 @@ def main(argv=None) -> int:
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--dev", action="store_true", help="the development scenes (box checker)")
     ap.add_argument("--json", type=Path, help="also write every job's record here")
+    ap.add_argument("--from-json", type=Path, help="print the tables of a run saved with --json (no planning)")
     ap.add_argument("--ompl-range", type=float, default=0.5,
                     help="RRT-Connect range [m of body travel] (default 0.5; 0: OMPL's own, 0.2 x the extent)")
     ap.add_argument("--ompl-intermediate", action="store_true",
@@ -425,9 +446,15 @@ def main(argv=None) -> int:
     a = ap.parse_args(argv)
     try:
         import ompl  # noqa: F401
-    except ImportError:
-        print("error: the ompl package is not installed (pip install 'ompl>=2.0')", file=sys.stderr)
-        return 2
+    except ImportError:  # a benchmark to skip, not a failure of `make bench`
+        print("bench_ompl: skipped, the ompl package is not installed (pip install 'ompl>=2.0')")
+        return 0
+    if a.from_json:
+        results = json.loads(a.from_json.read_text())
+        scenes = list(dict.fromkeys(r["scene"] for r in results))
+        seeds = len({r["seed"] for r in results})
+        print_tables(results, scenes, seeds, a.time_limit, a.jobs, max(a.ompl_time_factor, 1.0))
+        return 0
     if a.scenes:
         scenes = a.scenes
     elif a.dev or not real_scenes_available():
@@ -438,6 +465,11 @@ def main(argv=None) -> int:
     else:
         scenes = REAL_SCENES
     settings = {"range": a.ompl_range or None, "intermediate_states": a.ompl_intermediate}
+    for s in scenes:
+        problem = _scene_problem(s)
+        if problem:
+            print(f"error: {problem}", file=sys.stderr)
+            return 2
     factor = max(a.ompl_time_factor, 1.0)
     jobs = [(p, s, seed, a.time_limit * (factor if p == "ompl" else 1.0), settings)
             for s in scenes for seed in range(a.seeds) for p in a.planners]
