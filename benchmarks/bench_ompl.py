@@ -447,7 +447,7 @@ def main(argv=None) -> int:
     try:
         import ompl  # noqa: F401
     except ImportError:  # a benchmark to skip, not a failure of `make bench`
-        print("bench_ompl: skipped, the ompl package is not installed (pip install 'ompl>=2.0')")
+        print("bench_ompl: skipped, the ompl package is not installed (pip install 'ompl>=2.0.1')")
         return 0
     if a.from_json:
         results = json.loads(a.from_json.read_text())
