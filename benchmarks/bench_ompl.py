@@ -76,11 +76,12 @@ class BoxChecker:
         self.lo = np.array([b[0] for b in boxes], float).reshape(-1, 3)
         self.hi = np.array([b[1] for b in boxes], float).reshape(-1, 3)
 
-    def in_collision(self, Q, support=None, capsules=None):
+    def in_collision(self, Q, support=None, capsules=None, margin=0.0):
         from humo import kinematics as kin
 
         Q = np.atleast_2d(Q)
         p0, p1, r = kin.capsules(self.model, Q)  # (N, C, 3)
+        r = r + margin
         m = self.model
         exempt = np.isin(m.capsule_body, [m.contacts[s][0] for s in (support or ())])
         test = np.ones(len(r), bool) if capsules is None else np.asarray(capsules, bool)

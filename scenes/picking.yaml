@@ -41,7 +41,7 @@ start:
   joints:
     rhumerus: {rx: 10.5, ry: 9.8, rz: -64.4}
     rradius: {rx: 14.8}
-# Goal: standing on the same feet, the can on the table 22 cm in from the rounded edge
+# Goal: standing on the same feet, the can on the table 12 cm in from the rounded edge
 # (author.py: IK of rhand to [0.48, -0.20, 1.21] on the right arm).
 goal:
   posture: stand

@@ -42,12 +42,12 @@ class DecompositionConfig:
     alternative_orders: tuple[tuple[str, ...], ...] = (("A1", "A2", "A5", "A4", "A3"),
                                                        ("A1*", "A2*", "A3*", "A4*", "A5"),
                                                        ("A1+A2+A3", "A5", "A4"))
-    first_iterations: int = 400       # RRT extensions of step 1 per attempt, first round
-    step_iterations: int = 300        # RRT extensions of a later step per attempt, first round
+    first_iterations: int = 1500      # RRT extensions of step 1 per attempt, first round
+    step_iterations: int = 1000       # RRT extensions of a later step per attempt, first round
     step: float = 0.25                # RRT extension [m of body travel]
     goal_bias: float = 0.1
     perturbations: int = 1            # path perturbations of M_(k-1) before changing order
-    orders_per_round: int = 6         # decompositions tried per budget round
+    orders_per_round: int = 4         # decompositions tried per budget round
     perturb_sigma: float = 0.06       # [rad] (root translation: [m]) amplitude of the bumps
     shortcut_attempts: int = 40
     root_box: float = 0.35            # root samples within this distance [m] of start/goal xy
