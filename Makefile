@@ -7,7 +7,7 @@ STAMP  := $(VENV)/.installed-stamp
 OUT    := out/demo
 JOBS   ?= 2
 
-.PHONY: install test demo bench clean
+.PHONY: install test demo bench bench-ompl clean
 
 install: $(STAMP)
 
@@ -24,6 +24,17 @@ test: install
 demo: install
 	@mkdir -p $(OUT)
 	$(BIN)/humo model info
+	$(BIN)/humo scene check scenes/picking.yaml
+	$(BIN)/humo mocap index deepmimic -o $(OUT)/mocap-db.npz
+	$(BIN)/humo mocap info $(OUT)/mocap-db.npz
+	$(BIN)/humo plan scenes/picking.yaml -o $(OUT)/hmp.npz
+	$(BIN)/humo export $(OUT)/hmp.npz -o $(OUT)/hmp.glb
+	$(BIN)/humo export $(OUT)/hmp.npz -o $(OUT)/hmp.bvh
+	$(BIN)/humo render $(OUT)/hmp.npz -o $(OUT)/sheet.png
+	$(BIN)/humo render $(OUT)/hmp.npz -o $(OUT)/anim.gif
+
+bench-ompl: install
+	$(BIN)/python benchmarks/bench_ompl.py --seeds 5 --time-limit 60 --jobs $(JOBS)
 
 bench: install
 	$(BIN)/python benchmarks/run_all.py

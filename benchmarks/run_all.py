@@ -1,5 +1,6 @@
 """Run every benchmarks/bench_*.py in its own process (so thread pinning holds) and print
-their tables.  ``python benchmarks/run_all.py [name ...]`` runs a subset."""
+their tables.  ``python benchmarks/run_all.py [name ...]`` runs a subset.  The OMPL
+comparison (tens of minutes) runs only when named: ``run_all.py ompl`` or ``make bench-ompl``."""
 from __future__ import annotations
 
 import subprocess
@@ -13,6 +14,8 @@ def main(argv: list[str]) -> int:
     scripts = sorted(HERE.glob("bench_*.py"))
     if argv:
         scripts = [s for s in scripts if any(a in s.stem for a in argv)]
+    else:
+        scripts = [s for s in scripts if s.stem != "bench_ompl"]
     rc = 0
     for s in scripts:
         r = subprocess.run([sys.executable, str(s)], cwd=HERE)

@@ -23,8 +23,8 @@
 #   legs   lfemur rx ry rz, ltibia rx, lfoot rx rz (and right)        12
 #          ltoes rx is dropped: the toes are rigid with the foot.
 #   torso  lowerback rx ry rz, upperback rx, thorax rx ry rz            7
-#          upperback ry rz fold into lowerback (lowerback·upperback composes exactly
-#          when upperback's twist and side bend are moved below its flexion).
+#          upperback ry rz fold into thorax: lowerback and thorax keep CMU's world
+#          orientation exactly, upperback keeps its flexion.
 #   head   lowerneck rx ry rz                                           3
 #          upperneck and head fold into lowerneck: neck and head are one rigid body whose
 #          orientation is the CMU head's.
@@ -157,7 +157,7 @@ bodies:
     direction: [0.0, 1.0, 0.0]
     length: 0.08845
     cmu_axis: [0, 90, 90]
-    dof: {ry: [-180, 0]}
+    dof: {ry: [-180, 90]}         # CMU ASF: [-180, 0]; CMU data reaches +87
     deleva: {segment: hand, origin: 1.0, end: 1.96177}
 
   - name: rhumerus
@@ -180,7 +180,7 @@ bodies:
     direction: [0.0, -1.0, 0.0]
     length: 0.08845
     cmu_axis: [0, -90, -90]
-    dof: {ry: [-180, 0]}
+    dof: {ry: [-180, 90]}
     deleva: {segment: hand, origin: 1.0, end: 1.96177}
 
 # Collision geometry: one or more capsules (segment + radius) per body.  `along: [f0, f1]`

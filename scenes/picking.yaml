@@ -1,10 +1,12 @@
 # Object Picking (paper Fig 3, Table 1: 4 obstacles, 7,967 triangles).
-# The human crouches with its head and torso under a high work table whose near edge is
-# rounded, a grate close behind it, a crate under the table in front of it and a duct hanging
-# from the ceiling above where it stands up.  It holds a can in the right hand from the start
-# (it has just picked it up from the floor) and ends standing, putting the can on the table.
-# The head and torso must come out from under the rounded edge while the grate keeps the
-# hips from going back, and the duct keeps the head from rising above standing height.
+# The human crouches at a high work table whose near edge is rounded, its head just in front
+# of the edge and its right arm deep under the table, a grate close behind it, a crate under
+# the table in front of it and a duct hanging from the ceiling above where it stands up.  It
+# holds a can in the right hand from the start (it has just picked it up from under the
+# table) and ends standing, putting the can on the table.  The arm must come out from under
+# the table top (blocked above, in front and by the crate), the head must clear the rounded
+# edge while the grate keeps the hips from going back, and the duct keeps the head from
+# rising above standing height.
 # World: x forward (towards the table), y left, z up, metres.  Angles in degrees.
 name: picking
 description: knee-bent start under a round-edged table, grate behind, duct above; put the can on the table
@@ -14,7 +16,7 @@ obstacles:
   - name: table
     type: table
     params: {length: 1.2, width: 1.3, height: 1.11, thickness: 0.045, edge_radius: 0.0225, leg: 0.05, inset: 0.05, detail: 8, flat: 2}
-    pose: {translation: [0.95, 0.0, 0.0]}
+    pose: {translation: [1.20, 0.0, 0.0]}
   - name: grate
     type: grate
     params: {width: 1.6, height: 1.3, bar_radius: 0.012, spacing: 0.1, sections: 20}
@@ -26,29 +28,30 @@ obstacles:
   - name: crate
     type: rounded_box
     params: {size: [0.4, 0.6, 0.45], radius: 0.02, detail: 3}
-    pose: {translation: [1.07, 0.1, 0.225], rotation: {z: 10}}
+    pose: {translation: [1.32, 0.1, 0.225], rotation: {z: 10}}
 held:
   - name: can
     body: rwrist
     mass: 0.4
     capsules:
       - {name: can, a: [0.0, -0.16, -0.05], b: [0.0, -0.16, 0.05], radius: 0.035}
-# Start: the foundation's crouch; the right arm holds the can out beside the right knee
-# (scenes/tools/author.py: IK of rhand to [0.30, -0.40, 0.30] on the right arm).
+# Start: the foundation's crouch, the head just in front of the rounded edge; the right arm
+# reaches under the table, where it has just picked up the can (scenes/tools/author.py: IK of
+# rhand to [0.70, -0.30, 0.35] on the right arm).
 start:
   posture: crouch
   support: [lfoot, rfoot]
   joints:
-    rhumerus: {rx: 10.5, ry: 9.8, rz: -64.4}
-    rradius: {rx: 14.8}
-# Goal: standing on the same feet, the can on the table 12 cm in from the rounded edge
-# (author.py: IK of rhand to [0.48, -0.20, 1.21] on the right arm).
+    rhumerus: {rx: 59.2, ry: 1.7, rz: -66.8}
+    rradius: {rx: -2.7}
+# Goal: standing on the same feet, the can on the table 4 cm in from the rounded edge
+# (author.py: IK of rhand to [0.64, -0.20, 1.21] on the right arm).
 goal:
   posture: stand
   support: [lfoot, rfoot]
   joints:
-    rhumerus: {rx: 8.1, ry: 7.0, rz: -83.3}
-    rradius: {rx: 43.5}
+    rhumerus: {rx: 42.6, ry: 0.0, rz: -88.0}
+    rradius: {rx: -2.3}
   targets:
-    - {frame: rhand, position: [0.48, -0.2, 1.21]}
+    - {frame: rhand, position: [0.64, -0.2, 1.21]}
 task: {time_limit: 60, seed: 1}

@@ -34,7 +34,7 @@ from humo.plan.balance import balance_ik, com_margin  # noqa: E402
 
 # Recipes: which DOFs the IK may move, and frame -> target point [m] (world).
 RECIPES = {
-    ("picking", "start"): {"dofs": ["rhumerus", "rradius", "rwrist"], "targets": {"rhand": [0.30, -0.40, 0.30]}},
+    ("picking", "start"): {"dofs": ["rhumerus", "rradius", "rwrist"], "targets": {"rhand": [0.70, -0.30, 0.35]}},
     ("walk_bend", "start"): {"dofs": ["rhumerus"], "targets": {}},
     ("walk_bend", "goal"): {"dofs": ["rhumerus", "rradius", "rwrist"], "targets": {"rhand": [1.55, -0.05, 0.72]}},
     ("placing", "start"): {"dofs": ["rhumerus", "rradius", "rwrist"], "targets": {"rhand": [0.45, -0.15, 0.88]}},
@@ -42,7 +42,7 @@ RECIPES = {
     ("more_bending", "goal"): {"dofs": ["lowerback_rx", "upperback_rx", "thorax_rx", "lowerneck_rx", "lhumerus", "lradius", "lwrist",
                                         "rhumerus", "rradius", "rwrist"],
                                "targets": {"lhand": [0.46, 0.13, 0.2], "rhand": [0.46, -0.13, 0.2]}, "restarts": 128, "seed": 1},
-    ("picking", "goal"): {"dofs": ["rhumerus", "rradius", "rwrist"], "targets": {"rhand": [0.48, -0.2, 1.21]}},
+    ("picking", "goal"): {"dofs": ["rhumerus", "rradius", "rwrist"], "targets": {"rhand": [0.64, -0.2, 1.21]}},
 }
 
 
