@@ -43,6 +43,7 @@ held:
 start:
   posture: stand
   support: [lfoot, rfoot]
+  root: {x: -0.0992}       # on the goal crouch's feet: stand's root sits 9.92 cm behind crouch's
 # Goal: the foundation's crouch 20 cm back, the trunk bent further forward and both hands,
 # with the tools, 9 cm in under the seat between the front legs (scenes/tools/author.py: IK of
 # lhand/rhand to [0.46, +-0.13, 0.20] on the trunk's flexion and both arms, 128 seeded

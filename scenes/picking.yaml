@@ -44,11 +44,13 @@ start:
   joints:
     rhumerus: {rx: 59.2, ry: 1.7, rz: -66.8}
     rradius: {rx: -2.7}
-# Goal: standing on the same feet, the can on the table 4 cm in from the rounded edge
-# (author.py: IK of rhand to [0.64, -0.20, 1.21] on the right arm).
+# Goal: standing on the same feet, the can on the table 6 cm in from the rounded edge
+# (author.py: IK of rhand to [0.64, -0.20, 1.21] on the right arm, then the root moved onto
+# the start's feet).
 goal:
   posture: stand
   support: [lfoot, rfoot]
+  root: {x: 0.1008}        # the crouch's feet: stand's root sits 10.08 cm further forward
   joints:
     rhumerus: {rx: 42.6, ry: 0.0, rz: -88.0}
     rradius: {rx: -2.3}
