@@ -143,7 +143,7 @@ bodies:
     direction: [0.0, 1.0, 0.0]
     length: 0.27799
     cmu_axis: [180, -30, -90]
-    dof: {rx: [-60, 90], ry: [-90, 90], rz: [-90, 90]}
+    dof: {rx: [-60, 110], ry: [-90, 90], rz: [-90, 135]}   # CMU ASF rx 90, rz 90; CMU data reaches 103, 134
     deleva: {segment: upper_arm, origin: 0.0, end: 1.0}
   - name: lradius
     parent: lhumerus
@@ -166,7 +166,7 @@ bodies:
     direction: [0.0, -1.0, 0.0]
     length: 0.27799
     cmu_axis: [180, 30, 90]
-    dof: {rx: [-90, 60], ry: [-90, 90], rz: [-90, 90]}
+    dof: {rx: [-110, 60], ry: [-90, 90], rz: [-135, 90]}
     deleva: {segment: upper_arm, origin: 0.0, end: 1.0}
   - name: rradius
     parent: rhumerus

@@ -45,22 +45,22 @@ start:
   support: [lfoot, rfoot]
   root: {x: -0.0992}       # on the goal crouch's feet: stand's root sits 9.92 cm behind crouch's
 # Goal: the foundation's crouch 20 cm back, the trunk bent further forward and both hands,
-# with the tools, 9 cm in under the seat between the front legs (scenes/tools/author.py: IK of
-# lhand/rhand to [0.46, +-0.13, 0.20] on the trunk's flexion and both arms, 128 seeded
+# with the tools, 4 cm in under the seat between the front legs (scenes/tools/author.py: IK of
+# lhand/rhand to [0.41, +-0.13, 0.24] on the trunk's flexion and both arms, 128 seeded
 # restarts, most clearance kept; kneeling was tried and cannot keep the CoM over knees and toes).
 goal:
   posture: crouch
   support: [lfoot, rfoot]
   root: {x: -0.2}
   joints:
-    lowerback: {rx: 60.0}
-    upperback: {rx: -2.0}
-    thorax: {rx: -18.3}
-    lhumerus: {rx: 36.0, ry: -6.0, rz: 90.0}
-    lradius: {rx: 31.7}
-    rhumerus: {rx: 36.0, ry: 6.0, rz: -90.0}
-    rradius: {rx: 31.7}
+    lowerback: {rx: 52.5}
+    upperback: {rx: -4.6}
+    thorax: {rx: -13.8}
+    lhumerus: {rx: 29.0, ry: -7.0, rz: 89.8}
+    lradius: {rx: 29.2}
+    rhumerus: {rx: 29.0, ry: 7.0, rz: -89.8}
+    rradius: {rx: 29.2}
   targets:
-    - {frame: lhand, position: [0.46, 0.13, 0.2]}
-    - {frame: rhand, position: [0.46, -0.13, 0.2]}
+    - {frame: lhand, position: [0.41, 0.13, 0.24]}
+    - {frame: rhand, position: [0.41, -0.13, 0.24]}
 task: {time_limit: 90, seed: 4}
