@@ -44,7 +44,7 @@ start:
   joints:
     rhumerus: {rx: 59.2, ry: 1.7, rz: -66.8}
     rradius: {rx: -2.7}
-# Goal: standing on the same feet, the can on the table 6 cm in from the rounded edge
+# Goal: standing on the same feet, the can over the table 6 cm in from the rounded edge
 # (author.py: IK of rhand to [0.64, -0.20, 1.21] on the right arm, then the root moved onto
 # the start's feet).
 goal:
@@ -55,5 +55,5 @@ goal:
     rhumerus: {rx: 42.6, ry: 0.0, rz: -88.0}
     rradius: {rx: -2.3}
   targets:
-    - {frame: rhand, position: [0.64, -0.2, 1.21]}
+    - {frame: rhand, position: [0.66, -0.2, 1.28]}
 task: {time_limit: 60, seed: 1}

@@ -379,3 +379,14 @@ def gait_envelope(model: HumanModel) -> np.ndarray:
         g[row, model.dof_index(f"{lead}tibia_rx")] = np.radians(20)
         g[row, model.dof_index(f"{trail}tibia_rx")] = np.radians(5)
     return g
+
+
+def contact_error(model: HumanModel, Q: np.ndarray, support, anchor: np.ndarray) -> np.ndarray:
+    """(n,) largest displacement [m] of any support contact point of Q (n, 38) from its
+    place in ``anchor`` (38,)."""
+    Q = np.atleast_2d(Q)
+    if not support:
+        return np.zeros(len(Q))
+    cur = _support_points(model, kin.pose_soa(model, Q), support)        # (P, 3, n)
+    ref = _support_points(model, kin.pose_soa(model, np.asarray(anchor)[None]), support)
+    return np.linalg.norm(cur - ref, axis=1).max(0)

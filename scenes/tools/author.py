@@ -42,7 +42,7 @@ RECIPES = {
     ("more_bending", "goal"): {"dofs": ["lowerback_rx", "upperback_rx", "thorax_rx", "lowerneck_rx", "lhumerus", "lradius", "lwrist",
                                         "rhumerus", "rradius", "rwrist"],
                                "targets": {"lhand": [0.41, 0.13, 0.24], "rhand": [0.41, -0.13, 0.24]}, "restarts": 128, "seed": 1},
-    ("picking", "goal"): {"dofs": ["rhumerus", "rradius", "rwrist"], "targets": {"rhand": [0.64, -0.2, 1.21]}},
+    ("picking", "goal"): {"dofs": ["rhumerus", "rradius", "rwrist"], "targets": {"rhand": [0.56, -0.2, 1.28]}},
 }
 
 

@@ -19,7 +19,7 @@ sys.path.insert(0, str(BENCH))
 import ompl_whole_body as owb  # noqa: E402
 
 from humo.plan.metric import travel_weights  # noqa: E402
-from humo.plan.spaces import StepContext, _contact_error, check_configurations  # noqa: E402
+from humo.plan.spaces import StepContext, check_configurations, contact_error  # noqa: E402
 
 SUPPORTS = [("lfoot", "rfoot"), ("lknee", "rknee", "ltoe", "rtoe"), ("rfoot",)]
 
@@ -79,7 +79,7 @@ def test_projection_lands_on_humos_feet_test_inside_the_bounds(model, rng):
             landed += 1
             q2 = y / w
             assert np.all(q2 >= lo - 1e-9) and np.all(q2 <= hi + 1e-9)
-            assert _contact_error(model, q2[None], support, anchor)[0] <= 2e-3  # what humo's check demands
+            assert contact_error(model, q2[None], support, anchor)[0] <= 2e-3  # what humo's check demands
     assert landed >= 18
     assert counters.projections == 20 and counters.jacobian_calls > 0
 

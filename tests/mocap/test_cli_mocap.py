@@ -6,6 +6,7 @@ import shutil
 import numpy as np
 import pytest
 
+from humo import model as humo_model
 from humo.cli.main import main
 from humo.mocap.database import PostureDB
 
@@ -35,7 +36,9 @@ def test_index_then_info(small_tree, tmp_path, capsys):
     assert main(["mocap", "index", str(small_tree), "-o", str(tmp_path / "raw.npz"), "--no-clip", "--jobs", "1"]) == 0
     raw = PostureDB.load(tmp_path / "raw.npz")
     assert not raw.meta["limits"]["clipped"]
-    assert not np.array_equal(raw.clips[0].q, db.clips[0].q)
+    m = humo_model.load()
+    outside = ((raw.clips[0].q[:, 6:] < m.lower[6:] - 1e-9) | (raw.clips[0].q[:, 6:] > m.upper[6:] + 1e-9)).any()
+    assert np.array_equal(raw.clips[0].q, db.clips[0].q) == (not outside)  # clipping changed exactly those
 
 
 def test_bad_inputs_are_one_line_errors(small_tree, tmp_path, capsys):

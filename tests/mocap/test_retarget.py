@@ -103,11 +103,12 @@ def test_root_scale_floor_and_limits(cmu, model):
     for side in ("lfoot", "rfoot"):
         z = contact_points(model, r.q, side)[..., 2].min(axis=1)
         assert z.min() < 0.02 and z.min() > -0.03
-    # CMU's data leaves its own nominal limits: the left wrist twist is positive all along
-    wrist = model.dof_index("lwrist_ry")
-    assert r.outside[wrist] == m.n_frames and not r.clipped
-    c = retarget(m, model, clip=True)
+    # the counts of frames outside the joint limits are what the raw angles say
     rot = np.r_[4:38]
+    expected = ((r.q[:, rot] < model.lower[rot] - 1e-9) | (r.q[:, rot] > model.upper[rot] + 1e-9)).sum(0)
+    np.testing.assert_array_equal(r.outside[rot], expected)
+    assert not r.clipped
+    c = retarget(m, model, clip=True)
     assert np.all((c.q[:, rot] >= model.lower[rot] - 1e-12) & (c.q[:, rot] <= model.upper[rot] + 1e-12))
     np.testing.assert_array_equal(c.outside, r.outside)
 

@@ -21,16 +21,15 @@ def _scene_with(tmp_path, name, old, new):
 
 
 def test_goal_inside_an_obstacle_exits_1_quickly(tmp_path, capsys):
-    # move the goal's root 1 m forward: the body stands inside the table
-    bad = _scene_with(tmp_path, "picking", "goal:\n  posture: stand\n  support: [lfoot, rfoot]\n",
-                      "goal:\n  posture: stand\n  support: [lfoot, rfoot]\n  root: {x: 1.0}\n")
+    # move the goal 40 cm back: the body stands inside the grate
+    bad = _scene_with(tmp_path, "picking", "  root: {x: 0.1008}", "  root: {x: -0.3}")
     out = tmp_path / "hmp.npz"
     t0 = time.perf_counter()
     rc = main(["plan", str(bad), "-o", str(out), "--time-limit", "30"])
     elapsed = time.perf_counter() - t0
     err = capsys.readouterr().err
     assert rc == 1
-    assert err.startswith("error: ") and "goal" in err and "table" in err and err.count("\n") == 1
+    assert err.startswith("error: ") and "goal" in err and "grate" in err and err.count("\n") == 1
     assert not out.exists()
     assert elapsed < 15.0  # well inside its 30 s limit
 
