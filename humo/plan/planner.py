@@ -31,7 +31,7 @@ from humo.plan.metric import travel_weights
 from humo.plan.path import Path
 from humo.plan.smoothing import smooth_path
 from humo.plan.spaces import StepContext, WalkSpace, gait_envelope
-from humo.plan.timing import TimingConfig, default_duration, dynamic_balance, retime
+from humo.plan.timing import TimingConfig, certify, default_duration, dynamic_balance, retime
 
 log = logging.getLogger(__name__)
 
@@ -99,6 +99,7 @@ def plan(scene, base_model: HumanModel, *, seed: int = 0, time_limit: float = 60
                             first_space=lambda c, a, b, checked: WalkSpace(c, a, b, gait, box, checked))
         walk_path, kept_w = smooth_path(ctx_w, result.path)
         Qw, sw, tw = retime(walk_path, default_duration(walk_path, cfg.timing), cfg.timing.fps)
+        Qw, sw, tw, added_w = certify(ctx_w, walk_path, Qw, sw, tw, scene.start_support)
         phases.append((Qw, tw, 0))
         stats["phases"].append({"name": "walk", **result.stats(), "duration": float(tw[-1]),
                                 "smoothing_moves": kept_w, "checked": ctx_w.counters.checked})
@@ -115,9 +116,12 @@ def plan(scene, base_model: HumanModel, *, seed: int = 0, time_limit: float = 60
     t3 = time.perf_counter()
     Qa, sa, ta, zmp = dynamic_balance(ctx, act_path, cfg.timing)
     seconds["dynamic_balance"] = time.perf_counter() - t3
+    t5 = time.perf_counter()
+    Qa, sa, ta, added = certify(ctx, act_path, Qa, sa, ta, scene.goal_support)
+    seconds["certify"] = time.perf_counter() - t5
     phases.append((Qa, ta, 1))
     stats["phases"].append({"name": "act", **result.stats(), "duration": float(ta[-1]), "zmp": zmp.as_dict(),
-                            "smoothing_moves": kept,
+                            "smoothing_moves": kept, "certify_added_frames": added,
                             "checked": ctx.counters.checked, "projected": ctx.counters.projected})
 
     Q = np.concatenate([p[0] if i == 0 else p[0][1:] for i, p in enumerate(phases)])

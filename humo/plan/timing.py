@@ -36,13 +36,56 @@ class TimingConfig:
     fps: float = 30.0           # frames per second of the output
     min_duration: float = 1.0   # [s]
     zmp_margin: float = 0.0     # [m] required ZMP distance inside the support polygon
-    rounds: int = 8
+    rounds: int = 12
     slowdown: float = 1.3
+    smooth_sigma: float = 0.15  # [s] Gaussian smoothing of the timed frames
 
 
 def min_jerk(u: np.ndarray) -> np.ndarray:
     u = np.clip(u, 0.0, 1.0)
     return u ** 3 * (10.0 - 15.0 * u + 6.0 * u * u)
+
+
+def smooth_frames(ctx: StepContext, Q: np.ndarray, sigma: float) -> tuple[np.ndarray, int]:
+    """Gaussian smoothing of timed frames Q (T, 38) over ``sigma`` frames, ends pinned.
+
+    A shortcut path is a polyline: at its corners the velocity jumps and the accelerations
+    (hence the ZMP) of any timing spike.  The filtered frames round the corners; the feet
+    are put back by IK, and every frame and every piece between frames is checked again.
+    Frames (with a window of 2 sigma around them) where the smoothed motion fails a check keep
+    their original values.  Returns the frames and how many were smoothed.
+    """
+    from scipy.ndimage import gaussian_filter1d
+
+    T = len(Q)
+    if T < 5 or sigma <= 0:
+        return Q, 0
+    S = gaussian_filter1d(Q, sigma, axis=0, mode="nearest")
+    w = np.clip(np.minimum(np.arange(T), np.arange(T)[::-1]) / (2.0 * sigma), 0.0, 1.0)[:, None]
+    S = (1 - w) * Q + w * S  # ends pinned: start and goal stay exact
+    if ctx.balance and ctx.support:
+        S[1:-1] = ik.solve(ctx.model, S[1:-1], hold=ctx.support, anchors=np.broadcast_to(ctx.anchor, S[1:-1].shape),
+                           support=ctx.support, margin=ctx.margin, iterations=10).q
+    ok = np.ones(T, bool)
+    ok[1:-1] = check_configurations(ctx, S[1:-1], None)
+    mids = 0.5 * (S[:-1] + S[1:])
+    good_mid = check_configurations(ctx, mids, None)
+    ok[:-1] &= good_mid
+    ok[1:] &= good_mid
+    bad = np.flatnonzero(~ok)
+    keep = np.ones(T, bool)
+    r = int(np.ceil(2 * sigma))
+    for i in bad:  # a few windows at most
+        keep[max(0, i - r): i + r + 1] = False
+    out = np.where(keep[:, None], S, Q)
+    # the seams between kept and reverted windows must be valid too
+    seams = np.flatnonzero(keep[:-1] != keep[1:])
+    if len(seams):
+        seam_ok = check_configurations(ctx, 0.5 * (out[seams] + out[seams + 1]), None)
+        for i in seams[~seam_ok]:
+            keep[max(0, i - r): i + r + 2] = False
+        out = np.where(keep[:, None], S, Q)
+    return out, int(keep[1:-1].sum())
 
 
 def default_duration(path: Path, cfg: TimingConfig) -> float:
@@ -53,12 +96,19 @@ def default_duration(path: Path, cfg: TimingConfig) -> float:
     return max(cfg.min_duration, 1.875 * float((variation / limits).max()))
 
 
-def retime(path: Path, duration: float, fps: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Frames (T, 38), their path parameters (T,) and times (T,) [s] of the min-jerk profile."""
+def retime(path: Path, duration: float, fps: float, spacing: float | None = None
+           ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Frames (T, 38), their path parameters (T,) and times (T,) [s] of the min-jerk profile,
+    uniform in time: every 1 / ``fps`` seconds or more often, so that with ``spacing`` [m] no
+    frame is farther than that from the next in the travel bound (the peak speed of the
+    profile is 1.875 times the mean).  The pieces between frames are chords of the path:
+    :func:`certify` checks them and refines where one fails."""
     n = max(int(np.ceil(duration * fps)) + 1, 3)
-    t = np.linspace(0.0, duration, n)
-    s = min_jerk(t / duration)
-    return path.at(s), s, t
+    if spacing:
+        n = max(n, int(np.ceil(1.875 * path.length / spacing)) + 1)
+    u = np.linspace(0.0, 1.0, n)
+    s = min_jerk(u)
+    return path.at(s), s, u * duration
 
 
 @dataclass
@@ -67,6 +117,7 @@ class ZmpReport:
     rounds: int
     perturbed_frames: int
     slowdowns: int
+    smoothed_frames: int
     zmp_margin_min: float
     zmp_margin_p5: float
     zmp_margin_mean: float
@@ -87,40 +138,74 @@ def zmp_margins(ctx: StepContext, Q: np.ndarray, t: np.ndarray) -> tuple[np.ndar
 def dynamic_balance(ctx: StepContext, path: Path, cfg: TimingConfig) -> tuple[np.ndarray, np.ndarray, np.ndarray, ZmpReport]:
     """Time the path and make every frame's ZMP lie in the support polygon.
 
-    Returns frames Q (T, 38), path parameters s (T,), times t (T,) [s] and a report.  Frames
-    stay collision-free, within limits and with the feet held.
+    The path is timed by the default profile and its frames smoothed; then, in rounds, the
+    frames whose ZMP leaves the polygon are perturbed by the balance IK with their ZMP - CoM
+    offset (kept when the result passes every check, frames and pieces between them), and
+    where that does not suffice the motion is slowed down *locally*: the time steps around a
+    violating frame grow by ``slowdown``, which leaves the geometry, hence collision-freedom,
+    untouched and shrinks the accelerations there by its square.
+
+    Returns frames Q (T, 38), path parameters s (T,), times t (T,) [s] and a report.
     """
-    weights = ctx.weights
     duration = default_duration(path, cfg)
+    Q, s, t = retime(path, duration, cfg.fps)
+    Q, smoothed = smooth_frames(ctx, Q, cfg.smooth_sigma * cfg.fps)
+    dt = np.diff(t)
     perturbed = slowdowns = 0
     rounds = 0
-    current = path
     for rounds in range(1, cfg.rounds + 1):
-        Q, s, t = retime(current, duration, cfg.fps)
+        t = np.concatenate([[0.0], np.cumsum(dt)])
         margin, offset = zmp_margins(ctx, Q, t)
         bad = np.flatnonzero(margin < cfg.zmp_margin)
         if len(bad) == 0:
             break
-        # IK perturbation of the violating frames, then keep those that stay valid.
-        r = ik.solve(ctx.model, Q[bad], hold=ctx.support, anchors=np.broadcast_to(ctx.anchor, Q[bad].shape),
-                     support=ctx.support, margin=max(cfg.zmp_margin, 0.0) + 0.005, com_offset=offset[bad],
-                     iterations=20)
-        ok = r.ok & check_configurations(ctx, r.q, None)
-        if ok.any():
-            Q2 = Q.copy()
-            Q2[bad[ok]] = r.q[ok]
-            cand = Path.from_nodes(Q2, weights)
-            fine = cand.resample(ctx.resolution).q
-            if check_configurations(ctx, fine, None).all():
-                current = cand
-                perturbed += int(ok.sum())
-                duration = max(duration, default_duration(cand, cfg))
-                continue
-        duration *= cfg.slowdown
+        # IK perturbation of the violating frames (not the pinned ends), kept where valid.
+        inner = bad[(bad > 0) & (bad < len(Q) - 1)]
+        if len(inner):
+            r = ik.solve(ctx.model, Q[inner], hold=ctx.support, anchors=np.broadcast_to(ctx.anchor, Q[inner].shape),
+                         support=ctx.support, margin=max(cfg.zmp_margin, 0.0) + 0.005, com_offset=offset[inner],
+                         iterations=20)
+            ok = r.ok & check_configurations(ctx, r.q, None)
+            if ok.any():
+                Q2 = Q.copy()
+                Q2[inner[ok]] = r.q[ok]
+                mids = np.concatenate([0.5 * (Q2[inner[ok]] + Q2[inner[ok] - 1]), 0.5 * (Q2[inner[ok]] + Q2[inner[ok] + 1])])
+                if check_configurations(ctx, mids, None).all():
+                    Q = Q2
+                    perturbed += int(ok.sum())
+        # local slow-down around every violating frame
+        grow = np.zeros(len(dt), bool)
+        for i in bad:
+            grow[max(0, i - 3): i + 3] = True
+        dt = np.where(grow, dt * cfg.slowdown, dt)
         slowdowns += 1
-    Q, s, t = retime(current, duration, cfg.fps)
+    t = np.concatenate([[0.0], np.cumsum(dt)])
     margin, _ = zmp_margins(ctx, Q, t)
-    report = ZmpReport(duration, rounds, perturbed, slowdowns, float(margin.min()),
+    report = ZmpReport(float(t[-1]), rounds, perturbed, slowdowns, smoothed, float(margin.min()),
                        float(np.percentile(margin, 5)), float(margin.mean()), int((margin < cfg.zmp_margin).sum()))
-    # Express s along the path that was actually timed, in the caller's parameter.
     return Q, s, t, report
+
+
+def certify(ctx: StepContext, path: Path, Q: np.ndarray, s: np.ndarray, t: np.ndarray, support
+            ) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+    """Check every piece between consecutive frames with the collision checker's certified
+    edge test; where one fails (a chord cutting a corner of the path), put the path's own
+    points between the two frames, at the checker's resolution, with times interpolated.
+    Returns the frames, parameters, times and the number of frames added."""
+    ok = np.asarray(ctx.checker.edge_free(Q[:-1], Q[1:], support=tuple(support)), bool)
+    if ok.all():
+        return Q, s, t, 0
+    parts_q, parts_s, parts_t = [Q[:1]], [s[:1]], [t[:1]]
+    added = 0
+    for i in range(len(Q) - 1):
+        if not ok[i] and path is not None and s[i + 1] > s[i]:
+            n = max(int(np.ceil((s[i + 1] - s[i]) * path.length / ctx.checker.resolution)), 2)
+            si = np.linspace(s[i], s[i + 1], n + 1)[1:-1]
+            parts_q.append(path.at(si))
+            parts_s.append(si)
+            parts_t.append(t[i] + (si - s[i]) / (s[i + 1] - s[i]) * (t[i + 1] - t[i]))
+            added += len(si)
+        parts_q.append(Q[i + 1:i + 2])
+        parts_s.append(s[i + 1:i + 2])
+        parts_t.append(t[i + 1:i + 2])
+    return np.concatenate(parts_q), np.concatenate(parts_s), np.concatenate(parts_t), added
