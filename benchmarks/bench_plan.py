@@ -66,7 +66,10 @@ def main() -> None:
         rate = len(succ) / len(rs)
         med = statistics.median([r[1] for r in succ]) if succ else float("nan")
         paper = PAPER.get(name)
-        ratio = f"{paper / med:.1f}x faster" if paper and succ else "-"
+        if paper and succ:
+            ratio = f"{paper / med:.1f}x faster" if med <= paper else f"{med / paper:.1f}x slower"
+        else:
+            ratio = "-"
         rows.append((name, f"{100 * rate:.0f}% ({len(succ)}/{len(rs)})", f"{med:.3f} s",
                      f"{paper:.3f} s" if paper else "-", ratio,
                      f"{statistics.median([r[2] for r in rs]):.2f} s"))

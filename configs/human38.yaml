@@ -81,7 +81,7 @@ bodies:
     direction: [0.965798, 0.0886837, -0.243657]
     length: 0.16
     cmu_axis: [-90, 0, 20]
-    dof: {rx: [-45, 90], rz: [-70, 20]}
+    dof: {rx: [-45, 90], rz: [-70, 45]}     # CMU ASF rz up to 20; CMU data reaches 45
     deleva: {segment: foot, origin: [-0.055, 0.01368, -0.03759], end: [0.1997, 0.01368, -0.03759]}
 
   - name: rfemur
@@ -104,7 +104,7 @@ bodies:
     direction: [0.965798, -0.0886837, -0.243657]
     length: 0.16
     cmu_axis: [-90, 0, -20]
-    dof: {rx: [-45, 90], rz: [-20, 70]}
+    dof: {rx: [-45, 90], rz: [-45, 70]}
     deleva: {segment: foot, origin: [-0.055, -0.01368, -0.03759], end: [0.1997, -0.01368, -0.03759]}
 
   - name: lowerback
@@ -143,7 +143,7 @@ bodies:
     direction: [0.0, 1.0, 0.0]
     length: 0.27799
     cmu_axis: [180, -30, -90]
-    dof: {rx: [-60, 110], ry: [-90, 90], rz: [-90, 135]}   # CMU ASF rx 90, rz 90; CMU data reaches 103, 134
+    dof: {rx: [-90, 110], ry: [-90, 90], rz: [-90, 135]}   # CMU ASF rx [-60, 90], rz 90; CMU data reaches 103, 134
     deleva: {segment: upper_arm, origin: 0.0, end: 1.0}
   - name: lradius
     parent: lhumerus
@@ -166,7 +166,7 @@ bodies:
     direction: [0.0, -1.0, 0.0]
     length: 0.27799
     cmu_axis: [180, 30, 90]
-    dof: {rx: [-110, 60], ry: [-90, 90], rz: [-135, 90]}
+    dof: {rx: [-90, 110], ry: [-90, 90], rz: [-135, 90]}    # CMU ASF rx [-90, 60]; CMU data reaches 103
     deleva: {segment: upper_arm, origin: 0.0, end: 1.0}
   - name: rradius
     parent: rhumerus
