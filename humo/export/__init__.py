@@ -12,5 +12,5 @@ Modules (all take plain inputs: a model, ``Q`` (T, 38), ``t`` (T,) or None, obst
 - :mod:`~humo.export.pictures`: ``render_at``, ``sheet``, ``animation``, ``Coloring``.
 - :mod:`~humo.export.images`: contact sheet, PNG and GIF writing (Pillow).
 - :mod:`~humo.export.colors`, :mod:`~humo.export.geometry`, :mod:`~humo.export.timing`,
-  :mod:`~humo.export.source` (an artifact with its model and scene), :mod:`~humo.export.files`.
+  :mod:`~humo.export.source` (an artifact with its model and scene). Files are written atomically (:mod:`humo.io.atomic`).
 """

@@ -44,7 +44,7 @@ from pathlib import Path
 import numpy as np
 
 from humo.errors import MocapError
-from humo.export.files import write_atomic
+from humo.io.atomic import write_atomic
 from humo.export.timing import resample, timeline, uniform_clock
 from humo.export.geometry import joint_matrices
 from humo.model.rotations import rot_x, rot_y, rot_z

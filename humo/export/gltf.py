@@ -30,7 +30,7 @@ import trimesh
 import humo
 from humo.export.colors import FLOOR_SRGB, OBSTACLE_SRGB, component_colors, srgb_to_linear
 from humo.export.decimate import TRIANGLE_BUDGET, decimate, split_budget
-from humo.export.files import write_atomic
+from humo.io.atomic import write_atomic
 from humo.export.geometry import capsule_mesh, local_rotations
 from humo.export.timing import timeline
 from humo.model.rotations import matrix_to_quat

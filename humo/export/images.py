@@ -14,7 +14,7 @@ import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
 from humo.export.colors import linear_to_srgb
-from humo.export.files import write_atomic
+from humo.io.atomic import write_atomic
 
 #: How long a GIF holds its last frame before it loops [s], so the final pose can be seen.
 GIF_END_HOLD = 0.6

@@ -13,9 +13,7 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
 import sys
-import tempfile
 import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -25,6 +23,7 @@ import numpy as np
 
 import humo
 from humo.errors import ArtifactError
+from humo.io.atomic import atomic_writer
 
 KINDS = ("HMP", "MAP", "CRITERIA", "HMT-I", "HMT-II", "MOCAPDB")
 SCHEMA_VERSION = 1
@@ -61,7 +60,6 @@ class Artifact:
 def save(path: str | Path, artifact: Artifact) -> Path:
     """Write ``artifact`` to ``path`` atomically; returns the path."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     payload = {
         "kind": np.array(artifact.kind),
         "schema_version": np.array(SCHEMA_VERSION),
@@ -71,19 +69,8 @@ def save(path: str | Path, artifact: Artifact) -> Path:
     if artifact.t is not None:
         payload["t"] = artifact.t
     payload.update({k: np.asarray(v) for k, v in artifact.arrays.items()})
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            np.savez(fh, **payload)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
+    with atomic_writer(path) as fh:
+        np.savez(fh, **payload)
     return path
 
 
