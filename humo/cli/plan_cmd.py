@@ -8,6 +8,7 @@ import click
 
 from humo import model as model_mod
 from humo.io import artifacts
+from humo.cli.summary import Timings, Wrote, report
 from humo.progress import Progress
 
 
@@ -28,6 +29,7 @@ def plan(scene_path: str, output: str, seed: int | None, time_limit: float | Non
     from humo import scene as scene_mod
     from humo.plan.planner import plan as run_plan
 
+    timings = Timings()
     t0 = time.perf_counter()
     sc = scene_mod.load(scene_path)
     base = model_mod.load(model_path)
@@ -50,15 +52,11 @@ def plan(scene_path: str, output: str, seed: int | None, time_limit: float | Non
     meta = artifacts.make_meta(scene_path=scene_path, model=base, seed=seed, seconds=seconds,
                                planner=result.stats, timing="default min-jerk profile (humo.plan.timing)")
     art = artifacts.Artifact("HMP", result.q, result.t, meta, {"s": result.s, "phase": result.phase})
-    artifacts.save(output, art)
-    click.echo(summary_line(output, art, seconds))
-
-
-def summary_line(path: str, art: artifacts.Artifact, seconds: dict) -> str:
-    dur = f", {art.t[-1]:.2f} s of motion" if art.t is not None and len(art.t) else ""
-    parts = ", ".join(f"{k} {v:.2f}" for k, v in seconds.items() if k != "total")
-    total = seconds.get("total", sum(seconds.values()))
-    return f"wrote {path}: {art.kind}, {len(art.q)} frames{dur}; seconds: {parts}; total {total:.2f}"
+    with timings("write"):
+        artifacts.save(output, art)
+    timings.seconds = {**{k: v for k, v in seconds.items() if k != "total"}, **timings.seconds}
+    phases = "+".join(p["name"] for p in result.stats["phases"])
+    report([Wrote(Path(output), f"HMP, {len(art.q)} frames, {art.t[-1]:.2f} s of motion, phases {phases}")], timings)
 
 
 COMMANDS = [plan]
