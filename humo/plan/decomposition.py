@@ -94,11 +94,16 @@ def plan_phase(ctx: StepContext, q_start: np.ndarray, q_goal: np.ndarray, cfg: D
     front of the queue: step k-1 planned again while *dragging* c (c follows its rule and is
     checked, so M_(k-1) cannot block it), and step k-1 merged with c; then the configured
     alternatives.  Steps shared with an order already tried are reused, not planned again.
-    The queue is run in rounds whose search budgets double, until the time limit.
+    The queue is run in rounds whose search budgets double, until the time limit; a step that
+    failed in an earlier round continues its search (same M_(k-1), same trees) up to the new
+    budget rather than starting over.
     """
     failures = []
     tried: list[tuple[str, ...]] = []
     cache: dict = {}
+    # Unsuccessful searches by (steps before, step, attempt): a later round with a larger
+    # budget continues them (same path M_(k-1), same trees) instead of starting over.
+    searches: dict = {}
     budget = 1
     while time.perf_counter() < deadline:
         # Iterative deepening: every round tries the whole queue with budgets doubled, so a
@@ -114,7 +119,7 @@ def plan_phase(ctx: StepContext, q_start: np.ndarray, q_goal: np.ndarray, cfg: D
             seen.append(order)
             tried.append(order)
             result, failure = _try_order(ctx, q_start, q_goal, order, round_cfg, rng, deadline, progress,
-                                         first_space, cache)
+                                         first_space, cache, searches)
             if result is not None:
                 result.orders_tried = tried
                 return result
@@ -167,9 +172,11 @@ def _step_dofs(model, spec: str, planned: np.ndarray) -> tuple[np.ndarray, np.nd
     return dofs, np.asarray(rest, int)
 
 
-def _try_order(ctx, q_start, q_goal, order, cfg, rng, deadline, progress, first_space, cache=None):
+def _try_order(ctx, q_start, q_goal, order, cfg, rng, deadline, progress, first_space, cache=None,
+               searches=None):
     m = ctx.model
     cache = {} if cache is None else cache
+    searches = {} if searches is None else searches
     # Reuse the longest prefix of steps already planned by an earlier decomposition.
     k0, M, planned, records = 0, None, np.zeros(0, int), []
     for k in range(len(order), 0, -1):
@@ -185,10 +192,10 @@ def _try_order(ctx, q_start, q_goal, order, cfg, rng, deadline, progress, first_
         records.append(rec)
         if k == 1:
             X, space = _first_step(ctx, q_start, q_goal, spec, dofs, drag, cfg, rng, deadline, progress,
-                                   first_space, rec, len(order))
+                                   first_space, rec, len(order), searches)
         else:
             X, space, M = _later_step(ctx, q_start, q_goal, M, planned, dofs, drag, cfg, rng, deadline,
-                                      progress, rec, k, len(order))
+                                      progress, rec, k, len(order), searches, order[:k - 1])
         if X is None:
             log.info("step %d (%s) failed: %s", k, spec, rec)
             return None, (k, spec)
@@ -203,8 +210,17 @@ def _try_order(ctx, q_start, q_goal, order, cfg, rng, deadline, progress, first_
     return PhaseResult(M, order, records), None
 
 
-def _first_step(ctx, q_start, q_goal, spec, dofs, drag, cfg, rng, deadline, progress, first_space, rec, n):
+def _first_step(ctx, q_start, q_goal, spec, dofs, drag, cfg, rng, deadline, progress, first_space, rec, n,
+                searches):
     m = ctx.model
+    key = ((), spec, 0)
+    if key in searches:
+        space, state = searches.pop(key)
+        X, stats = rrt_connect(space, q_start[space.dofs], q_goal[space.dofs], rng, deadline=deadline,
+                               max_iterations=cfg.first_iterations, step=cfg.step, goal_bias=cfg.goal_bias,
+                               progress=_tick(progress, 1, n), resume=state)
+        _record(rec, stats, space, searches, key)
+        return X, space
     if first_space is None:
         space = LowerBodySpace(ctx, q_start, q_goal, dofs, _root_box(q_start, q_goal, cfg.root_box, m), drag=drag)
     else:
@@ -214,30 +230,46 @@ def _first_step(ctx, q_start, q_goal, spec, dofs, drag, cfg, rng, deadline, prog
     X, stats = rrt_connect(space, q_start[space.dofs], q_goal[space.dofs], rng, deadline=deadline,
                            max_iterations=cfg.first_iterations, step=cfg.step, goal_bias=cfg.goal_bias,
                            progress=_tick(progress, 1, n))
-    rec.samples, rec.iterations, rec.nodes, rec.seconds = stats.samples, stats.iterations, stats.nodes, stats.seconds
+    _record(rec, stats, space, searches, key)
     return X, space
 
 
-def _later_step(ctx, q_start, q_goal, M, planned, dofs, drag, cfg, rng, deadline, progress, rec, k, n):
+def _record(rec, stats, space, searches, key, M=None):
+    rec.samples += stats.samples
+    rec.iterations += stats.iterations
+    rec.nodes += stats.nodes
+    rec.seconds += stats.seconds
+    if "state" in stats.extras:  # unsuccessful: keep it for a larger budget
+        searches[key] = (space, stats.extras["state"]) if M is None else (M, space, stats.extras["state"])
+
+
+def _later_step(ctx, q_start, q_goal, M, planned, dofs, drag, cfg, rng, deadline, progress, rec, k, n,
+                searches, before):
     X, space = None, None
+    spec = rec.component
     for attempt in range(cfg.perturbations + 1):
-        if attempt > 0:
-            M2 = perturb_path(ctx, M, planned, cfg.perturb_sigma * attempt, rng)
-            if M2 is None:
-                continue
-            M = M2
-            rec.perturbations += 1
-        space = ConstrainedSpace(ctx, M, dofs, planned, q_start, q_goal, drag=drag)
+        key = (before, spec, attempt)
+        state = None
+        if key in searches:
+            M, space, state = searches.pop(key)
+            rec.perturbations += attempt > 0
+        else:
+            if attempt > 0:
+                M2 = perturb_path(ctx, M, planned, cfg.perturb_sigma * attempt, rng)
+                if M2 is None:
+                    continue
+                M = M2
+                rec.perturbations += 1
+            space = ConstrainedSpace(ctx, M, dofs, planned, q_start, q_goal, drag=drag)
+            xs, xg = space.endpoints()
+            if not space.states_valid(np.stack([xs, xg])).all():
+                break  # the component's own start or goal is invalid on this sub-model
         xs, xg = space.endpoints()
-        if not space.states_valid(np.stack([xs, xg])).all():
-            break  # the component's own start or goal is invalid on this sub-model
         rec.method = "rrt-connect"
         X, stats = rrt_connect(space, xs, xg, rng, deadline=deadline, max_iterations=cfg.step_iterations,
-                               step=cfg.step, goal_bias=cfg.goal_bias, progress=_tick(progress, k, n))
-        rec.samples += stats.samples
-        rec.iterations += stats.iterations
-        rec.nodes += stats.nodes
-        rec.seconds += stats.seconds
+                               step=cfg.step, goal_bias=cfg.goal_bias, progress=_tick(progress, k, n),
+                               resume=state)
+        _record(rec, stats, space, searches, key, M)
         if X is not None or time.perf_counter() > deadline:
             break
     return X, space, M

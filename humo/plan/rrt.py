@@ -80,8 +80,8 @@ class SearchStats:
 
 def rrt_connect(space: Space, x_start: np.ndarray, x_goal: np.ndarray, rng: np.random.Generator, *,
                 deadline: float, step: float, goal_bias: float = 0.05, batch: int = 32,
-                parallel: int = 24, max_iterations: int | None = None,
-                progress=None) -> tuple[np.ndarray | None, SearchStats]:
+                parallel: int = 24, max_iterations: int | None = None, local_bias: float = 0.25,
+                progress=None, resume: dict | None = None) -> tuple[np.ndarray | None, SearchStats]:
     """Search a path from x_start to x_goal (both (d,), valid).
 
     Each iteration extends the active tree towards ``parallel`` random targets at once (every
@@ -90,23 +90,40 @@ def rrt_connect(space: Space, x_start: np.ndarray, x_goal: np.ndarray, rng: np.r
     roles after every iteration.  Returns (path (m, d), stats), or (None, stats) after
     ``max_iterations`` extensions or when the deadline (a ``time.perf_counter()`` value)
     passes.  With an extension budget the result depends only on the generator's state.
+
+    Targets: the other tree's root with probability ``goal_bias``; with ``local_bias`` a node
+    of the active tree displaced by a random move about ``step`` long (so a tree that starts
+    in a narrow pocket, such as hands under a seat, grows out of it instead of waiting for a
+    uniform sample that happens to fall in the pocket's mouth); else a sample of the space.
+
+    ``resume``: the ``stats.extras["state"]`` of an earlier unsuccessful call on the same
+    space and endpoints; the search goes on from its trees (``max_iterations`` counts the
+    earlier iterations too), so a larger budget continues a search instead of restarting it.
     """
     t0 = time.perf_counter()
     stats = SearchStats()
-    # Try the straight line first: many sub-problems are that easy.
-    states, reached = space.check_line(x_start, x_goal, np.inf)
-    if reached:
-        stats.nodes = len(states) + 1
-        stats.seconds = time.perf_counter() - t0
-        return np.concatenate([x_start[None], states]), stats
-    ta, tb = Tree.rooted(x_start), Tree.rooted(x_goal)
-    a_is_start = True
-    pool = np.empty((0, len(x_start)))
-    while time.perf_counter() < deadline and (max_iterations is None or stats.iterations < max_iterations):
+    if resume is None:
+        # Try the straight line first: many sub-problems are that easy.
+        states, reached = space.check_line(x_start, x_goal, np.inf)
+        if reached:
+            stats.nodes = len(states) + 1
+            stats.seconds = time.perf_counter() - t0
+            return np.concatenate([x_start[None], states]), stats
+        ta, tb = Tree.rooted(x_start), Tree.rooted(x_goal)
+        a_is_start = True
+        pool = np.empty((0, len(x_start)))
+    else:
+        ta, tb, a_is_start, pool = resume["ta"], resume["tb"], resume["a_is_start"], resume["pool"]
+    total = 0 if resume is None else resume["iterations"]  # iterations of this search, resumed ones too
+    while time.perf_counter() < deadline and (max_iterations is None or total < max_iterations):
         targets = []
         for _ in range(parallel):
-            if rng.random() < goal_bias:
+            r = rng.random()
+            if r < goal_bias:
                 targets.append(tb.X[0])
+                continue
+            if r < goal_bias + local_bias:
+                targets.append(_local_target(space, ta, rng, step))
                 continue
             if len(pool) == 0:
                 pool = space.sample(rng, batch)
@@ -118,6 +135,7 @@ def rrt_connect(space: Space, x_start: np.ndarray, x_goal: np.ndarray, rng: np.r
         if not targets:
             continue
         stats.iterations += len(targets)
+        total += len(targets)
         T = np.stack(targets)
         near = ta.nearest_many(T, space.weights)
         new_nodes = []
@@ -148,7 +166,20 @@ def rrt_connect(space: Space, x_start: np.ndarray, x_goal: np.ndarray, rng: np.r
             progress(ta.n + tb.n)
     stats.nodes = ta.n + tb.n
     stats.seconds = time.perf_counter() - t0
+    stats.extras["state"] = {"ta": ta, "tb": tb, "a_is_start": a_is_start, "pool": pool,
+                             "iterations": total}
     return None, stats
+
+
+def _local_target(space: Space, tree: Tree, rng: np.random.Generator, step: float) -> np.ndarray:
+    """A random node of ``tree`` moved by a Gaussian step of about ``step`` metres of body
+    travel (each coordinate scaled by its metric weight), clipped to the space's bounds."""
+    x = tree.X[rng.integers(tree.n)]
+    d = len(x)
+    w = np.maximum(np.asarray(space.weights, float), 1e-9)
+    y = x + rng.normal(size=d) * (step / (w * np.sqrt(d)))
+    lo, hi = getattr(space, "bounds", (None, None))
+    return y if lo is None else np.clip(y, lo, hi)
 
 
 def path_length(path: np.ndarray, weights: np.ndarray) -> float:

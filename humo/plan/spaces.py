@@ -220,6 +220,11 @@ class LowerBodySpace(_Base):
         self.root_box = root_box
         self.movable = np.zeros(DOF, bool)
         self.movable[self.dofs] = True
+        lo, hi = ctx.model.lower[self.dofs].copy(), ctx.model.upper[self.dofs].copy()
+        root = self.dofs < 6
+        lo[root] = np.maximum(lo[root], np.asarray(root_box[0])[self.dofs[root]])
+        hi[root] = np.minimum(hi[root], np.asarray(root_box[1])[self.dofs[root]])
+        self.bounds = (lo, hi)   # (d,), (d,) box of the state
 
     def progress(self, X: np.ndarray) -> np.ndarray:
         a = np.abs(X - self.q_start[self.dofs]) @ self.weights
@@ -261,6 +266,8 @@ class LowerBodySpace(_Base):
 class ConstrainedSpace(_Base):
     """Step k: (s along M_(k-1), A_k's joints)."""
 
+    end_share = 0.2  # share of samples at s = 0 and, as much, at s = 1
+
     def __init__(self, ctx: StepContext, prev: Path, dofs: np.ndarray, planned: np.ndarray,
                  q_start: np.ndarray, q_goal: np.ndarray, drag=()):
         self.ctx = ctx
@@ -273,6 +280,8 @@ class ConstrainedSpace(_Base):
         self.theta_goal = np.asarray(q_goal, float)[self.dofs]
         self.movable = np.zeros(DOF, bool)
         self.movable[self.dofs] = True
+        m = ctx.model
+        self.bounds = (np.concatenate([[0.0], m.lower[self.dofs]]), np.concatenate([[1.0], m.upper[self.dofs]]))
         # travel of every checked body along M_(k-1), cumulative at its nodes
         R = self._reach()
         others = np.setdiff1d(np.arange(DOF), self.dofs)
@@ -309,6 +318,11 @@ class ConstrainedSpace(_Base):
     def sample(self, rng: np.random.Generator, n: int) -> np.ndarray:
         m = self.ctx.model
         s = rng.random(n)
+        # A share of the samples sit at the ends of M_(k-1): there the earlier components hold
+        # still while this one moves (bend down first, then reach under the seat), which is
+        # often the only way into a pocket that opens at the end of M_(k-1).
+        u = rng.random(n)
+        s = np.where(u < self.end_share, 0.0, np.where(u < 2 * self.end_share, 1.0, s))
         lo, hi = m.lower[self.dofs], m.upper[self.dofs]
         uniform = rng.uniform(lo, hi, size=(n, len(self.dofs)))
         near = (1 - s[:, None]) * self.theta_start + s[:, None] * self.theta_goal

@@ -73,3 +73,23 @@ def test_unreachable_goal_times_out():
     path, stats = rrt_connect(sp, np.array([0.1, 0.1]), np.array([0.5, 0.5]), np.random.default_rng(0),
                               deadline=time.perf_counter() + 0.5, step=0.1)
     assert path is None and time.perf_counter() - t0 < 1.5
+
+
+
+def test_local_targets_stay_near_the_tree_and_inside_the_bounds():
+    """Local targets: a tree node moved by about ``step`` of the metric, clipped to the box."""
+    from humo.plan.rrt import Tree, _local_target
+
+    class Box(Plane):
+        weights = np.array([1.0, 4.0])
+        bounds = (np.zeros(2), np.ones(2))
+
+    sp, rng = Box(), np.random.default_rng(0)
+    tree = Tree.rooted(np.array([0.02, 0.5]))
+    tree.add_chain(0, np.array([[0.5, 0.5], [0.98, 0.98]]))
+    T = np.stack([_local_target(sp, tree, rng, 0.1) for _ in range(3000)])
+    assert np.all(T >= 0) and np.all(T <= 1)
+    d = np.min(np.abs(T[:, None, :] - tree.X[None, : tree.n, :]) @ sp.weights, axis=1)
+    assert 0.05 < np.median(d) < 0.2                      # about one step from its node
+    spread = np.std(T - tree.X[np.argmin(np.abs(T[:, None, :] - tree.X[None, : tree.n]).sum(-1), axis=1)], axis=0)
+    assert spread[0] > 2.5 * spread[1]                    # heavier coordinates move less

@@ -92,3 +92,23 @@ def test_plan_phase_in_open_space_is_valid_and_deterministic(model):
         assert np.all(com_margin(model, fine, FEET) >= 0.01 - 1e-6)
         assert [s.component for s in r.steps] == ["A1", "A2", "A3", "A4", "A5"] and all(s.solved for s in r.steps)
     assert paths[0].tobytes() == paths[1].tobytes()
+
+
+def test_constrained_samples_include_both_ends_of_the_previous_path(model):
+    """A share of step-k samples sit exactly at s = 0 and s = 1, where the earlier components
+    hold still while A_k moves (reach under the seat once the torso is down)."""
+    qs, qg = _task(model)
+    ctx = _ctx(model, qs)
+    planned = model.components["A1"]
+    w = np.zeros(38)
+    w[planned] = travel_weights(model)[planned]
+    M = Path.from_nodes(np.stack([qs, qs]), w)
+    sp = ConstrainedSpace(ctx, M, model.components["A4"], planned, qs, qg)
+    X = sp.sample(np.random.default_rng(4), 400)
+    e = sp.end_share
+    assert 0 < e < 0.5
+    for share in (np.mean(X[:, 0] == 1.0), np.mean(X[:, 0] == 0.0)):
+        assert abs(share - e) < 0.06
+    assert abs(np.mean((X[:, 0] > 0) & (X[:, 0] < 1)) - (1 - 2 * e)) < 0.08
+    lo, hi = sp.bounds
+    assert np.all(X >= lo - 1e-12) and np.all(X <= hi + 1e-12)
