@@ -76,7 +76,7 @@ class BoxChecker:
         self.lo = np.array([b[0] for b in boxes], float).reshape(-1, 3)
         self.hi = np.array([b[1] for b in boxes], float).reshape(-1, 3)
 
-    def in_collision(self, Q, support=None, capsules=None, margin=0.0):
+    def in_collision(self, Q, support=None, capsules=None, margin=0.0, pairs="any"):
         from humo import kinematics as kin
 
         Q = np.atleast_2d(Q)

@@ -22,7 +22,7 @@ class FloorOnlyChecker:
     def __init__(self, model, floor: float = 0.0, tol: float = 0.005):
         self.model, self.floor, self.tol = model, floor, tol
 
-    def in_collision(self, Q, support=None, capsules=None, margin=0.0):
+    def in_collision(self, Q, support=None, capsules=None, margin=0.0, pairs="any"):
         from humo import kinematics as kin
 
         Q = np.atleast_2d(Q)

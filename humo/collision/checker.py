@@ -149,15 +149,26 @@ class Checker:
         return lower, upper
 
     # -- the public checks -----------------------------------------------------------------
-    def in_collision(self, Q, support=None, capsules=None, *, margin: float = 0.0) -> np.ndarray:
+    def in_collision(self, Q, support=None, capsules=None, *, margin: float = 0.0,
+                     pairs: str = "any") -> np.ndarray:
         """(..., 38) -> (...) bool.  ``support``: contact group names whose bodies may touch
         the floor (default ``scene.start_support``); ``capsules``: (C,) bool mask of capsules
-        to test (self-collision pairs with at least one of them are tested); ``margin`` [m]:
+        to test; ``pairs``: which self-collision pairs are tested, "any" (at least one capsule
+        in the mask: a part against the whole body), "both" (both in the mask: a sub-model
+        alone) or a (C,) bool mask W (at least one in the mask, both in W: a new part of the
+        sub-model W against all of W, as the planner's later steps need it); ``margin`` [m]:
         inflate every capsule by this much (edges use it)."""
+        mask = self._mask(capsules)
+        if isinstance(pairs, str):
+            if pairs not in ("any", "both"):
+                raise ValueError(f"pairs must be 'any', 'both' or a capsule mask, not {pairs!r}")
+            within = mask if pairs == "both" else None
+        else:
+            within = self._mask(pairs)
         Qf, lead = self._flat(Q)
-        return self._in_collision(Qf, support, self._mask(capsules), margin).reshape(lead)
+        return self._in_collision(Qf, support, mask, margin, within).reshape(lead)
 
-    def _in_collision(self, Qf, support, mask, margin) -> np.ndarray:
+    def _in_collision(self, Qf, support, mask, margin, within=None) -> np.ndarray:
         m = self.model
         N = len(Qf)
         hit = np.zeros(N, bool)
@@ -200,7 +211,10 @@ class Checker:
         # 4. self-collision
         live = np.flatnonzero(~hit)
         pairs = self.body.pairs
-        pairs = pairs[mask[pairs[:, 0]] | mask[pairs[:, 1]]]
+        keep = mask[pairs[:, 0]] | mask[pairs[:, 1]]
+        if within is not None:
+            keep &= within[pairs[:, 0]] & within[pairs[:, 1]]
+        pairs = pairs[keep]
         if len(live) and len(pairs):
             hit[live[self._self_hits(A[:, :, live], B[:, :, live], pairs, 2.0 * margin)]] = True
         # 5. the exact narrow phase for what the field left open

@@ -47,7 +47,7 @@ class DecompositionConfig:
     step: float = 0.25                # RRT extension [m of body travel]
     goal_bias: float = 0.1
     perturbations: int = 1            # path perturbations of M_(k-1) before changing order
-    orders_per_round: int = 4         # decompositions tried per budget round
+    max_orders: int = 8               # decompositions ranked (the alternatives not counted)
     perturb_sigma: float = 0.06       # [rad] (root translation: [m]) amplitude of the bumps
     shortcut_attempts: int = 40
     root_box: float = 0.35            # root samples within this distance [m] of start/goal xy
@@ -89,14 +89,17 @@ def plan_phase(ctx: StepContext, q_start: np.ndarray, q_goal: np.ndarray, cfg: D
     :class:`LowerBodySpace` with the feet held).  Raises PlanningFailed naming the step and
     component that failed.
 
-    Decompositions are tried from a queue: the configured order, then, each time a step k
-    fails on component c after its path perturbations, two repairs of that order go to the
-    front of the queue: step k-1 planned again while *dragging* c (c follows its rule and is
-    checked, so M_(k-1) cannot block it), and step k-1 merged with c; then the configured
-    alternatives.  Steps shared with an order already tried are reused, not planned again.
-    The queue is run in rounds whose search budgets double, until the time limit; a step that
-    failed in an earlier round continues its search (same M_(k-1), same trees) up to the new
-    budget rather than starting over.
+    Decompositions are ranked: the configured order first; each time a step k of an order
+    fails on component c after its path perturbations, two repairs of that order are ranked
+    right after it: step k-1 planned again while *dragging* c (c follows its rule and is
+    checked, so M_(k-1) cannot block it), and step k-1 merged with c; the configured
+    alternatives come last.  Steps shared with an order already tried are reused, not planned
+    again.  The search runs in rounds: in round r the orders of rank i <= r / 2 are tried with
+    a budget of 2^(r-2i) times the base, so the configured order gets the most effort (on the
+    benchmarks it is the one that succeeds; Picking and More Bending need only more search)
+    and each lower rank joins two rounds later, with the smallest budget.  A step that failed before
+    continues its search (same M_(k-1), same trees) up to its new budget rather than starting
+    over, so no round repeats the work of the last.
     """
     failures = []
     tried: list[tuple[str, ...]] = []
@@ -104,20 +107,20 @@ def plan_phase(ctx: StepContext, q_start: np.ndarray, q_goal: np.ndarray, cfg: D
     # Unsuccessful searches by (steps before, step, attempt): a later round with a larger
     # budget continues them (same path M_(k-1), same trees) instead of starting over.
     searches: dict = {}
-    budget = 1
+    ranked: list[tuple[str, ...]] = [tuple(cfg.order)]
+    for o in cfg.alternative_orders:
+        if tuple(o) not in ranked:
+            ranked.append(tuple(o))
+    n_alternatives = len(ranked) - 1
+    r = 0
     while time.perf_counter() < deadline:
-        # Iterative deepening: every round tries the whole queue with budgets doubled, so a
-        # hard step does not starve the decompositions that would solve the task cheaply.
-        round_cfg = replace(cfg, first_iterations=cfg.first_iterations * budget,
-                            step_iterations=cfg.step_iterations * budget)
-        queue = [tuple(cfg.order)] + [tuple(o) for o in cfg.alternative_orders]
-        seen: list[tuple[str, ...]] = []
-        while queue and time.perf_counter() < deadline:
-            order = queue.pop(0)
-            if order in seen:
-                continue
-            seen.append(order)
-            tried.append(order)
+        i = 0
+        while i < len(ranked) and r >= 2 * i and time.perf_counter() < deadline:
+            order, budget = ranked[i], 2 ** (r - 2 * i)
+            round_cfg = replace(cfg, first_iterations=cfg.first_iterations * budget,
+                                step_iterations=cfg.step_iterations * budget)
+            if order not in tried:
+                tried.append(order)
             result, failure = _try_order(ctx, q_start, q_goal, order, round_cfg, rng, deadline, progress,
                                          first_space, cache, searches)
             if result is not None:
@@ -125,16 +128,18 @@ def plan_phase(ctx: StepContext, q_start: np.ndarray, q_goal: np.ndarray, cfg: D
                 return result
             failures.append(failure)
             log.info("order %s failed at %s (budget x%d)", "-".join(order), failure, budget)
-            if len(seen) < cfg.orders_per_round:
-                queue = [o for o in _repairs(order, failure[0] - 1) if o not in seen] + queue
-        budget *= 2
+            repairs = [o for o in _repairs(order, failure[0] - 1) if o not in ranked]
+            if repairs and len(ranked) - n_alternatives < cfg.max_orders:
+                ranked[i + 1:i + 1] = repairs
+            i += 1
+        r += 1
     if not failures:
         raise PlanningFailed("no path found: the time limit ran out before the first decomposition finished")
     step, comp = failures[-1]
     names = sorted(set("-".join(o) for o in tried))
     raise PlanningFailed(
         f"no path found within the time limit: step {step} (component {comp}) failed last;"
-        f" {len(tried)} attempts over {len(names)} decompositions ({'; '.join(names)})")
+        f" {len(failures)} attempts over {len(names)} decompositions ({'; '.join(names)})")
 
 
 def parse_step(spec: str) -> tuple[list[str], list[str] | str]:
@@ -178,10 +183,10 @@ def _try_order(ctx, q_start, q_goal, order, cfg, rng, deadline, progress, first_
     cache = {} if cache is None else cache
     searches = {} if searches is None else searches
     # Reuse the longest prefix of steps already planned by an earlier decomposition.
-    k0, M, planned, records = 0, None, np.zeros(0, int), []
+    k0, M, planned, records, certified = 0, None, np.zeros(0, int), [], False
     for k in range(len(order), 0, -1):
         if order[:k] in cache:
-            M, planned, records = cache[order[:k]]
+            M, planned, records, certified = cache[order[:k]]
             records = [StepRecord(**asdict(r)) for r in records]
             k0 = k
             break
@@ -195,7 +200,7 @@ def _try_order(ctx, q_start, q_goal, order, cfg, rng, deadline, progress, first_
                                    first_space, rec, len(order), searches)
         else:
             X, space, M = _later_step(ctx, q_start, q_goal, M, planned, dofs, drag, cfg, rng, deadline,
-                                      progress, rec, k, len(order), searches, order[:k - 1])
+                                      progress, rec, k, len(order), searches, order[:k - 1], certified)
         if X is None:
             log.info("step %d (%s) failed: %s", k, spec, rec)
             return None, (k, spec)
@@ -204,10 +209,28 @@ def _try_order(ctx, q_start, q_goal, order, cfg, rng, deadline, progress, first_
         rec.seconds += time.perf_counter() - t0
         rec.solved = True
         planned = np.concatenate([planned, dofs])
-        M = Path.from_nodes(space.full(X), _owned(ctx.weights, planned))
+        Xd, certified = _dense(space, X)
+        M = Path.from_nodes(space.full(Xd), _owned(ctx.weights, planned))
         rec.path_nodes, rec.path_length = len(M.q), M.length
-        cache[order[:k]] = (M, planned, [StepRecord(**asdict(r)) for r in records])
+        cache[order[:k]] = (M, planned, [StepRecord(**asdict(r)) for r in records], certified)
     return PhaseResult(M, order, records), None
+
+
+def _dense(space, X: np.ndarray) -> np.ndarray:
+    """Every point the space checks along the path X (m, d), in order (the projected states
+    of each move), and whether every move passed again.  A path through them stays within the
+    collision resolution of checked states, so the next step need not test this step's
+    capsules against the scene again."""
+    if len(X) < 2:
+        return X, True
+    parts, ok = [X[:1]], True
+    for (states, reached), xb in zip(space.check_lines(X[:-1], X[1:], np.inf), X[1:]):
+        if reached:
+            parts.append(states[:-1])
+        else:
+            ok = False  # a re-projection came out differently: keep the node only
+        parts.append(xb[None])
+    return np.concatenate(parts), ok
 
 
 def _first_step(ctx, q_start, q_goal, spec, dofs, drag, cfg, rng, deadline, progress, first_space, rec, n,
@@ -244,7 +267,7 @@ def _record(rec, stats, space, searches, key, M=None):
 
 
 def _later_step(ctx, q_start, q_goal, M, planned, dofs, drag, cfg, rng, deadline, progress, rec, k, n,
-                searches, before):
+                searches, before, certified=False):
     X, space = None, None
     spec = rec.component
     for attempt in range(cfg.perturbations + 1):
@@ -260,7 +283,7 @@ def _later_step(ctx, q_start, q_goal, M, planned, dofs, drag, cfg, rng, deadline
                     continue
                 M = M2
                 rec.perturbations += 1
-            space = ConstrainedSpace(ctx, M, dofs, planned, q_start, q_goal, drag=drag)
+            space = ConstrainedSpace(ctx, M, dofs, planned, q_start, q_goal, drag=drag, certified=certified)
             xs, xg = space.endpoints()
             if not space.states_valid(np.stack([xs, xg])).all():
                 break  # the component's own start or goal is invalid on this sub-model

@@ -76,11 +76,14 @@ class StepContext:
         return np.isin(m.capsule_body, bodies)
 
 
-def check_configurations(ctx: StepContext, Q: np.ndarray, mask: np.ndarray | None) -> np.ndarray:
+def check_configurations(ctx: StepContext, Q: np.ndarray, mask: np.ndarray | None,
+                         new: np.ndarray | None = None) -> np.ndarray:
     """(n,) bool for full configurations (n, 38): joint limits, contact feet held at the
     anchor (2 mm), static balance, and no collision of the capsules in ``mask`` (all when
     None), inflated by resolution / 2, with the scene, the floor (support bodies excepted) or
-    each other."""
+    each other.  ``new`` (C,) bool: only these capsules of the sub-model are tested against the
+    scene and the floor, and only pairs with one of them for self-collision (the rest of the
+    sub-model rides on a path M_(k-1) that was certified already)."""
     ok = ctx.model.within_limits(Q)
     if ctx.balance and ctx.support:
         pose = kin.pose_soa(ctx.model, Q)  # one pose for CoM and feet
@@ -94,7 +97,14 @@ def check_configurations(ctx: StepContext, Q: np.ndarray, mask: np.ndarray | Non
         # Capsules inflated by half the resolution: points at most ``resolution`` apart along a
         # move then certify the whole move (every body point stays within resolution / 2 of a
         # checked one), the same rule as the checker's own edge test.
-        hit = ctx.checker.in_collision(Q[idx], support=ctx.support, capsules=mask, margin=0.5 * ctx.resolution)
+        # Self-collision within the sub-model only: a component that follows its rule is not
+        # an obstacle to the one being planned (it is planned later, around it).
+        if new is None:
+            hit = ctx.checker.in_collision(Q[idx], support=ctx.support, capsules=mask, margin=0.5 * ctx.resolution,
+                                           pairs="both")
+        else:
+            hit = ctx.checker.in_collision(Q[idx], support=ctx.support, capsules=new, margin=0.5 * ctx.resolution,
+                                           pairs=mask)
         ok[idx[np.asarray(hit, bool)]] = False
     return ok
 
@@ -155,8 +165,10 @@ class _Base:
         """Projected states (n, d); the default moves the space's own DOFs only."""
         return X
 
+    new_mask = None  # capsules tested against the scene (None: all of ``mask``)
+
     def validate(self, Q: np.ndarray) -> np.ndarray:
-        return check_configurations(self.ctx, Q, self.mask)
+        return check_configurations(self.ctx, Q, self.mask, self.new_mask)
 
     chunk = 8  # points per line in the first batch of a line check
 
@@ -269,13 +281,18 @@ class ConstrainedSpace(_Base):
     end_share = 0.2  # share of samples at s = 0 and, as much, at s = 1
 
     def __init__(self, ctx: StepContext, prev: Path, dofs: np.ndarray, planned: np.ndarray,
-                 q_start: np.ndarray, q_goal: np.ndarray, drag=()):
+                 q_start: np.ndarray, q_goal: np.ndarray, drag=(), certified: bool = False):
         self.ctx = ctx
         self.prev = prev
         self.dofs = np.asarray(dofs)
         self.dim = 1 + len(self.dofs)
         self.weights = np.concatenate([[max(prev.length, 1e-6)], ctx.weights[self.dofs]])
         self.mask = ctx.capsule_mask(np.concatenate([planned, self.dofs, np.asarray(drag, int)]))
+        # M_(k-1) is dense (every checked point of its step) and certified for the planned
+        # components' capsules, so only this step's own and dragged capsules meet the scene.
+        # Their travel bound still counts every capsule of the sub-model (pairs move together).
+        new = ctx.capsule_mask(np.concatenate([self.dofs, np.asarray(drag, int)]))
+        self.new_mask = new & ~ctx.capsule_mask(planned) if certified else None
         self.theta_start = np.asarray(q_start, float)[self.dofs]
         self.theta_goal = np.asarray(q_goal, float)[self.dofs]
         self.movable = np.zeros(DOF, bool)

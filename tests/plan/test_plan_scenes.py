@@ -15,9 +15,9 @@ from humo.plan.path import Path as CPath
 from humo.plan.planner import plan
 
 REPO = Path(__file__).resolve().parents[2]
-# The scenes the planner solves within a test's budget on a 2-core machine; Walk & Bend and
-# More Bending need longer than a test may take (see the planner issue's note and README).
-SOLVED = {"picking": 1, "placing": 1}
+# The scenes the planner solves within a test's budget on a 2-core machine (Walk & Bend is not
+# solved yet: see the README's planning section).
+SOLVED = {"picking": 1, "placing": 1, "more_bending": 1}
 
 
 @pytest.fixture(scope="module")
