@@ -480,11 +480,21 @@ def densify(Q: np.ndarray, weights: np.ndarray, spacing: float) -> np.ndarray:
 
 
 def verify_path(ctx: StepContext, Q: np.ndarray, extra=None) -> tuple[bool, int]:
-    """humo's checks on ``Q`` (T, 38) cut every ``ctx.resolution`` of body travel.
-    ``extra(Q) -> (n,) bool`` adds checks (the walking phase's gait envelope).  Returns
-    (all valid, number of configurations checked)."""
+    """The same re-check for both planners' paths ``Q`` (T, 38): joint limits, feet and
+    static balance on the path cut every ``ctx.resolution`` of body travel, and collision by
+    the checker's certified edge test between consecutive configurations (exact up to its
+    documented tolerance: what "collision-free" means for either planner; the planners' own
+    1 cm inflation is a search margin, not a property of the result).  ``extra(Q) -> (n,)
+    bool`` adds checks (the walking phase's gait envelope).  Returns (all valid, number of
+    configurations checked)."""
     dense = densify(Q, ctx.weights, ctx.resolution)
-    ok = check_configurations(ctx, dense, None)
+    if not hasattr(ctx.checker, "edge_free"):  # the development scenes' box checker
+        ok = check_configurations(ctx, dense, None)
+    else:
+        none = np.zeros(len(ctx.model.capsule_names), bool)
+        ok = check_configurations(ctx, dense, none)
+        if len(Q) > 1:
+            ok = ok & bool(np.all(ctx.checker.edge_free(Q[:-1], Q[1:], support=ctx.support)))
     if extra is not None:
         ok &= extra(dense)
     return bool(ok.all()), len(dense)
