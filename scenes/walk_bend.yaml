@@ -56,7 +56,7 @@ start:
 goal:
   posture: bend
   support: [lfoot, rfoot]
-  root: {x: 0.65, y: 0.0}
+  root: {x: 0.85, y: 0.0}
   joints:
     rhumerus: {rx: 60.0, ry: 10.5, rz: -66.6}
     rradius: {rx: 97.9}
