@@ -2,7 +2,7 @@
 
 Every value goes through :class:`humo.io.config.Node`, so a bad file fails with one line
 naming the file, the key path and what was expected (unknown keys get a "did you mean").
-The schema is documented in ``docs/readme/collision.md`` and by ``scenes/*.yaml``.
+The schema is documented in the README (section "Scene files") and by ``scenes/*.yaml``.
 """
 from __future__ import annotations
 
