@@ -41,6 +41,12 @@ class PlannerConfig:
     margin: float = 0.01                 # static CoM margin in the support polygon [m]
     resolution: float = 0.02             # body travel between checked configurations [m]
     decomposition: DecompositionConfig = field(default_factory=DecompositionConfig)
+    # The walk phase: the arms keep the start's pose relative to the torso (the walk ends in
+    # the start's upper-body posture), so step 1 drags them along and the root's path leaves
+    # them room (a held tool against a passage wall); the torso and head are planned after
+    # (ducking under a pipe).
+    walk_decomposition: DecompositionConfig = field(
+        default_factory=lambda: DecompositionConfig(order=("A1>A4,A5", "A2>A4,A5", "A3>A4,A5", "A4", "A5")))
     timing: TimingConfig = field(default_factory=TimingConfig)
     feet_tolerance: float = 0.01         # start and goal feet closer than this: no walking [m]
 
@@ -94,9 +100,9 @@ def plan(scene, base_model: HumanModel, *, seed: int = 0, time_limit: float = 60
                             balance=False)
         box = _walk_box(scene, q_start, q_stance)
         gait = gait_envelope(model)
-        result = plan_phase(ctx_w, q_start, q_stance, cfg.decomposition, rng, deadline,
-                            _phase_progress(progress, "walk"),
-                            first_space=lambda c, a, b, checked: WalkSpace(c, a, b, gait, box, checked))
+        result = _phase("walk", lambda: plan_phase(
+            ctx_w, q_start, q_stance, cfg.walk_decomposition, rng, deadline, _phase_progress(progress, "walk"),
+            first_space=lambda c, a, b, checked: WalkSpace(c, a, b, gait, box, checked)))
         walk_path, kept_w = smooth_path(ctx_w, result.path)
         Qw, sw, tw = retime(walk_path, default_duration(walk_path, cfg.timing), cfg.timing.fps)
         Qw, sw, tw, added_w = certify(ctx_w, walk_path, Qw, sw, tw, scene.start_support)
@@ -108,7 +114,8 @@ def plan(scene, base_model: HumanModel, *, seed: int = 0, time_limit: float = 60
         q_act_start = q_start
     ctx = StepContext(model, checker, tuple(scene.goal_support), q_act_start if walking else q_start,
                       cfg.margin, res, weights)
-    result = plan_phase(ctx, q_act_start, q_goal, cfg.decomposition, rng, deadline, _phase_progress(progress, "act"))
+    result = _phase("act" if walking else "", lambda: plan_phase(
+        ctx, q_act_start, q_goal, cfg.decomposition, rng, deadline, _phase_progress(progress, "act")))
     seconds["planning"] = time.perf_counter() - t2
     t4 = time.perf_counter()
     act_path, kept = smooth_path(ctx, result.path)
@@ -199,6 +206,16 @@ def _walk_box(scene, q_start, q_end):
     yaw = sorted([q_start[3], q_end[3]])
     lo[3], hi[3] = yaw[0] - np.pi / 2, yaw[1] + np.pi / 2
     return lo, hi
+
+
+def _phase(name: str, run):
+    """Run one phase; a failure names the phase when the task has two."""
+    try:
+        return run()
+    except PlanningFailed as e:
+        if not name:
+            raise
+        raise PlanningFailed(f"{name} phase: {e}") from None
 
 
 def _phase_progress(progress, name):
