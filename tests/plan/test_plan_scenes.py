@@ -81,3 +81,35 @@ def test_same_seed_same_bytes(base):
     a = plan(sc, base, seed=3, time_limit=120.0, checker=checker)
     b = plan(sc, base, seed=3, time_limit=120.0, checker=checker)
     assert a.q.tobytes() == b.q.tobytes()
+
+
+def test_walk_bend_walk_phase_is_solved_and_collision_free(base):
+    """Walk & Bend's walk phase (root through the passage, ducking under the pipe, the tool
+    held clear of the walls): solved with a fixed seed, every edge certified free for the
+    upper body (the legs glide in the stride envelope until the blend stage)."""
+    import time
+
+    from humo.plan import planner as P
+    from humo.plan.decomposition import plan_phase
+    from humo.plan.metric import travel_weights
+    from humo.plan.spaces import StepContext, WalkSpace, gait_envelope
+
+    sc = scene_mod.load(REPO / "scenes" / "walk_bend.yaml")
+    model = sc.model(base)
+    checker = Checker(sc, model)
+    cfg = P.PlannerConfig()
+    qs = np.asarray(sc.start, float)
+    qg = P.solve_goal(model, np.asarray(sc.goal, float), sc.goal_targets, sc.goal_support, cfg.margin)
+    q_end = P.stance(model, qg, qs, sc.goal_support, cfg.margin)
+    ctx = StepContext(model, checker, tuple(sc.start_support), qs, cfg.margin, cfg.resolution,
+                      travel_weights(model), balance=False)
+    box, gait = P._walk_box(sc, qs, q_end), gait_envelope(model)
+    r = plan_phase(ctx, qs, q_end, cfg.walk_decomposition, np.random.default_rng(0), time.perf_counter() + 120,
+                   first_space=lambda c, a, b, checked: WalkSpace(c, a, b, gait, box, checked))
+    Q = r.path.q
+    np.testing.assert_allclose(Q[0], qs, atol=1e-9)
+    np.testing.assert_allclose(Q[-1], q_end, atol=1e-9)
+    assert Q[:, 0].max() - Q[:, 0].min() > 3.0  # it walked the passage
+    upper = np.isin(model.capsule_body, [b for c in ("A2", "A3", "A4", "A5") for b in model.component_bodies[c]])
+    ok = checker.edge_free(Q[:-1], Q[1:], support=sc.start_support, capsules=upper)
+    assert ok.all(), f"{(~ok).sum()} edges collide"
