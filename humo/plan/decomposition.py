@@ -216,7 +216,7 @@ def _try_order(ctx, q_start, q_goal, order, cfg, rng, deadline, progress, first_
     return PhaseResult(M, order, records), None
 
 
-def _dense(space, X: np.ndarray) -> np.ndarray:
+def _dense(space, X: np.ndarray) -> tuple[np.ndarray, bool]:
     """Every point the space checks along the path X (m, d), in order (the projected states
     of each move), and whether every move passed again.  A path through them stays within the
     collision resolution of checked states, so the next step need not test this step's
@@ -238,21 +238,19 @@ def _first_step(ctx, q_start, q_goal, spec, dofs, drag, cfg, rng, deadline, prog
     m = ctx.model
     key = ((), spec, 0)
     if key in searches:
-        space, state = searches.pop(key)
-        X, stats = rrt_connect(space, q_start[space.dofs], q_goal[space.dofs], rng, deadline=deadline,
-                               max_iterations=cfg.first_iterations, step=cfg.step, goal_bias=cfg.goal_bias,
-                               progress=_tick(progress, 1, n), resume=state)
-        _record(rec, stats, space, searches, key)
-        return X, space
-    if first_space is None:
-        space = LowerBodySpace(ctx, q_start, q_goal, dofs, _root_box(q_start, q_goal, cfg.root_box, m), drag=drag)
+        _, space, state = searches.pop(key)
     else:
-        # A custom first space (walking) samples only some of A1; every other DOF of the step
-        # follows its rule, and with the dragged ones it is checked.
-        space = first_space(ctx, q_start, q_goal, np.concatenate([dofs, drag]))
+        state = None
+        if first_space is None:
+            space = LowerBodySpace(ctx, q_start, q_goal, dofs, _root_box(q_start, q_goal, cfg.root_box, m),
+                                   drag=drag)
+        else:
+            # A custom first space (walking) samples only some of A1; every other DOF of the step
+            # follows its rule, and with the dragged ones it is checked.
+            space = first_space(ctx, q_start, q_goal, np.concatenate([dofs, drag]))
     X, stats = rrt_connect(space, q_start[space.dofs], q_goal[space.dofs], rng, deadline=deadline,
                            max_iterations=cfg.first_iterations, step=cfg.step, goal_bias=cfg.goal_bias,
-                           progress=_tick(progress, 1, n))
+                           progress=_tick(progress, 1, n), resume=state)
     _record(rec, stats, space, searches, key)
     return X, space
 
@@ -262,8 +260,8 @@ def _record(rec, stats, space, searches, key, M=None):
     rec.iterations += stats.iterations
     rec.nodes += stats.nodes
     rec.seconds += stats.seconds
-    if "state" in stats.extras:  # unsuccessful: keep it for a larger budget
-        searches[key] = (space, stats.extras["state"]) if M is None else (M, space, stats.extras["state"])
+    if "state" in stats.extras:  # unsuccessful: keep it (with the M it searched along) for a larger budget
+        searches[key] = (M, space, stats.extras["state"])
 
 
 def _later_step(ctx, q_start, q_goal, M, planned, dofs, drag, cfg, rng, deadline, progress, rec, k, n,

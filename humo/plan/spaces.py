@@ -99,12 +99,9 @@ def check_configurations(ctx: StepContext, Q: np.ndarray, mask: np.ndarray | Non
         # checked one), the same rule as the checker's own edge test.
         # Self-collision within the sub-model only: a component that follows its rule is not
         # an obstacle to the one being planned (it is planned later, around it).
-        if new is None:
-            hit = ctx.checker.in_collision(Q[idx], support=ctx.support, capsules=mask, margin=0.5 * ctx.resolution,
-                                           pairs="both")
-        else:
-            hit = ctx.checker.in_collision(Q[idx], support=ctx.support, capsules=new, margin=0.5 * ctx.resolution,
-                                           pairs=mask)
+        capsules, pairs = (mask, "both") if new is None else (new, mask)
+        hit = ctx.checker.in_collision(Q[idx], support=ctx.support, capsules=capsules,
+                                       margin=0.5 * ctx.resolution, pairs=pairs)
         ok[idx[np.asarray(hit, bool)]] = False
     return ok
 
@@ -125,9 +122,9 @@ def _line(space, xa: np.ndarray, xb: np.ndarray, max_len: float, res: float):
 
 def _interp_rows(x: np.ndarray, xp: np.ndarray, F: np.ndarray) -> np.ndarray:
     """Linear interpolation of every column of F (n, B) at x (m,) -> (m, B)."""
-    i = np.clip(np.searchsorted(xp, x, side="right") - 1, 0, len(xp) - 2) if len(xp) > 1 else np.zeros(len(x), int)
     if len(xp) == 1:
         return np.repeat(F[:1], len(x), axis=0)
+    i = np.clip(np.searchsorted(xp, x, side="right") - 1, 0, len(xp) - 2)
     dx = xp[i + 1] - xp[i]
     f = np.where(dx > 0, (x - xp[i]) / np.where(dx > 0, dx, 1.0), 0.0)[:, None]
     return F[i] + f * (F[i + 1] - F[i])
@@ -291,8 +288,7 @@ class ConstrainedSpace(_Base):
         # M_(k-1) is dense (every checked point of its step) and certified for the planned
         # components' capsules, so only this step's own and dragged capsules meet the scene.
         # Their travel bound still counts every capsule of the sub-model (pairs move together).
-        new = ctx.capsule_mask(np.concatenate([self.dofs, np.asarray(drag, int)]))
-        self.new_mask = new & ~ctx.capsule_mask(planned) if certified else None
+        self.new_mask = ctx.capsule_mask(np.concatenate([self.dofs, np.asarray(drag, int)])) if certified else None
         self.theta_start = np.asarray(q_start, float)[self.dofs]
         self.theta_goal = np.asarray(q_goal, float)[self.dofs]
         self.movable = np.zeros(DOF, bool)

@@ -96,16 +96,11 @@ def default_duration(path: Path, cfg: TimingConfig) -> float:
     return max(cfg.min_duration, 1.875 * float((variation / limits).max()))
 
 
-def retime(path: Path, duration: float, fps: float, spacing: float | None = None
-           ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def retime(path: Path, duration: float, fps: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Frames (T, 38), their path parameters (T,) and times (T,) [s] of the min-jerk profile,
-    uniform in time: every 1 / ``fps`` seconds or more often, so that with ``spacing`` [m] no
-    frame is farther than that from the next in the travel bound (the peak speed of the
-    profile is 1.875 times the mean).  The pieces between frames are chords of the path:
-    :func:`certify` checks them and refines where one fails."""
+    uniform in time every 1 / ``fps`` seconds.  The pieces between frames are chords of the
+    path: :func:`certify` checks them and refines where one fails."""
     n = max(int(np.ceil(duration * fps)) + 1, 3)
-    if spacing:
-        n = max(n, int(np.ceil(1.875 * path.length / spacing)) + 1)
     u = np.linspace(0.0, 1.0, n)
     s = min_jerk(u)
     return path.at(s), s, u * duration
