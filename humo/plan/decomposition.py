@@ -37,9 +37,15 @@ class DecompositionConfig:
     # A decomposition is a sequence of steps; a step plans one component or several joined
     # by "+", and may drag others (">A3": they follow their rule and are checked; "*": all the
     # components not planned yet).  The first step must contain A1.
-    order: tuple[str, ...] = ("A1", "A2", "A3", "A4", "A5")
-    # Tried after the adaptive repairs of the configured order (see plan_phase).
-    alternative_orders: tuple[tuple[str, ...], ...] = (("A1", "A2", "A5", "A4", "A3"),
+    # The default: step 1 drags the torso and head (they follow their rule and are checked),
+    # so the lower body's path leaves room for the trunk that rides on it - bending to a low
+    # goal with the head kept out from under a car's roof or a table top; the torso step drags
+    # the head (its 3 neck DOFs cannot undo where the torso puts it); the arms come last.
+    order: tuple[str, ...] = ("A1>A2,A3", "A2>A3", "A3", "A4", "A5")
+    # Tried after the adaptive repairs of the configured order (see plan_phase); first the
+    # paper's plain hierarchy order.
+    alternative_orders: tuple[tuple[str, ...], ...] = (("A1", "A2", "A3", "A4", "A5"),
+                                                       ("A1", "A2", "A5", "A4", "A3"),
                                                        ("A1*", "A2*", "A3*", "A4*", "A5"),
                                                        ("A1+A2+A3", "A5", "A4"))
     first_iterations: int = 1500      # RRT extensions of step 1 per attempt, first round

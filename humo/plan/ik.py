@@ -157,7 +157,10 @@ def solve(
             to_c = centre[idx] - com
             dist = np.linalg.norm(to_c, axis=-1, keepdims=True)
             need = np.clip(margin + 0.005 - m[:, None], 0.0, dist)
-            rows_J.append(kin.com_jacobian_soa(model, Qa, pose, axes)[:, :2])  # (38, 2, n)
+            # Only where the margin is short: a CoM row asking "stay" would fight the contact
+            # rows near a straight knee (the feet then converge in a few steps, not 25).
+            short = (need[:, 0] > 0).astype(float)
+            rows_J.append(kin.com_jacobian_soa(model, Qa, pose, axes)[:, :2] * short)  # (38, 2, n)
             rows_e.append((to_c / np.maximum(dist, 1e-12) * need).T)
         if not rows_J:
             break

@@ -187,22 +187,37 @@ def path_length(path: np.ndarray, weights: np.ndarray) -> float:
 
 
 def shortcut(space: Space, path: np.ndarray, rng: np.random.Generator, *, deadline: float,
-             attempts: int = 60) -> tuple[np.ndarray, int]:
+             attempts: int = 60, batch: int = 8) -> tuple[np.ndarray, int]:
     """Random shortcutting: replace the piece between two random path states by the direct
-    move when the space accepts it (same checks as planning) and it is shorter.  Returns the
-    new path and the number of shortcuts taken."""
+    move when the space accepts it (same checks as planning) and it is shorter.  The
+    ``attempts`` are made ``batch`` at a time: one batched line check per round, then the
+    accepted moves that do not overlap are applied, largest saving first.  Returns the new
+    path and the number of shortcuts taken."""
     taken = 0
-    for _ in range(attempts):
+    for _ in range(-(-attempts // batch)):
         if len(path) < 3 or time.perf_counter() > deadline:
             break
-        i, j = np.sort(rng.choice(len(path), size=2, replace=False))
-        if j - i < 2:
+        pairs = np.sort(np.stack([rng.choice(len(path), size=2, replace=False) for _ in range(batch)]), axis=1)
+        pairs = pairs[pairs[:, 1] - pairs[:, 0] >= 2]
+        if not len(pairs):
             continue
-        states, reached = space.check_line(path[i], path[j], np.inf)
-        if not reached:
-            continue
-        new = np.concatenate([path[: i + 1], states, path[j + 1:]])
-        if path_length(new, space.weights) < path_length(path, space.weights) - 1e-9:
-            path = new
+        lines = space.check_lines(path[pairs[:, 0]], path[pairs[:, 1]], np.inf)
+        seg = np.concatenate([[0.0], np.cumsum(np.abs(np.diff(path, axis=0)) @ space.weights)])
+        found = []
+        for (i, j), (states, reached) in zip(pairs, lines):
+            if not reached:
+                continue
+            direct = path_length(np.concatenate([path[i:i + 1], states]), space.weights)
+            gain = seg[j] - seg[i] - direct
+            if gain > 1e-9:
+                found.append((gain, int(i), int(j), states))
+        used = np.zeros(len(path), bool)
+        chosen = []
+        for gain, i, j, states in sorted(found, key=lambda f: -f[0]):
+            if not used[i:j + 1].any():
+                used[i:j + 1] = True
+                chosen.append((i, j, states))
+        for i, j, states in sorted(chosen, key=lambda c: -c[1]):  # from the end: indices stay valid
+            path = np.concatenate([path[: i + 1], states, path[j + 1:]])
             taken += 1
     return path, taken

@@ -36,9 +36,8 @@ def smooth_path(ctx: StepContext, path: Path, *, rounds: int = 12, alpha: float 
                                   anchors=np.broadcast_to(ctx.anchor, target.shape),
                                   support=ctx.support, margin=ctx.margin, iterations=10).q
             # nodes are 2 resolutions apart: the midpoints of the new pieces complete the check
-            ok = (check_configurations(ctx, target, mask)
-                  & check_configurations(ctx, 0.5 * (target + Q[idx - 1]), mask)
-                  & check_configurations(ctx, 0.5 * (target + Q[idx + 1]), mask))
+            trio = np.concatenate([target, 0.5 * (target + Q[idx - 1]), 0.5 * (target + Q[idx + 1])])
+            ok = check_configurations(ctx, trio, mask).reshape(3, -1).all(axis=0)
             Q[idx[ok]] = target[ok]
             moved += int(ok.sum())
         kept += moved

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from humo.errors import PlanningFailed
 from humo.model import kinematics as kin
 from humo.model.dynamics import inverse_dynamics, time_derivatives
 from humo.plan import ik
@@ -181,15 +182,47 @@ def dynamic_balance(ctx: StepContext, path: Path, cfg: TimingConfig) -> tuple[np
     return Q, s, t, report
 
 
-def certify(ctx: StepContext, path: Path, Q: np.ndarray, s: np.ndarray, t: np.ndarray, support
-            ) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
-    """Check every piece between consecutive frames with the collision checker's certified
-    edge test; where one fails (a chord cutting a corner of the path), put the path's own
-    points between the two frames, at the checker's resolution, with times interpolated.
-    Returns the frames, parameters, times and the number of frames added."""
-    ok = np.asarray(ctx.checker.edge_free(Q[:-1], Q[1:], support=tuple(support)), bool)
-    if ok.all():
-        return Q, s, t, 0
+def certify(ctx: StepContext, path: Path, Q: np.ndarray, s: np.ndarray, t: np.ndarray, support,
+            rounds: int = 4) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+    """Make every piece between consecutive frames pass the collision checker's certified
+    edge test, and check it.
+
+    Where a chord fails (it cuts a corner of the path), the path's own points go between the
+    two frames, at the checker's resolution, with times interpolated; the new chords are
+    checked again, up to ``rounds`` times.  A chord that still fails has a frame that the
+    smoothing or the ZMP perturbation moved off the path: such frames go back to the path's
+    point at their parameter (collision-free beats the ZMP margin there), and the pieces are
+    refined and checked once more.  Raises PlanningFailed when even that leaves an unverified
+    piece.  Returns the frames, parameters, times and the number of frames added."""
+    sup = tuple(support)
+    added = 0
+    ok = np.asarray(ctx.checker.edge_free(Q[:-1], Q[1:], support=sup), bool)
+    for attempt in range(2):
+        for _ in range(rounds):
+            if ok.all():
+                return Q, s, t, added
+            Q, s, t, n = _refine(ctx, path, Q, s, t, ok)
+            added += n
+            ok = np.asarray(ctx.checker.edge_free(Q[:-1], Q[1:], support=sup), bool)
+            if n == 0:
+                break
+        if ok.all() or path is None or attempt:
+            break
+        off = np.zeros(len(Q), bool)
+        off[:-1] |= ~ok
+        off[1:] |= ~ok
+        Q = Q.copy()
+        Q[off] = path.at(s[off])
+        ok = np.asarray(ctx.checker.edge_free(Q[:-1], Q[1:], support=sup), bool)
+    if not ok.all():
+        i = int(np.flatnonzero(~ok)[0])
+        raise PlanningFailed(f"the timed motion could not be certified collision-free between frames {i} "
+                             f"and {i + 1} (t = {t[i]:.2f} s)")
+    return Q, s, t, added
+
+
+def _refine(ctx, path, Q, s, t, ok):
+    """Put the path's own points (checker resolution) inside every failing piece."""
     parts_q, parts_s, parts_t = [Q[:1]], [s[:1]], [t[:1]]
     added = 0
     for i in range(len(Q) - 1):

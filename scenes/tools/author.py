@@ -36,7 +36,10 @@ from humo.plan.balance import balance_ik, com_margin  # noqa: E402
 RECIPES = {
     ("picking", "start"): {"dofs": ["rhumerus", "rradius", "rwrist"], "targets": {"rhand": [0.70, -0.30, 0.35]}},
     ("walk_bend", "start"): {"dofs": ["rhumerus"], "targets": {}},
-    ("walk_bend", "goal"): {"dofs": ["rhumerus", "rradius", "rwrist"], "targets": {"rhand": [1.55, -0.05, 0.72]}},
+    ("walk_bend", "goal"): {"dofs": ["lowerback", "upperback", "thorax", "lowerneck", "rhumerus",
+                                     "rradius", "rwrist"],
+                            "targets": {"rhand": [1.55, -0.05, 0.72], "head": [1.05, 0.25, 0.8]}, "restarts": 256,
+                            "spread": 0.35, "feet_held": True},
     ("placing", "start"): {"dofs": ["rhumerus", "rradius", "rwrist"], "targets": {"rhand": [0.45, -0.15, 0.88]}},
     ("placing", "goal"): {"dofs": ["rhumerus", "rradius", "rwrist"], "targets": {"rhand": [-0.62, 0.1, 1.47]}},
     ("more_bending", "goal"): {"dofs": ["lowerback_rx", "upperback_rx", "thorax_rx", "lowerneck_rx", "lhumerus", "lradius", "lwrist",
@@ -89,9 +92,25 @@ def solve(scene, which, restarts=None, seed=None):
     legs[model.components["A1"]] = True
     rng = np.random.default_rng(seed)
     Q = np.repeat(q0[None], restarts, 0)
-    Q[1:, dofs] = rng.uniform(model.lower[dofs], model.upper[dofs], (restarts - 1, len(dofs)))
+    if "spread" in recipe:
+        # Restarts near the named posture (normal, ``spread`` rad), legs and root included.
+        near = np.r_[dofs, model.components["A1"][3:]]
+        Q[1:, near] += rng.normal(0.0, recipe["spread"], (restarts - 1, len(near)))
+        Q = np.clip(Q, model.lower, model.upper)
+    else:
+        Q[1:, dofs] = rng.uniform(model.lower[dofs], model.upper[dofs], (restarts - 1, len(dofs)))
     err = np.zeros(restarts)
-    for _ in range(3):
+    if recipe.get("feet_held"):
+        # One IK for everything: the posture's feet held, balance kept, legs + recipe DOFs.
+        from humo.plan import ik as plan_ik
+
+        movable = legs.copy()
+        movable[dofs] = True
+        r = plan_ik.solve(model, Q, hold=tuple(support), anchors=np.repeat(q0[None], restarts, 0),
+                          support=tuple(support), margin=0.02, movable=movable, iterations=150,
+                          targets=[plan_ik.FrameTarget(f, np.asarray(x, float)) for f, x in recipe["targets"].items()])
+        Q, err = r.q, np.where(r.ok, r.target_error, np.inf)
+    for _ in range(0 if recipe.get("feet_held") else 3):
         if recipe["targets"]:
             Q, err = ik(model, Q, dofs, recipe["targets"])
         Q = balance_ik(model, Q, support, movable=legs).q

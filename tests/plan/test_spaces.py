@@ -90,7 +90,8 @@ def test_plan_phase_in_open_space_is_valid_and_deterministic(model):
         np.testing.assert_allclose(r.path.q[-1], qg, atol=1e-9)
         fine = r.path.resample(0.01).q
         assert np.all(com_margin(model, fine, FEET) >= 0.01 - 1e-6)
-        assert [s.component for s in r.steps] == ["A1", "A2", "A3", "A4", "A5"] and all(s.solved for s in r.steps)
+        # open space: the configured order succeeds at once, every step solved
+        assert [s.component for s in r.steps] == list(DecompositionConfig().order) and all(s.solved for s in r.steps)
     assert paths[0].tobytes() == paths[1].tobytes()
 
 
