@@ -63,7 +63,7 @@ start:
 goal:
   posture: bend
   support: [lfoot, rfoot]
-  root: {x: 0.8291, y: -0.0225, z: 1.0061, yaw: 14.8, pitch: 16.0, roll: -0.7}
+  root: {x: 0.8291, y: -0.0225, z: auto, yaw: 14.8, pitch: 16.0, roll: -0.7}
   joints:
     lfemur: {rx: -27.6, ry: 24.3, rz: -28.8}
     ltibia: {rx: 7.1}

@@ -163,23 +163,48 @@ def dynamic_balance(ctx: StepContext, path: Path, cfg: TimingConfig) -> tuple[np
                          iterations=20)
             ok = r.ok & check_configurations(ctx, r.q, None)
             if ok.any():
-                Q2 = Q.copy()
-                Q2[inner[ok]] = r.q[ok]
-                mids = np.concatenate([0.5 * (Q2[inner[ok]] + Q2[inner[ok] - 1]), 0.5 * (Q2[inner[ok]] + Q2[inner[ok] + 1])])
-                if check_configurations(ctx, mids, None).all():
+                Q2 = _spread(ctx, Q, inner[ok], r.q[ok])
+                moved = np.flatnonzero(np.any(Q2 != Q, axis=1))
+                mids = np.concatenate([0.5 * (Q2[moved] + Q2[moved - 1]), 0.5 * (Q2[moved] + Q2[moved + 1])])
+                if len(moved) and check_configurations(ctx, np.concatenate([Q2[moved], mids]), None).all():
                     Q = Q2
                     perturbed += int(ok.sum())
-        # local slow-down around every violating frame
-        grow = np.zeros(len(dt), bool)
-        for i in bad:
-            grow[max(0, i - 3): i + 3] = True
-        dt = np.where(grow, dt * cfg.slowdown, dt)
+        # Local slow-down around every violating frame, by a smooth bump (3 frames wide) in the
+        # time steps: a step change in dt would itself put a spike into the finite-difference
+        # accelerations at the edge of the slowed stretch.
+        k = np.arange(len(dt))[:, None]
+        bump = np.exp(-0.5 * ((k - bad[None, :] + 0.5) / 3.0) ** 2).max(axis=1)
+        dt = dt * cfg.slowdown ** bump
         slowdowns += 1
     t = np.concatenate([[0.0], np.cumsum(dt)])
     margin, _ = zmp_margins(ctx, Q, t)
     report = ZmpReport(float(t[-1]), rounds, perturbed, slowdowns, smoothed, float(margin.min()),
                        float(np.percentile(margin, 5)), float(margin.mean()), int((margin < cfg.zmp_margin).sum()))
     return Q, s, t, report
+
+
+def _spread(ctx: StepContext, Q: np.ndarray, idx: np.ndarray, Qp: np.ndarray, width: float = 2.0) -> np.ndarray:
+    """Frames Q (T, 38) with the IK corrections Qp - Q[idx] applied smoothly: each correction
+    reaches its frame in full and its neighbours with Gaussian weights (``width`` frames),
+    averaged where they overlap, so that correcting single frames does not put kinks (hence
+    acceleration spikes, hence new ZMP violations) into the motion.  The ends stay pinned;
+    feet and static balance are put back by IK on the frames that moved."""
+    T = len(Q)
+    D = Qp - Q[idx]
+    k = np.arange(T)[:, None]
+    W = np.exp(-0.5 * ((k - idx[None, :]) / width) ** 2)          # (T, n)
+    W[W < 1e-3] = 0.0
+    cover = W.sum(axis=1, keepdims=True)
+    Ds = (W @ D) / np.maximum(cover, 1.0)
+    Ds[[0, -1]] = 0.0
+    Q2 = Q + Ds
+    moved = np.flatnonzero(np.abs(Ds).max(axis=1) > 0)
+    if len(moved) and ctx.support:
+        r = ik.solve(ctx.model, Q2[moved], hold=ctx.support, anchors=np.broadcast_to(ctx.anchor, Q2[moved].shape),
+                     support=ctx.support, margin=ctx.margin, iterations=10)
+        Q2[moved] = r.q
+    Q2[[0, -1]] = Q[[0, -1]]
+    return Q2
 
 
 def certify(ctx: StepContext, path: Path, Q: np.ndarray, s: np.ndarray, t: np.ndarray, support,

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from humo.collision import field as fieldmod
@@ -45,6 +45,7 @@ def test_segment_triangle_is_the_minimum_over_the_segment(p, q, a, b, c):
 
 @settings(max_examples=80, deadline=None)
 @given(point, point, point, point)
+@example(np.array([0.0, 0.0, 1.045e-7]), np.zeros(3), np.zeros(3), np.zeros(3))  # found by hypothesis
 def test_segment_segment_is_the_minimum(p1, q1, p2, q2):
     d = geo.segment_segment_distance(p1, q1, p2, q2)
     t = np.linspace(0, 1, 301)
@@ -52,7 +53,9 @@ def test_segment_segment_is_the_minimum(p1, q1, p2, q2):
     B = p2 + t[:, None] * (q2 - p2)
     brute = np.linalg.norm(A[:, None] - B[None], axis=-1).min()
     step = (np.linalg.norm(q1 - p1) + np.linalg.norm(q2 - p2)) / 300
-    assert brute - step - 1e-9 <= d <= brute + 1e-9
+    # A segment shorter than sqrt(_EPS) (1 um) is taken as its first point: off by its length.
+    point_like = sum(L for L in (np.linalg.norm(q1 - p1), np.linalg.norm(q2 - p2)) if L * L <= geo._EPS)
+    assert brute - step - 1e-9 <= d <= brute + point_like + 1e-9
 
 
 def test_degenerate_inputs():

@@ -15,9 +15,8 @@ from humo.plan.path import Path as CPath
 from humo.plan.planner import plan
 
 REPO = Path(__file__).resolve().parents[2]
-# The scenes the planner solves within a test's budget on a 2-core machine (Walk & Bend is not
-# solved yet: see the README's planning section).
-SOLVED = {"picking": 1, "placing": 1, "more_bending": 1}
+# The four benchmark scenes, each with a fixed seed.
+SOLVED = {"picking": 1, "placing": 1, "more_bending": 1, "walk_bend": 0}
 
 
 @pytest.fixture(scope="module")
@@ -83,33 +82,16 @@ def test_same_seed_same_bytes(base):
     assert a.q.tobytes() == b.q.tobytes()
 
 
-def test_walk_bend_walk_phase_is_solved_and_collision_free(base):
-    """Walk & Bend's walk phase (root through the passage, ducking under the pipe, the tool
-    held clear of the walls): solved with a fixed seed, every edge certified free for the
-    upper body (the legs glide in the stride envelope until the blend stage)."""
-    import time
-
-    from humo.plan import planner as P
-    from humo.plan.decomposition import plan_phase
-    from humo.plan.metric import travel_weights
-    from humo.plan.spaces import StepContext, WalkSpace, gait_envelope
-
-    sc = scene_mod.load(REPO / "scenes" / "walk_bend.yaml")
-    model = sc.model(base)
-    checker = Checker(sc, model)
-    cfg = P.PlannerConfig()
-    qs = np.asarray(sc.start, float)
-    qg = P.solve_goal(model, np.asarray(sc.goal, float), sc.goal_targets, sc.goal_support, cfg.margin)
-    q_end = P.stance(model, qg, qs, sc.goal_support, cfg.margin)
-    ctx = StepContext(model, checker, tuple(sc.start_support), qs, cfg.margin, cfg.resolution,
-                      travel_weights(model), balance=False)
-    box, gait = P._walk_box(sc, qs, q_end), gait_envelope(model)
-    r = plan_phase(ctx, qs, q_end, cfg.walk_decomposition, np.random.default_rng(0), time.perf_counter() + 120,
-                   first_space=lambda c, a, b, checked: WalkSpace(c, a, b, gait, box, checked))
-    Q = r.path.q
-    np.testing.assert_allclose(Q[0], qs, atol=1e-9)
-    np.testing.assert_allclose(Q[-1], q_end, atol=1e-9)
-    assert Q[:, 0].max() - Q[:, 0].min() > 3.0  # it walked the passage
-    upper = np.isin(model.capsule_body, [b for c in ("A2", "A3", "A4", "A5") for b in model.component_bodies[c]])
-    ok = checker.edge_free(Q[:-1], Q[1:], support=sc.start_support, capsules=upper)
-    assert ok.all(), f"{(~ok).sum()} edges collide"
+def test_walk_bend_walks_the_passage_then_acts(planned):
+    """Walk & Bend: a walk phase through the passage (the root travels over 3 m, ducking under
+    the pipe with the tool held clear of the walls), then the act phase at the car."""
+    sc, model, checker, r = planned
+    if sc.name != "walk_bend":
+        pytest.skip("Walk & Bend only")
+    walk = r.phase == 0
+    assert walk[0] and not walk[-1] and np.all(np.diff(r.phase) >= 0)  # walk first, then act
+    assert r.q[walk, 0].max() - r.q[walk, 0].min() > 3.0
+    head = kin.frame_points(model, r.q, "head")
+    pipe_x = -1.7
+    near = np.abs(r.q[:, 0] - pipe_x) < 0.1
+    assert near.any() and head[near, 2].max() < 1.66 - 0.08  # under the pipe's axis, ducked
