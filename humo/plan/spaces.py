@@ -106,18 +106,24 @@ def check_configurations(ctx: StepContext, Q: np.ndarray, mask: np.ndarray | Non
     return ok
 
 
-def _line(space, xa: np.ndarray, xb: np.ndarray, max_len: float, res: float):
-    """Points (m, d) from xa towards xb, at most ``max_len`` long in the space's metric, spaced
-    so that no checked body point travels more than ``res`` between two of them (the space's
-    ``travel`` bound); and whether the last point is xb."""
-    d = float(np.abs(xb - xa) @ space.weights)
-    if d <= 1e-12:
-        return xb[None].copy(), True
-    L = min(d, max_len)
-    end = xa + (L / d) * (xb - xa)
-    n = max(int(np.ceil(float(space.travel(xa[None], end[None])[0]) / res)), 1)
-    f = (np.arange(1, n + 1) / n) * (L / d)
-    return xa + f[:, None] * (xb - xa), L >= d
+def _lines(space, XA: np.ndarray, XB: np.ndarray, max_len: float, res: float):
+    """For k moves XA (k, d) -> XB (k, d): the points (m_i, d) from xa towards xb, at most
+    ``max_len`` long in the space's metric, spaced so that no checked body point travels more
+    than ``res`` between two of them (the space's ``travel`` bound, one batched call); and
+    whether the last point is xb."""
+    d = np.abs(XB - XA) @ space.weights
+    L = np.minimum(d, max_len)
+    frac = np.where(d > 1e-12, L / np.maximum(d, 1e-12), 1.0)
+    ends = XA + frac[:, None] * (XB - XA)
+    n = np.maximum(np.ceil(space.travel(XA, ends) / res).astype(int), 1)
+    out = []
+    for xa, xb, di, Li, ni, fi in zip(XA, XB, d, L, n, frac):
+        if di <= 1e-12:
+            out.append((xb[None].copy(), True))
+            continue
+        f = (np.arange(1, ni + 1) / ni) * fi
+        out.append((xa + f[:, None] * (xb - xa), bool(Li >= di)))
+    return out
 
 
 def _interp_rows(x: np.ndarray, xp: np.ndarray, F: np.ndarray) -> np.ndarray:
@@ -177,7 +183,7 @@ class _Base:
         and checks the next chunk of every live line in one call; chunks double in size, so a
         blocked line stops costing at its first invalid chunk and a long free one takes
         O(log n) rounds."""
-        lines = [_line(self, xa, xb, max_len, self.ctx.resolution) for xa, xb in zip(XA, XB)]
+        lines = _lines(self, XA, XB, max_len, self.ctx.resolution)
         out = [[] for _ in lines]
         done = [len(p) == 0 for p, _ in lines]
         blocked = [False] * len(lines)
@@ -189,13 +195,16 @@ class _Base:
             parts = [lines[i][0][pos[i]:pos[i] + size] for i in live]
             X = self.project(np.concatenate(parts))
             ok = self.validate(self.full(X))
+            # Continuity: a projected point may not jump away from its predecessor (one batched
+            # travel bound for every live line).
+            starts = np.cumsum([0] + [len(p) for p in parts])[:-1]
+            before = np.concatenate([X[:1], X[:-1]])
+            before[starts] = np.stack([prev[i] for i in live])
+            ok = ok & (self.travel(before, X) <= 2.5 * self.ctx.resolution)
             a = 0
             for i, part in zip(live, parts):
                 Xi, oki = X[a:a + len(part)], ok[a:a + len(part)]
                 a += len(part)
-                # Continuity: a projected point may not jump away from its predecessor.
-                before = np.concatenate([prev[i][None], Xi[:-1]])
-                oki = oki & (self.travel(before, Xi) <= 2.5 * self.ctx.resolution)
                 k = _prefix(oki)
                 out[i].append(Xi[:k])
                 if k < len(Xi):
@@ -387,10 +396,9 @@ class WalkSpace(LowerBodySpace):
         d0 = np.linalg.norm(Q[:, :2] - self.q_start[:2], axis=-1)
         d1 = np.linalg.norm(Q[:, :2] - self.q_goal[:2], axis=-1)
         stride = np.clip(np.minimum(d0, d1) / self.ramp, 0.0, 1.0)[:, None]
-        ok = np.ones(len(Q), bool)
-        for offset in self.gait:
-            ok &= check_configurations(self.ctx, self.ctx.model.clip(Q + stride * offset), self.mask)
-        return ok
+        # every gait pose of every configuration in one batched check
+        G = self.ctx.model.clip((Q[None] + stride[None] * self.gait[:, None]).reshape(-1, Q.shape[1]))
+        return check_configurations(self.ctx, G, self.mask).reshape(len(self.gait), len(Q)).all(axis=0)
 
     def sample(self, rng: np.random.Generator, n: int) -> np.ndarray:
         lo, hi = self.root_box
