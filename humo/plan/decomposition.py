@@ -288,10 +288,9 @@ def _later_step(ctx, q_start, q_goal, M, planned, dofs, drag, cfg, rng, deadline
                 M = M2
                 rec.perturbations += 1
             space = ConstrainedSpace(ctx, M, dofs, planned, q_start, q_goal, drag=drag, certified=certified)
-            xs, xg = space.endpoints()
-            if not space.states_valid(np.stack([xs, xg])).all():
-                break  # the component's own start or goal is invalid on this sub-model
         xs, xg = space.endpoints()
+        if state is None and not space.states_valid(np.stack([xs, xg])).all():
+            break  # the component's own start or goal is invalid on this sub-model
         rec.method = "rrt-connect"
         X, stats = rrt_connect(space, xs, xg, rng, deadline=deadline, max_iterations=cfg.step_iterations,
                                step=cfg.step, goal_bias=cfg.goal_bias, progress=_tick(progress, k, n),

@@ -226,8 +226,6 @@ class LowerBodySpace(_Base):
     """Step 1: A1's 18 DOFs (or a group containing A1), feet held by IK, the rest
     interpolated by progress.  Components in ``drag`` (their DOFs) are checked too."""
 
-    sample_iterations = 25  # IK iterations projecting a random sample
-
     def __init__(self, ctx: StepContext, q_start: np.ndarray, q_goal: np.ndarray,
                  dofs: np.ndarray, root_box: tuple[np.ndarray, np.ndarray], drag=()):
         self.ctx = ctx
@@ -257,7 +255,7 @@ class LowerBodySpace(_Base):
         Q[:, self.dofs] = X
         return Q
 
-    def project(self, X: np.ndarray, iterations: int = 25) -> np.ndarray:
+    def project(self, X: np.ndarray) -> np.ndarray:
         c = self.ctx
         if not c.balance and not c.support:
             return X
@@ -265,7 +263,7 @@ class LowerBodySpace(_Base):
         c.counters.projected += len(Q)
         r = ik.solve(c.model, Q, hold=c.support if c.balance else (), anchors=np.broadcast_to(c.anchor, Q.shape),
                      support=c.support, margin=c.margin if c.balance else None, movable=self.movable,
-                     iterations=iterations)
+                     iterations=25)
         return r.q[:, self.dofs]
 
     def sample(self, rng: np.random.Generator, n: int) -> np.ndarray:
@@ -279,7 +277,7 @@ class LowerBodySpace(_Base):
         X[:, :6] = rng.uniform(lo, hi, size=(n, 6))
         m = self.ctx.model
         X = np.clip(X, m.lower[self.dofs], m.upper[self.dofs])
-        X = self.project(X, iterations=self.sample_iterations)
+        X = self.project(X)
         return X[self.states_valid(X)]
 
 

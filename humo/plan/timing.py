@@ -220,15 +220,19 @@ def certify(ctx: StepContext, path: Path, Q: np.ndarray, s: np.ndarray, t: np.nd
     refined and checked once more.  Raises PlanningFailed when even that leaves an unverified
     piece.  Returns the frames, parameters, times and the number of frames added."""
     sup = tuple(support)
+
+    def chords_free(Q):
+        return np.asarray(ctx.checker.edge_free(Q[:-1], Q[1:], support=sup), bool)
+
     added = 0
-    ok = np.asarray(ctx.checker.edge_free(Q[:-1], Q[1:], support=sup), bool)
+    ok = chords_free(Q)
     for attempt in range(2):
         for _ in range(rounds):
             if ok.all():
                 return Q, s, t, added
             Q, s, t, n = _refine(ctx, path, Q, s, t, ok)
             added += n
-            ok = np.asarray(ctx.checker.edge_free(Q[:-1], Q[1:], support=sup), bool)
+            ok = chords_free(Q)
             if n == 0:
                 break
         if ok.all() or path is None or attempt:
@@ -238,7 +242,7 @@ def certify(ctx: StepContext, path: Path, Q: np.ndarray, s: np.ndarray, t: np.nd
         off[1:] |= ~ok
         Q = Q.copy()
         Q[off] = path.at(s[off])
-        ok = np.asarray(ctx.checker.edge_free(Q[:-1], Q[1:], support=sup), bool)
+        ok = chords_free(Q)
     if not ok.all():
         i = int(np.flatnonzero(~ok)[0])
         raise PlanningFailed(f"the timed motion could not be certified collision-free between frames {i} "
@@ -248,17 +252,12 @@ def certify(ctx: StepContext, path: Path, Q: np.ndarray, s: np.ndarray, t: np.nd
 
 def _refine(ctx, path, Q, s, t, ok):
     """Put the path's own points (checker resolution) inside every failing piece."""
-    parts_q, parts_s, parts_t = [Q[:1]], [s[:1]], [t[:1]]
-    added = 0
-    for i in range(len(Q) - 1):
-        if not ok[i] and path is not None and s[i + 1] > s[i]:
-            n = max(int(np.ceil((s[i + 1] - s[i]) * path.length / ctx.checker.resolution)), 2)
-            si = np.linspace(s[i], s[i + 1], n + 1)[1:-1]
-            parts_q.append(path.at(si))
-            parts_s.append(si)
-            parts_t.append(t[i] + (si - s[i]) / (s[i + 1] - s[i]) * (t[i + 1] - t[i]))
-            added += len(si)
-        parts_q.append(Q[i + 1:i + 2])
-        parts_s.append(s[i + 1:i + 2])
-        parts_t.append(t[i + 1:i + 2])
-    return np.concatenate(parts_q), np.concatenate(parts_s), np.concatenate(parts_t), added
+    bad = np.flatnonzero(~ok & (s[1:] > s[:-1])) if path is not None else np.zeros(0, int)
+    if not len(bad):
+        return Q, s, t, 0
+    n = np.maximum(np.ceil((s[bad + 1] - s[bad]) * path.length / ctx.checker.resolution).astype(int), 2)
+    si = np.concatenate([np.linspace(s[i], s[i + 1], k + 1)[1:-1] for i, k in zip(bad, n)])
+    at = np.repeat(bad, n - 1)  # piece of each new point
+    ti = t[at] + (si - s[at]) / (s[at + 1] - s[at]) * (t[at + 1] - t[at])
+    return (np.insert(Q, at + 1, path.at(si), axis=0), np.insert(s, at + 1, si), np.insert(t, at + 1, ti),
+            len(si))

@@ -30,6 +30,7 @@ from humo import model as model_mod  # noqa: E402
 from humo import scene as scene_mod  # noqa: E402
 from humo.collision import Checker  # noqa: E402
 from humo.model.skeleton import place_on_floor  # noqa: E402
+from humo.plan import ik as plan_ik  # noqa: E402
 from humo.plan.balance import balance_ik, com_margin  # noqa: E402
 
 # Recipes: which DOFs the IK may move, and frame -> target point [m] (world).
@@ -99,22 +100,21 @@ def solve(scene, which, restarts=None, seed=None):
         Q = np.clip(Q, model.lower, model.upper)
     else:
         Q[1:, dofs] = rng.uniform(model.lower[dofs], model.upper[dofs], (restarts - 1, len(dofs)))
-    err = np.zeros(restarts)
     if recipe.get("feet_held"):
         # One IK for everything: the posture's feet held, balance kept, legs + recipe DOFs.
-        from humo.plan import ik as plan_ik
-
         movable = legs.copy()
         movable[dofs] = True
         r = plan_ik.solve(model, Q, hold=tuple(support), anchors=np.repeat(q0[None], restarts, 0),
                           support=tuple(support), margin=0.02, movable=movable, iterations=150,
                           targets=[plan_ik.FrameTarget(f, np.asarray(x, float)) for f, x in recipe["targets"].items()])
         Q, err = r.q, np.where(r.ok, r.target_error, np.inf)
-    for _ in range(0 if recipe.get("feet_held") else 3):
-        if recipe["targets"]:
-            Q, err = ik(model, Q, dofs, recipe["targets"])
-        Q = balance_ik(model, Q, support, movable=legs).q
-        Q = np.stack([place_on_floor(model, q, support, scene.floor_z) for q in Q])
+    else:
+        err = np.zeros(restarts)
+        for _ in range(3):
+            if recipe["targets"]:
+                Q, err = ik(model, Q, dofs, recipe["targets"])
+            Q = balance_ik(model, Q, support, movable=legs).q
+            Q = np.stack([place_on_floor(model, q, support, scene.floor_z) for q in Q])
     checker = Checker(scene, model)
     free = ~checker.in_collision(Q, support=support) & (err < 0.01) & (com_margin(model, Q, support) >= 0.02)
     clr = np.where(free, checker.clearance(Q), -np.inf)
