@@ -175,7 +175,7 @@ def real_scenes_available() -> bool:
 def run_job(planner: str, scene_name: str, seed: int, limit: float, settings: dict | None = None) -> dict:
     import ompl_whole_body as owb
     from humo import model as model_mod
-    from humo.plan.metric import travel_weights
+    from humo.motion.metric import travel_weights
     from humo.plan.planner import PlannerConfig
     from humo.plan.spaces import StepContext
 
@@ -229,7 +229,7 @@ def unit_costs(ctx, raw_checker, seed: int, batch: int = 256, single: int = 40) 
     (function + Jacobian), called one configuration at a time (as OMPL does) and in a batch
     of ``batch`` (as humo does), on configurations near the anchor."""
     import ompl_whole_body as owb
-    from humo.plan import ik
+    from humo.motion import ik
     from humo.plan.spaces import StepContext, check_configurations
 
     ctx = StepContext(ctx.model, raw_checker, ctx.support, ctx.anchor, ctx.margin, ctx.resolution, ctx.weights,

@@ -5,7 +5,7 @@ The baseline plans every DOF at once with OMPL's RRT-Connect and answers the sam
 with the same checks:
 
 - **State space.** A 38-D ``RealVectorStateSpace`` in *travel-scaled* coordinates
-  ``y = w * q`` (``w`` = :func:`humo.plan.metric.travel_weights`), so that OMPL's Euclidean
+  ``y = w * q`` (``w`` = :func:`humo.motion.metric.travel_weights`), so that OMPL's Euclidean
   distance, its extension range and its geodesic step are metres of body travel, as in humo
   (humo's bound is the L1 sum ``w . |dq|``; OMPL's L2 norm of ``w * dq`` is smaller, so OMPL
   steps are at least as long as humo's for the same ``resolution``: in OMPL's favour).
@@ -37,10 +37,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from humo.model.skeleton import DOF, HumanModel
-from humo.plan import ik
+from humo.motion import ik
 from humo.plan import planner as humo_planner
 from humo.plan.decomposition import _root_box
-from humo.plan.metric import travel_weights
+from humo.motion.metric import travel_weights
 from humo.plan.spaces import StepContext, WalkSpace, check_configurations, gait_envelope
 from ompl_feet import FeetResidual
 

@@ -5,7 +5,7 @@ configurations of A_i uniformly in a neighbourhood of q_i, and count the collisi
 CLR(q_i) = #free / #samples.  Above a threshold (the paper's 50 %) A_i is in open space.
 
 The neighbourhood is a box in joint space scaled by the travel metric
-(:mod:`humo.plan.metric`): DOF j varies by ±``reach`` / r_j, so that each DOF alone moves the
+(:mod:`humo.motion.metric`): DOF j varies by ±``reach`` / r_j, so that each DOF alone moves the
 body by at most ``reach`` metres (default 0.1 m).  Only A_i's capsules are tested, against
 the scene, the floor (support bodies excepted) and the rest of the body.
 """
@@ -16,7 +16,7 @@ from typing import Sequence
 import numpy as np
 
 from humo.model.skeleton import HumanModel
-from humo.plan.metric import travel_weights
+from humo.motion.metric import travel_weights
 
 
 def clearance_ratio(model: HumanModel, checker, Q: np.ndarray, rng: np.random.Generator, *,

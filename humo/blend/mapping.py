@@ -24,7 +24,7 @@ from scipy.optimize import least_squares
 from humo.blend.alignment import Centred, apply_planar, centre, distance_matrix, paired_distance, point_clouds
 from humo.errors import HumoError
 from humo.model.skeleton import HumanModel
-from humo.plan.path import Path
+from humo.motion.path import Path
 
 
 class MappingFailed(HumoError):

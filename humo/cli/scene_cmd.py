@@ -7,7 +7,7 @@ import numpy as np
 from humo import model as model_mod
 from humo.collision import Checker
 from humo.model import kinematics as kin
-from humo.plan.balance import com_margin
+from humo.motion.balance import com_margin
 from humo.scene import load
 
 MIN_MARGIN = 0.02  # [m] CoM margin asked of start and goal (GUIDE: statically balanced)

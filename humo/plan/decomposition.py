@@ -24,8 +24,8 @@ import numpy as np
 
 from humo.errors import PlanningFailed
 from humo.model.skeleton import DOF
-from humo.plan import ik
-from humo.plan.path import Path
+from humo.motion import ik
+from humo.motion.path import Path
 from humo.plan.rrt import path_length, rrt_connect, shortcut
 from humo.plan.spaces import ConstrainedSpace, LowerBodySpace, StepContext, check_configurations
 

@@ -24,11 +24,11 @@ import numpy as np
 from humo.errors import PlanningFailed
 from humo.model import kinematics as kin
 from humo.model.skeleton import DOF, HumanModel
-from humo.plan import ik
-from humo.plan.balance import com_margin
+from humo.motion import ik
+from humo.motion.balance import com_margin
 from humo.plan.decomposition import DecompositionConfig, plan_phase
-from humo.plan.metric import travel_weights
-from humo.plan.path import Path
+from humo.motion.metric import travel_weights
+from humo.motion.path import Path
 from humo.plan.smoothing import smooth_path
 from humo.plan.spaces import StepContext, WalkSpace, gait_envelope
 from humo.plan.timing import TimingConfig, certify, default_duration, dynamic_balance, retime

@@ -11,8 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from humo.plan import ik
-from humo.plan.path import Path
+from humo.motion import ik
+from humo.motion.path import Path
 from humo.plan.spaces import StepContext, check_configurations
 
 

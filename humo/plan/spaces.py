@@ -2,7 +2,7 @@
 
 - :class:`LowerBodySpace` (step 1): the 18 DOFs of A1 (root + legs).  A state is projected onto
   the constraint set "contact feet fixed, CoM inside the support polygon" by the IK of
-  :mod:`humo.plan.ik`; the components not planned yet follow the documented rule: linear
+  :mod:`humo.motion.ik`; the components not planned yet follow the documented rule: linear
   interpolation between their start and goal values by the A1 progress ratio
   ``lambda = d(start, x) / (d(start, x) + d(x, goal))``.
 - :class:`ConstrainedSpace` (step k): the path parameter s along M_(k-1) plus A_k's joints
@@ -10,7 +10,7 @@
   M_(k-1)(s), and the unplanned ones keep the values M_(k-1) carries).
 
 Both check a straight move at the collision resolution: points every ``resolution`` metres
-of body travel (:mod:`humo.plan.metric`), projected, then tested for collision (sub-model
+of body travel (:mod:`humo.motion.metric`), projected, then tested for collision (sub-model
 capsules only: the components planned so far), joint limits, feet and static balance.
 """
 from __future__ import annotations
@@ -22,11 +22,11 @@ import numpy as np
 
 from humo.model import kinematics as kin
 from humo.model.skeleton import DOF, HumanModel
-from humo.plan import ik
-from humo.plan.balance import com_margin, hull_margin, support_hull
-from humo.plan.metric import body_reach
-from humo.plan.ik import _com_xy
-from humo.plan.path import Path
+from humo.motion import ik
+from humo.motion.balance import com_margin, hull_margin, support_hull
+from humo.motion.metric import body_reach
+from humo.motion.ik import com_xy
+from humo.motion.path import Path
 
 
 @dataclass
@@ -87,7 +87,7 @@ def check_configurations(ctx: StepContext, Q: np.ndarray, mask: np.ndarray | Non
     ok = ctx.model.within_limits(Q)
     if ctx.balance and ctx.support:
         pose = kin.pose_soa(ctx.model, Q)  # one pose for CoM and feet
-        ok &= hull_margin(ctx.hull, _com_xy(ctx.model, pose)) >= ctx.margin - 1e-6
+        ok &= hull_margin(ctx.hull, com_xy(ctx.model, pose)) >= ctx.margin - 1e-6
         b, p = ctx.contact_body_points
         feet = kin.points_soa(pose, b, p)  # (P, 3, n)
         ok &= np.linalg.norm(feet - ctx.anchor_points[:, :, None], axis=1).max(0) <= 2e-3

@@ -24,9 +24,9 @@ import numpy as np
 from humo.errors import PlanningFailed
 from humo.model import kinematics as kin
 from humo.model.dynamics import inverse_dynamics, time_derivatives
-from humo.plan import ik
-from humo.plan.balance import hull_margin
-from humo.plan.path import Path
+from humo.motion import ik
+from humo.motion.balance import hull_margin
+from humo.motion.path import Path
 from humo.plan.spaces import StepContext, check_configurations
 
 

@@ -30,8 +30,9 @@ from humo import model as model_mod  # noqa: E402
 from humo import scene as scene_mod  # noqa: E402
 from humo.collision import Checker  # noqa: E402
 from humo.model.skeleton import place_on_floor  # noqa: E402
-from humo.plan import ik as plan_ik  # noqa: E402
-from humo.plan.balance import balance_ik, com_margin  # noqa: E402
+from humo.motion import ik as plan_ik  # noqa: E402
+from humo.motion.balance import com_margin  # noqa: E402
+from humo.motion.ik import balance_ik  # noqa: E402
 
 # Recipes: which DOFs the IK may move, and frame -> target point [m] (world).
 RECIPES = {

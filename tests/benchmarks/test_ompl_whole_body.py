@@ -18,7 +18,7 @@ BENCH = Path(__file__).resolve().parents[2] / "benchmarks"
 sys.path.insert(0, str(BENCH))
 import ompl_whole_body as owb  # noqa: E402
 
-from humo.plan.metric import travel_weights  # noqa: E402
+from humo.motion.metric import travel_weights  # noqa: E402
 from humo.plan.spaces import StepContext, check_configurations, contact_error  # noqa: E402
 
 SUPPORTS = [("lfoot", "rfoot"), ("lknee", "rknee", "ltoe", "rtoe"), ("rfoot",)]
@@ -133,7 +133,7 @@ import numpy as np
 import ompl_whole_body as owb
 from helpers import FloorOnlyChecker
 from humo import model as mm
-from humo.plan.metric import travel_weights
+from humo.motion.metric import travel_weights
 from humo.plan.spaces import StepContext
 m = mm.load()
 goal = m.posture("stand"); goal[m.dof_index("rhumerus_rx")] -= 0.6; goal[m.dof_index("lowerback_rx")] += 0.3

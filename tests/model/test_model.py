@@ -4,7 +4,7 @@ import pytest
 from humo import kinematics as kin
 from humo import model as model_mod
 from humo.errors import ConfigError
-from humo.plan.balance import com_margin, support_points
+from humo.motion.balance import com_margin, support_points
 
 
 def test_dimensions_and_components(model):

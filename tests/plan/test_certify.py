@@ -11,7 +11,7 @@ import pytest
 
 from humo.errors import PlanningFailed
 from humo.model.skeleton import DOF
-from humo.plan.path import Path
+from humo.motion.path import Path
 from humo.plan.timing import certify
 
 

@@ -2,8 +2,9 @@ import numpy as np
 import pytest
 
 from humo import kinematics as kin
-from humo.plan import ik
-from humo.plan.balance import balance_ik, com_margin, hull_of, polygon_margin, support_points
+from humo.motion import ik
+from humo.motion.balance import com_margin, hull_of, polygon_margin, support_points
+from humo.motion.ik import balance_ik
 
 FEET = ("lfoot", "rfoot")
 

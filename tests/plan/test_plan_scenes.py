@@ -10,8 +10,8 @@ from humo import kinematics as kin
 from humo import model as model_mod
 from humo import scene as scene_mod
 from humo.collision import Checker
-from humo.plan.balance import com_margin
-from humo.plan.path import Path as CPath
+from humo.motion.balance import com_margin
+from humo.motion.path import Path as CPath
 from humo.plan.planner import plan
 
 REPO = Path(__file__).resolve().parents[2]

@@ -4,11 +4,11 @@ import numpy as np
 
 from helpers import FloorOnlyChecker
 from humo import kinematics as kin
-from humo.plan import ik
-from humo.plan.balance import com_margin
+from humo.motion import ik
+from humo.motion.balance import com_margin
 from humo.plan.decomposition import DecompositionConfig, plan_phase
-from humo.plan.metric import travel, travel_weights
-from humo.plan.path import Path
+from humo.motion.metric import travel, travel_weights
+from humo.motion.path import Path
 from humo.plan.spaces import ConstrainedSpace, LowerBodySpace, StepContext
 
 FEET = ("lfoot", "rfoot")

@@ -14,7 +14,7 @@ from humo import kinematics as kin
 from humo import scene as scene_mod
 from humo.cli.main import main
 from humo.errors import ConfigError
-from humo.plan.balance import com_margin
+from humo.motion.balance import com_margin
 
 SCENES = Path(__file__).resolve().parents[2] / "scenes"
 # Table 1 of the paper: obstacles and triangles (within 10 %); More Bending is ours.

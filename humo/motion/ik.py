@@ -17,6 +17,7 @@ import numpy as np
 from humo.model import kinematics as kin
 from humo.model.rotations import rotation_angle
 from humo.model.skeleton import DOF, HumanModel
+from humo.motion.balance import hull_margin, hull_of, polygon_centre, polygon_margin, support_points
 
 #: Task weights: contacts dominate (feet must not slide), then targets, then the CoM.
 W_CONTACT_POS, W_CONTACT_ROT, W_TARGET_POS, W_TARGET_ROT = 10.0, 3.0, 3.0, 1.0
@@ -69,8 +70,6 @@ def solve(
     targets: frame targets.  movable: (38,) bool mask of DOFs the solver may change.
     Joint limits always hold.  Stops per configuration when every task is within tolerance.
     """
-    from humo.plan.balance import hull_margin, hull_of, polygon_centre, polygon_margin, support_points
-
     Q = np.array(np.atleast_2d(Q), dtype=float)
     N = Q.shape[0]
     movable = np.ones(DOF, bool) if movable is None else np.asarray(movable, bool)
@@ -103,7 +102,7 @@ def solve(
             x = kin.points_soa(pose, np.full(len(pts), b), pts)  # (K, 3, n)
             c_err = np.maximum(c_err, np.linalg.norm(x - anchor_all[gi][:, :, idx], axis=1).max(0))
         if margin is not None:
-            c = _com_xy(model, pose) + offset[idx]
+            c = com_xy(model, pose) + offset[idx]
             m = hull_margin(hull, c) if single else polygon_margin(poly[idx], c)
         else:
             c, m = None, np.full(len(idx), np.nan)
@@ -177,7 +176,7 @@ def solve(
     return IKResult(Q, satisfied(c_all, m_all, t_all), m_all, c_all, t_all)
 
 
-def _com_xy(model: HumanModel, pose: kin.Pose) -> np.ndarray:
+def com_xy(model: HumanModel, pose: kin.Pose) -> np.ndarray:
     """(n, 2) CoM ground projection from a pose."""
     c = pose.p[:, :2] + np.einsum("bijn,bj->bin", pose.R[:, :2], model.body_com)  # (B, 2, n)
     return (np.tensordot(model.body_mass, c, axes=(0, 0)) / model.body_mass.sum()).T
@@ -192,3 +191,36 @@ def _rot_error(Ra: np.ndarray, Rc: np.ndarray) -> np.ndarray:
     s = np.sin(ang)
     scale = np.where(s > 1e-9, ang / np.maximum(s, 1e-12), 1.0)
     return (v * scale[:, None]).T
+
+
+class BalanceResult(NamedTuple):
+    q: np.ndarray           # (N, 38) projected configurations
+    ok: np.ndarray          # (N,) bool: margin reached and feet held
+    margin: np.ndarray      # (N,) final CoM margin [m]
+    foot_error: np.ndarray  # (N,) largest contact-point displacement [m]
+
+
+def balance_ik(
+    model: HumanModel,
+    Q: np.ndarray,
+    support: Sequence[str],
+    *,
+    margin: float = 0.02,
+    movable: np.ndarray | None = None,
+    anchors: np.ndarray | None = None,
+    com_offset: np.ndarray | None = None,
+    iterations: int = 30,
+    foot_tol: float = 1e-3,
+) -> BalanceResult:
+    """Push the CoM inside the support polygon with the contact feet held fixed.
+
+    Damped least squares on the stacked Jacobian of the contact frames (extra end-effectors
+    whose position and orientation must not change) and the CoM's ground projection, moved
+    towards the polygon centre until its margin is at least ``margin`` [m] (the paper's
+    IK-based CoM perturbation).  ``com_offset`` (N, 2) shifts the balance point, e.g. by
+    ZMP - CoM for dynamic balance.  Q: (N, 38); movable: (38,) bool DOF mask; anchors: (N, 38)
+    configurations whose contact placements are held (default: Q).  Joint limits hold.
+    """
+    r = solve(model, Q, hold=support, anchors=anchors, support=support, margin=margin,
+              com_offset=com_offset, movable=movable, iterations=iterations, contact_tol=foot_tol)
+    return BalanceResult(r.q, r.ok, r.com_margin, r.contact_error)

@@ -1,7 +1,7 @@
 """Piecewise-linear configuration paths parametrised by normalised travel.
 
 A :class:`Path` holds full configurations (n, 38) and a parameter s (n,) in [0, 1] that grows
-with the travel metric (:mod:`humo.plan.metric`) of the DOFs the path has planned, so that a
+with the travel metric (:mod:`humo.motion.metric`) of the DOFs the path has planned, so that a
 step ds moves the body by at most ``ds * length`` metres along the path.
 """
 from __future__ import annotations

@@ -99,38 +99,3 @@ def polygon_centre(points_xy: np.ndarray) -> np.ndarray:
     np.add.at(on_hull, (slice(None), i), np.isfinite(off).astype(float))
     w = (on_hull > 0).astype(float)
     return (points_xy * w[..., None]).sum(1) / w.sum(1, keepdims=True)
-
-
-class BalanceResult(NamedTuple):
-    q: np.ndarray           # (N, 38) projected configurations
-    ok: np.ndarray          # (N,) bool: margin reached and feet held
-    margin: np.ndarray      # (N,) final CoM margin [m]
-    foot_error: np.ndarray  # (N,) largest contact-point displacement [m]
-
-
-def balance_ik(
-    model: HumanModel,
-    Q: np.ndarray,
-    support: Sequence[str],
-    *,
-    margin: float = 0.02,
-    movable: np.ndarray | None = None,
-    anchors: np.ndarray | None = None,
-    com_offset: np.ndarray | None = None,
-    iterations: int = 30,
-    foot_tol: float = 1e-3,
-) -> BalanceResult:
-    """Push the CoM inside the support polygon with the contact feet held fixed.
-
-    Damped least squares on the stacked Jacobian of the contact frames (extra end-effectors
-    whose position and orientation must not change) and the CoM's ground projection, moved
-    towards the polygon centre until its margin is at least ``margin`` [m] (the paper's
-    IK-based CoM perturbation).  ``com_offset`` (N, 2) shifts the balance point, e.g. by
-    ZMP - CoM for dynamic balance.  Q: (N, 38); movable: (38,) bool DOF mask; anchors: (N, 38)
-    configurations whose contact placements are held (default: Q).  Joint limits hold.
-    """
-    from humo.plan.ik import solve
-
-    r = solve(model, Q, hold=support, anchors=anchors, support=support, margin=margin,
-              com_offset=com_offset, movable=movable, iterations=iterations, contact_tol=foot_tol)
-    return BalanceResult(r.q, r.ok, r.com_margin, r.contact_error)
