@@ -73,3 +73,27 @@ def apply_planar(Q: np.ndarray, theta: np.ndarray, t: np.ndarray) -> np.ndarray:
     Q[:, 1] = s * x + c * y + t[:, 1]
     Q[:, 3] = Q[:, 3] + theta
     return Q
+
+
+def paired_distance_slope(a: Centred, b: np.ndarray, db: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Row-wise aligned distance and its derivative along a direction.
+
+    a: centred reference clouds (N rows); b (N, K, 3): raw clouds; db (N, K, 3): the direction
+    in which b moves (e.g. the next clip frame minus this one).  Returns ``d`` (N,), the mean
+    squared point distance [m²] after the optimal planar alignment of b onto a, and
+    ``dd`` (N,), its derivative along db (the alignment is optimal, so its own change drops
+    out of the first-order term: envelope theorem)."""
+    K = b.shape[1]
+    bh = b[..., :2] - b[..., :2].mean(axis=1, keepdims=True)
+    dh = db[..., :2] - db[..., :2].mean(axis=1, keepdims=True)
+    ax, ay = a.h[..., 0], a.h[..., 1]
+    S1 = (ax * bh[..., 0] + ay * bh[..., 1]).sum(1)
+    S2 = (ay * bh[..., 0] - ax * bh[..., 1]).sum(1)
+    dS1 = (ax * dh[..., 0] + ay * dh[..., 1]).sum(1)
+    dS2 = (ay * dh[..., 0] - ax * dh[..., 1]).sum(1)
+    rho = np.sqrt(S1 ** 2 + S2 ** 2)
+    bz, dz = b[..., 2], db[..., 2]
+    d = (a.h ** 2).sum((1, 2)) + (bh ** 2).sum((1, 2)) - 2.0 * rho + ((a.z - bz) ** 2).sum(1)
+    dd = 2.0 * (bh * dh).sum((1, 2)) - 2.0 * (S1 * dS1 + S2 * dS2) / np.maximum(rho, 1e-12) \
+        - 2.0 * ((a.z - bz) * dz).sum(1)
+    return np.maximum(d, 0.0) / K, dd / K

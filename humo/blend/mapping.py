@@ -1,27 +1,40 @@
-"""Search and mapping (paper "Search and Mapping"): find the mocap clip segment that best
-matches the planned path M, and a constrained time warp f from M's nodes onto it.
+"""Search and mapping (paper "Search and Mapping"): the mocap clip segment that best matches
+the planned path M, and a constrained time warp f from M's nodes onto it.
 
-1. Every clip frame is compared with M's nodes by the invariant metric
-   (:mod:`humo.blend.alignment`).  Clips with at least ``min_matches`` frames closer than
-   ``match_threshold`` to some node are candidates.
-2. In a candidate clip, segments [a, b] whose ends match M's ends (a near M(0), b near M(end),
-   the best few of each) are kept.
-3. For each segment a time warp f is fitted by Levenberg-Marquardt: f(0) = a, f(|M|-1) = b,
-   monotone, each step within [0.8, 1.2] (b - a) / (|M| - 1) (steps are parametrised through a
-   logistic so that the slope bounds hold by construction; the end constraint is a heavily
-   weighted residual, then met exactly by a final rescaling that stays inside the bounds).
-   The energy is E = Σ_t d(M(t), C(f(t))) with C interpolated between frames.
-4. The segment of least energy gives M its timing (t = (f - a) / fps) and the mapped mocap
-   postures q_m(t) = C(f(t)), aligned onto M's nodes by each node's optimal planar transform.
+Per phase of the path (Walk & Bend: the walk, then the act):
+
+1. M is sampled at ``nodes`` parameters evenly spaced in the path parameter s (body travel).
+   Every node is compared with every clip frame of the search index by the invariant metric
+   (:mod:`humo.blend.alignment`): one (n, F) distance matrix of a few matrix products.
+2. Clips with at least ``min_matches`` frames within ``match_threshold`` (RMS point
+   distance [m]) of some node are candidates.  In a candidate, segments [a, b] run from a
+   frame that matches M's first node to a later one that matches its last (the local minima
+   of the two distance rows under the threshold, the best ``ends_per_clip`` of each).
+   Segments must last ``min_seconds``..``max_seconds``; the actor must travel as far as
+   the path does (within a factor ``travel_ratio``, give or take ``travel_slack`` [m], for a
+   walk of ``walk_travel`` [m] or more; at most ``act_travel`` [m] more than the path for an act: an actor who walks off is
+   no model for a reach); and for an act, move the body about as much as the path does (the sum of the
+   aligned distances between consecutive samples, within a factor ``effort_ratio``, give or
+   take ``effort_slack`` [m]), so that the clip's timing fits the path's motion.
+3. The best ``max_segments`` segments by end match get a time warp fitted by
+   Levenberg-Marquardt (:mod:`humo.blend.warp`); the one of least energy
+   E = Σ_t d(M(t), C(f(t))) wins, the next ``runners_up`` are kept.
+4. The path gets the clip's timing, t = (f - a) / fps, phases one after another, and the
+   mapped mocap postures q_m(t) = C(f(t)), moved onto each path frame by their optimal
+   planar alignment.
+
+When no segment of any clip qualifies, :class:`MappingFailed` (exit 1) says what came
+closest.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import least_squares
 
 from humo.blend.alignment import Centred, apply_planar, centre, distance_matrix, paired_distance, point_clouds
+from humo.blend.clipindex import ClipIndex, IndexedClip
+from humo.blend.warp import fit_warp
 from humo.errors import HumoError
 from humo.model.skeleton import HumanModel
 from humo.motion.path import Path
@@ -35,128 +48,232 @@ class MappingFailed(HumoError):
 
 @dataclass(frozen=True)
 class MappingConfig:
-    nodes: int = 48                 # |M|: path nodes used for matching
-    clip_fps: float = 30.0          # clips are compared at this rate (CMU is 120 fps)
-    match_threshold: float = 0.15   # [m] RMS point distance of a "matching" frame
-    min_matches: int = 3
-    ends_per_clip: int = 4          # best start and end frames tried per clip
-    max_segments: int = 24          # segments given to the time-warp fit
-    min_seconds: float = 0.4        # segment duration bounds [s]
-    max_seconds: float = 20.0
-    slope: tuple[float, float] = (0.8, 1.2)
+    nodes: int = 40                  # |M|: path nodes per phase
+    search_fps: float = 30.0         # clip frames are searched at about this rate [Hz]
+    match_threshold: float = 0.35    # [m] RMS point distance of a matching frame
+    min_matches: int = 3             # matching frames that make a clip a candidate
+    ends_per_clip: int = 3           # start and end frames tried per candidate clip
+    max_segments: int = 12           # segments given to the time-warp fit
+    min_seconds: float = 0.5         # segment duration bounds [s]
+    max_seconds: float = 15.0
+    slope: tuple[float, float] = (0.8, 1.2)  # the warp's step bounds, times the mean step
+    travel_ratio: float = 1.5        # a walk's segment travels within this factor of the path
+    travel_slack: float = 0.3        # [m] ... give or take this much
+    walk_travel: float = 0.5         # [m] a walk phase shorter than this is held to the act's rule
+    act_travel: float = 1.0          # [m] an act's segment travels at most this more than the path
+    effort_ratio: float = 1.5        # a segment moves the body within this factor of the path
+    effort_slack: float = 0.05       # [m] ... give or take this much
+    runners_up: int = 4
 
 
 @dataclass(frozen=True)
-class Mapping:
-    clip: int                 # index into the database's clips
-    clip_name: str
-    start: float              # clip frame (original rate) of M(0)
-    end: float                # clip frame of M(end)
-    warp: np.ndarray          # (n,) clip frame of each node
-    node_s: np.ndarray        # (n,) path parameter of each node
-    energy: float             # Σ RMS distance [m] over nodes
-    fps: float                # clip frame rate [Hz]
-    candidates: int           # segments fitted
-    clips_considered: int
-    stats: dict = field(default_factory=dict)
+class Segment:
+    clip: str
+    start: float      # clip frame (full rate) of M's first node
+    end: float        # clip frame of M's last node
+    energy: float     # [m²] Σ over nodes of the mean squared aligned distance
+    seconds: float    # segment duration
+
+    def as_dict(self) -> dict:
+        return {"clip": self.clip, "start": self.start, "end": self.end, "energy": self.energy,
+                "seconds": self.seconds}
+
+
+@dataclass(frozen=True, eq=False)
+class PhaseMapping:
+    """The mapping of one phase: the winning segment, its warp and the runners-up."""
+
+    phase: int
+    best: Segment
+    clip: IndexedClip
+    node_s: np.ndarray       # (n,) path parameter of each node
+    warp: np.ndarray         # (n,) clip frame of each node
+    rms: np.ndarray          # (n,) RMS distance [m] of each node to its frame
+    runners_up: tuple[Segment, ...]
+    candidates: int          # clips that had enough matching frames
+    segments: int            # segments that passed the filters
+    fitted: int              # segments whose warp was fitted
+    evaluations: int         # LM residual evaluations, all fits
 
     def times(self, s: np.ndarray) -> np.ndarray:
-        """Seconds at path parameters s (T,), from the warp."""
-        return (np.interp(s, self.node_s, self.warp) - self.start) / self.fps
+        """Seconds since the phase began, at path parameters s (m,)."""
+        return (np.interp(s, self.node_s, self.warp) - self.warp[0]) / self.clip.fps
 
 
-def map_path(model: HumanModel, q: np.ndarray, s: np.ndarray, clips, cfg: MappingConfig | None = None) -> Mapping:
-    """Map a path (frames q (T, 38) at parameters s (T,)) onto the best clip segment.
+@dataclass(frozen=True, eq=False)
+class Mapping:
+    phases: tuple[PhaseMapping, ...]
+    t: np.ndarray            # (T,) seconds of every path frame
+    qm: np.ndarray           # (T, 38) mapped mocap postures, aligned onto the path frames
 
-    ``clips``: a sequence of objects with ``name``, ``fps`` and ``q`` (F, 38) (the posture
-    database's retargeted clips)."""
+
+def phase_ranges(phase: np.ndarray) -> list[tuple[int, int, int]]:
+    """(phase id, first frame, last frame inclusive) of each run of equal ``phase`` values."""
+    phase = np.asarray(phase)
+    cut = np.flatnonzero(np.diff(phase) != 0) + 1
+    starts = np.concatenate([[0], cut])
+    ends = np.concatenate([cut - 1, [len(phase) - 1]])
+    return [(int(phase[a]), int(a), int(b)) for a, b in zip(starts, ends)]
+
+
+def map_path(model: HumanModel, q: np.ndarray, s: np.ndarray, phase: np.ndarray, index: ClipIndex,
+             walking: np.ndarray | None = None, cfg: MappingConfig | None = None) -> Mapping:
+    """Map a path (frames q (T, 38) at parameters s (T,), phase ids (T,)) onto the index.
+
+    ``walking``: per phase, in order, whether the root travels (default: phase 0 of a two-phase
+    path).  Raises :class:`MappingFailed` when a phase has no matching segment."""
     cfg = cfg or MappingConfig()
-    path = Path(q, s, 1.0)
-    node_s = np.linspace(0.0, 1.0, min(cfg.nodes, len(q)))
-    M = centre(point_clouds(model, path.at(node_s)))
-    n = len(node_s)
-    segments = []
-    considered = 0
-    for ci, clip in enumerate(clips):
-        step = max(int(round(clip.fps / cfg.clip_fps)), 1)
-        frames = np.arange(0, clip.q.shape[0], step)
-        if len(frames) < 3:
-            continue
-        C = centre(point_clouds(model, clip.q[frames]))
-        D = np.sqrt(distance_matrix(M, C))  # (n, F) RMS [m]
-        if (D.min(axis=0) < cfg.match_threshold).sum() < cfg.min_matches:
-            continue
-        considered += 1
-        starts = np.argsort(D[0])[: cfg.ends_per_clip]
-        ends = np.argsort(D[-1])[: cfg.ends_per_clip]
-        for a in starts:
-            for b in ends:
-                dur = (frames[b] - frames[a]) / clip.fps
+    q = np.asarray(q, float)
+    s = np.asarray(s, float)
+    ranges = phase_ranges(phase)
+    phases, t, qm = [], np.zeros(len(q)), np.zeros_like(q)
+    offset = 0.0
+    for k, (pid, a, b) in enumerate(ranges):
+        walk = bool(walking[k]) if walking is not None and k < len(walking) else (len(ranges) > 1 and k == 0)
+        # The phase's own parameter: s restricted to its frames, from 0 to 1.
+        ss = s[a:b + 1]
+        span = max(ss[-1] - ss[0], 1e-12)
+        local = (ss - ss[0]) / span
+        pm = map_phase(model, q[a:b + 1], local, index, walk, cfg, pid)
+        tt = pm.times(local)
+        t[a:b + 1] = offset + tt
+        qm[a:b + 1] = mapped_postures(model, pm, q[a:b + 1], local)
+        # The next phase starts one frame step after this one ends (the seam's two frames
+        # are different configurations).
+        offset = t[b] + (t[b] - t[b - 1] if b > a else 1.0 / 30.0)
+        phases.append(pm)
+    return Mapping(tuple(phases), t, qm)
+
+
+def map_phase(model: HumanModel, q: np.ndarray, s: np.ndarray, index: ClipIndex, walk: bool,
+              cfg: MappingConfig, pid: int = 0) -> PhaseMapping:
+    """Map one phase (frames q (m, 38), parameters s (m,) from 0 to 1)."""
+    n = max(3, min(cfg.nodes, 4 * len(q)))
+    node_s = np.linspace(0.0, 1.0, n)
+    nodes = Path(q, s, 1.0).at(node_s) if len(q) > 1 else np.repeat(q, n, axis=0)
+    M = centre(point_clouds(model, nodes))
+    path_travel = float(np.linalg.norm(np.diff(q[:, :2], axis=0), axis=1).sum())
+    effort_path = float(np.sqrt(paired_distance(_rows(M, slice(1, None)), _rows(M, slice(None, -1)))[0]).sum())
+    if index.n_samples == 0:
+        raise MappingFailed("the posture database holds no clip of 3 frames or more")
+    D = np.sqrt(distance_matrix(M, index.clouds))  # (n, S) RMS [m]
+    hits = (D.min(axis=0) < cfg.match_threshold).astype(np.int64)
+    per_clip = np.add.reduceat(hits, index.offsets[:-1]) if len(hits) else np.zeros(0, int)
+    cands = [i for i in range(len(index.clips)) if per_clip[i] >= cfg.min_matches]
+    segs = []
+    rejected = {"duration": 0, "travel": 0, "effort": 0}
+    for ci in cands:
+        c = index.clips[ci]
+        lo, hi = index.offsets[ci], index.offsets[ci + 1]
+        C = _rows(index.clouds, slice(lo, hi))
+        steps = np.sqrt(paired_distance(_rows(C, slice(1, None)), _rows(C, slice(None, -1)))[0])
+        effort = np.concatenate([[0.0], np.cumsum(steps)])  # (S,) body motion [m] along the clip
+        starts = _best_minima(D[0, lo:hi], cfg.match_threshold, cfg.ends_per_clip)
+        ends = _best_minima(D[-1, lo:hi], cfg.match_threshold, cfg.ends_per_clip)
+        for i in starts:
+            for j in ends:
+                fa, fb = int(c.frames[i]), int(c.frames[j])
+                dur = (fb - fa) / c.fps
                 if not cfg.min_seconds <= dur <= cfg.max_seconds:
+                    rejected["duration"] += 1
                     continue
-                segments.append((D[0, a] + D[-1, b], ci, int(frames[a]), int(frames[b])))
-    if not segments:
-        raise MappingFailed(f"no clip segment matches the path's start and end (of {len(clips)} clips, "
-                            f"{considered} had {cfg.min_matches}+ frames within {cfg.match_threshold} m)")
-    segments.sort(key=lambda x: x[0])
-    best = None
-    for _, ci, a, b in segments[: cfg.max_segments]:
-        warp, energy = fit_warp(model, M, clips[ci], a, b, n, cfg.slope)
-        if best is None or energy < best[0]:
-            best = (energy, ci, a, b, warp)
-    energy, ci, a, b, warp = best
-    clip = clips[ci]
-    return Mapping(ci, clip.name, float(a), float(b), warp, node_s, float(energy), float(clip.fps),
-                   min(len(segments), cfg.max_segments), considered)
+                moved = float(c.travel[fb] - c.travel[fa])
+                if walk and path_travel >= cfg.walk_travel:
+                    ok = path_travel / cfg.travel_ratio - cfg.travel_slack <= moved <= \
+                        path_travel * cfg.travel_ratio + cfg.travel_slack
+                else:
+                    ok = moved <= path_travel + cfg.act_travel
+                if not ok:
+                    rejected["travel"] += 1
+                    continue
+                e = effort[j] - effort[i]
+                if not walk and not effort_path / cfg.effort_ratio - cfg.effort_slack <= e <= \
+                        effort_path * cfg.effort_ratio + cfg.effort_slack:
+                    rejected["effort"] += 1
+                    continue
+                segs.append((float(D[0, lo + i] + D[-1, lo + j]), ci, fa, fb))
+    if not segs:
+        raise MappingFailed(_closest(D, index, cfg, walk, path_travel, pid, len(cands), rejected))
+    segs.sort(key=lambda x: x[0])
+    fits = []
+    evaluations = 0
+    cache: dict[int, tuple[int, np.ndarray]] = {}
+    for _, ci, fa, fb in segs[: cfg.max_segments]:
+        c = index.clips[ci]
+        first, P = _clouds(model, c, fa, fb, cache, ci)
+        w = fit_warp(M, P, first, float(fa), float(fb), cfg.slope)
+        evaluations += w.evaluations
+        fits.append((w.energy, ci, fa, fb, w))
+    fits.sort(key=lambda x: x[0])
+    energy, ci, fa, fb, w = fits[0]
+    c = index.clips[ci]
+
+    def seg(e, i, x, y):
+        return Segment(_label(index.clips[i]), float(x), float(y), float(e), (y - x) / index.clips[i].fps)
+
+    runners = tuple(seg(e, i, x, y) for e, i, x, y, _ in fits[1:1 + cfg.runners_up])
+    return PhaseMapping(pid, seg(energy, ci, fa, fb), c, node_s, w.f, w.rms, runners,
+                        len(cands), len(segs), len(fits), evaluations)
 
 
-def fit_warp(model: HumanModel, M: Centred, clip, a: int, b: int, n: int,
-             slope: tuple[float, float]) -> tuple[np.ndarray, float]:
-    """Levenberg-Marquardt time warp of n nodes onto clip frames [a, b] -> (warp (n,), energy)."""
-    mean = (b - a) / (n - 1)
-    lo, hi = slope[0] * mean, slope[1] * mean
-    # Clip points on a fine grid over the segment; C(f) is interpolated from it.
-    grid = np.arange(a, b + 1)
-    P = point_clouds(model, clip.q[grid])
-
-    def warp_of(u):
-        steps = lo + (hi - lo) / (1.0 + np.exp(-u))
-        return a + np.concatenate([[0.0], np.cumsum(steps)])
-
-    def residuals(u):
-        f = warp_of(u)
-        r = _node_distances(M, P, f - a)
-        return np.concatenate([r, [10.0 * (f[-1] - b) / max(mean, 1e-9)]])
-
-    u0 = np.zeros(n - 1)  # uniform warp
-    sol = least_squares(residuals, u0, method="lm", max_nfev=40 * n)
-    f = warp_of(sol.x)
-    # Meet f(end) = b exactly: rescale the steps (the residual kept them within a hair of it).
-    steps = np.diff(f) * (b - a) / max(f[-1] - a, 1e-12)
-    steps = np.clip(steps, lo, hi)
-    steps *= (b - a) / steps.sum()
-    f = a + np.concatenate([[0.0], np.cumsum(steps)])
-    return f, float(_node_distances(M, P, f - a).sum())
-
-
-def _node_distances(M: Centred, P: np.ndarray, local: np.ndarray) -> np.ndarray:
-    """RMS distances (n,) between node i and the clip points interpolated at frame local[i]."""
-    i0 = np.clip(np.floor(local).astype(int), 0, len(P) - 1)
-    i1 = np.clip(i0 + 1, 0, len(P) - 1)
-    w = (local - i0)[:, None, None]
-    C = centre((1 - w) * P[i0] + w * P[i1])
-    d, _, _ = paired_distance(M, C)
-    return np.sqrt(d)
-
-
-def mapped_postures(model: HumanModel, mapping: Mapping, clips, q: np.ndarray, s: np.ndarray) -> np.ndarray:
-    """q_m (T, 38): the clip at the warped frame of each path frame, moved onto the path frame
-    by their optimal planar alignment."""
-    clip = clips[mapping.clip]
-    f = np.interp(s, mapping.node_s, mapping.warp)
-    i0 = np.clip(np.floor(f).astype(int), 0, clip.q.shape[0] - 1)
-    i1 = np.clip(i0 + 1, 0, clip.q.shape[0] - 1)
+def mapped_postures(model: HumanModel, pm: PhaseMapping, q: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """q_m (m, 38): the clip at the warped frame of each path frame (q (m, 38) at phase
+    parameters s (m,)), moved onto that path frame by their optimal planar alignment."""
+    clip = pm.clip
+    f = np.clip(np.interp(s, pm.node_s, pm.warp), 0, len(clip.q) - 1)
+    i0 = np.minimum(np.floor(f).astype(int), len(clip.q) - 2)
+    i1 = i0 + 1
     w = (f - i0)[:, None]
-    Qm = (1 - w) * clip.q[i0] + w * clip.q[i1]
+    a, b = clip.q[i0], clip.q[i1]
+    d = b - a
+    d[:, 3] = np.angle(np.exp(1j * d[:, 3]))  # heading interpolates the short way round
+    Qm = a + w * d
     _, theta, t = paired_distance(centre(point_clouds(model, q)), centre(point_clouds(model, Qm)))
     return apply_planar(Qm, theta, t)
+
+
+def _rows(C: Centred, sl: slice) -> Centred:
+    return Centred(C.h[sl], C.z[sl], C.centre[sl], C.sq[sl])
+
+
+def _label(c: IndexedClip) -> str:
+    return c.name if c.loops == 1 else f"{c.name} (looped x{c.loops})"
+
+
+def _best_minima(row: np.ndarray, threshold: float, k: int) -> np.ndarray:
+    """Indices of the k smallest local minima of ``row`` under ``threshold``."""
+    if len(row) == 0:
+        return np.zeros(0, int)
+    left = np.concatenate([[np.inf], row[:-1]])
+    right = np.concatenate([row[1:], [np.inf]])
+    idx = np.flatnonzero((row <= left) & (row <= right) & (row < threshold))
+    return idx[np.argsort(row[idx])[:k]]
+
+
+def _clouds(model, c: IndexedClip, fa: int, fb: int, cache, ci) -> tuple[int, np.ndarray]:
+    """Full-rate point clouds of clip frames covering [fa, fb] (cached per clip)."""
+    have = cache.get(ci)
+    if have is not None and have[0] <= fa and have[0] + len(have[1]) - 1 >= fb:
+        return have
+    lo = fa if have is None else min(fa, have[0])
+    hi = fb if have is None else max(fb, have[0] + len(have[1]) - 1)
+    out = (lo, point_clouds(model, c.q[lo:hi + 1]))
+    cache[ci] = out
+    return out
+
+
+def _closest(D: np.ndarray, index: ClipIndex, cfg: MappingConfig, walk: bool, travel: float, pid: int,
+             candidates: int, rejected: dict) -> str:
+    """What came closest, for the no-match message."""
+    best0 = [(float(D[0, index.offsets[i]:index.offsets[i + 1]].min()),
+              float(D[-1, index.offsets[i]:index.offsets[i + 1]].min()), c.name)
+             for i, c in enumerate(index.clips) if index.offsets[i + 1] > index.offsets[i]]
+    best0.sort(key=lambda x: max(x[0], x[1]))
+    near = ", ".join(f"{n} (start {a:.2f} m, end {b:.2f} m)" for a, b, n in best0[:3])
+    what = f"a walk of {travel:.2f} m" if walk else "the act"
+    return (f"no clip segment matches phase {pid} ({what}): none starts within {cfg.match_threshold} m "
+            f"of its first node and ends within it of its last with a duration of {cfg.min_seconds}-"
+            f"{cfg.max_seconds} s and a matching travel ({candidates} candidate clips; segments rejected "
+            f"for their duration: {rejected['duration']}, travel: {rejected['travel']}, "
+            f"body motion: {rejected['effort']}); "
+            f"closest clips by RMS distance: {near}")

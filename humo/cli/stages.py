@@ -9,9 +9,6 @@ import click
 from humo.errors import NotBuiltYet
 
 _PENDING = {
-    "map": "search and mapping onto mocap clips (MAP)",
-    "criteria": "the blend criteria CLR, PS and TV (CRITERIA)",
-    "blend": "the motion blender (HMT-I)",
     "replan": "replanning to a collision-free trajectory (HMT-II)",
 }
 

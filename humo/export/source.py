@@ -15,6 +15,7 @@ import trimesh
 
 from humo.errors import ArtifactError, HumoError
 from humo.io import artifacts
+from humo.context import find_scene as _find_scene, model_from_meta as _model_from_meta
 from humo.model.skeleton import HumanModel
 
 log = logging.getLogger(__name__)
@@ -37,27 +38,6 @@ class Source:
     obstacles: tuple
     floor_z: float | None
     scene_path: Path | None
-
-
-def _model_from_meta(meta: dict) -> HumanModel:
-    from humo import model as model_mod
-
-    path = meta.get("model")
-    if path and not Path(path).exists():
-        log.warning("model file %s (from the artifact) is missing; using the default model", path)
-        path = None
-    try:
-        return model_mod.load(path, height=meta.get("model_height"), mass=meta.get("model_mass"))
-    except (TypeError, ValueError) as exc:
-        raise ArtifactError(f"model recorded in the artifact cannot be loaded ({exc})") from None
-
-
-def _find_scene(artifact_path: Path, scene: str | Path) -> Path:
-    p = Path(scene)
-    for cand in (p, artifact_path.parent / p):
-        if cand.exists():
-            return cand
-    raise ArtifactError(f"{artifact_path}: its scene {p} is not found; pass --scene PATH or --no-scene")
 
 
 def load_scene(path: Path, model: HumanModel) -> tuple[tuple, float | None, HumanModel]:

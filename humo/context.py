@@ -1,0 +1,84 @@
+"""What a stage needs around an artifact, loaded once: the model it was made with (held
+objects attached), its scene, the collision checker and the posture database.
+
+Stages take these plain objects; the CLI builds a :class:`Context` from the input artifact's
+``meta`` (or from ``--scene`` / ``--mocap``) and hands its parts down.
+"""
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from humo.errors import ArtifactError, HumoError
+from humo.model.skeleton import HumanModel
+
+log = logging.getLogger(__name__)
+
+
+def model_from_meta(meta: dict) -> HumanModel:
+    """The base model an artifact records (file, height, mass); the default model when the
+    recorded file is gone (with a warning)."""
+    from humo import model as model_mod
+
+    path = meta.get("model")
+    if path and not Path(path).exists():
+        log.warning("model file %s (from the artifact) is missing; using the default model", path)
+        path = None
+    try:
+        return model_mod.load(path, height=meta.get("model_height"), mass=meta.get("model_mass"))
+    except (TypeError, ValueError) as exc:
+        raise ArtifactError(f"model recorded in the artifact cannot be loaded ({exc})") from None
+
+
+def find_scene(artifact_path: Path, scene: str | Path) -> Path:
+    """A scene path recorded in an artifact, as given or beside the artifact."""
+    p = Path(scene)
+    for cand in (p, Path(artifact_path).parent / p):
+        if cand.exists():
+            return cand
+    raise ArtifactError(f"{artifact_path}: its scene {p} is not found; pass --scene PATH")
+
+
+@dataclass
+class Context:
+    """Scene, base and held models, and lazily the checker and the posture database."""
+
+    scene_path: Path
+    scene: Any
+    base: HumanModel
+    model: HumanModel
+    _checker: Any = field(default=None, repr=False)
+    _db: dict = field(default_factory=dict, repr=False)
+
+    @classmethod
+    def from_artifact(cls, path: str | Path, meta: dict, scene: str | Path | None = None) -> "Context":
+        from humo import scene as scene_mod
+
+        ref = scene if scene is not None else meta.get("scene")
+        if ref is None:
+            raise ArtifactError(f"{path}: records no scene; pass --scene PATH")
+        sp = Path(scene) if scene is not None else find_scene(Path(path), ref)
+        if not sp.exists():
+            raise HumoError(f"--scene {sp}: no such file")
+        sc = scene_mod.load(sp)
+        base = model_from_meta(meta)
+        return cls(sp, sc, base, sc.model(base))
+
+    @property
+    def checker(self):
+        if self._checker is None:
+            from humo.collision import Checker
+
+            self._checker = Checker(self.scene, self.model)
+        return self._checker
+
+    def database(self, spec: str | Path, progress=None):
+        """The posture database for ``--mocap spec`` (loaded once per spec)."""
+        key = str(spec)
+        if key not in self._db:
+            from humo.mocap import load_database
+
+            self._db[key] = load_database(spec, self.model, progress=progress)
+        return self._db[key]
