@@ -1,0 +1,64 @@
+"""Search and mapping: a path made from a real clip maps back to that clip and segment; the
+timing and the mapped postures; no match exits 1 and names the closest clips."""
+import numpy as np
+import pytest
+
+from humo.blend.clipindex import build_index, is_cyclic, unroll
+from humo.blend.mapping import MappingConfig, MappingFailed, map_path, phase_ranges
+
+pytestmark = pytest.mark.realdata
+
+
+def test_phase_ranges():
+    assert phase_ranges(np.array([0, 0, 0, 1, 1])) == [(0, 0, 2), (1, 3, 4)]
+    assert phase_ranges(np.array([1, 1])) == [(1, 0, 1)]
+
+
+def test_a_path_made_from_a_real_clip_maps_back_to_it(model, cmu_db):
+    # 02_06 "bend over, scoop up, rise": frames 600..960 (3 s), its frames taken unevenly (as
+    # a planner leaves them: dense where it bends), its parameter s a warp of the clip's time
+    # inside the slope bounds (what the path parameter of a planned path is to a real take).
+    clip = cmu_db.clips[cmu_db.clip_index("02_06")]
+    a, b = 600, 960
+    s = np.linspace(0, 1, 70) ** 1.6
+    g = s + 0.1 * np.sin(2 * np.pi * s) / (2 * np.pi)     # g' in [0.9, 1.1]
+    frames = a + g * (b - a)
+    i0 = np.floor(frames).astype(int)
+    w = (frames - i0)[:, None]
+    q = (1 - w) * clip.q[i0] + w * clip.q[np.minimum(i0 + 1, len(clip.q) - 1)]
+    index = build_index(model, cmu_db)
+    mp = map_path(model, q, s, np.ones(len(q), int), index)
+    ph = mp.phases[0]
+    assert ph.best.clip == "02_06"
+    assert abs(ph.best.start - a) <= 8 and abs(ph.best.end - b) <= 8      # 120 Hz frames
+    assert ph.rms.mean() < 0.03
+    # The timing is the clip's: about 3 s, and each frame's time near its clip frame's.
+    assert mp.t[0] == 0.0 and np.all(np.diff(mp.t) > 0)
+    assert abs(mp.t[-1] - (b - a) / clip.fps) < 0.15
+    assert np.abs(mp.t - (frames - a) / clip.fps).max() < 0.25
+    # Mapped postures are the clip's own, moved onto the path: the same joint angles.
+    assert np.abs(mp.qm[:, 6:] - q[:, 6:]).max() < 0.35
+    assert np.sqrt(((mp.qm[:, 6:] - q[:, 6:]) ** 2).mean()) < 0.05
+    # runners-up are worse
+    assert all(r.energy >= ph.best.energy for r in ph.runners_up)
+
+
+def test_no_match_exits_1_and_names_the_closest(model, cmu_db):
+    q = np.repeat(model.postures["t-pose"][None], 10, axis=0)
+    q[:, 2] += 0.8                                   # floating 80 cm above the floor
+    index = build_index(model, cmu_db)
+    with pytest.raises(MappingFailed) as exc:
+        map_path(model, q, np.linspace(0, 1, 10), np.ones(10, int), index,
+                 cfg=MappingConfig(match_threshold=0.05))
+    assert exc.value.exit_code == 1
+    assert "closest clips" in str(exc.value) and "02_" in str(exc.value) or "14_" in str(exc.value)
+
+
+def test_looping_clips_are_unrolled_and_takes_are_not(model, cmu_db):
+    assert not any(is_cyclic(model, c.q) for c in cmu_db.clips)   # real takes start and end apart
+    clip = cmu_db.clips[cmu_db.clip_index("16_15")].q[:120]
+    loop = np.concatenate([clip, clip[::-1][1:]])                   # there and back: a loop
+    assert is_cyclic(model, loop)
+    u = unroll(model, loop, 3)
+    assert len(u) == 3 * (len(loop) - 1) + 1
+    assert np.allclose(u[len(loop) - 1], loop[-1])
