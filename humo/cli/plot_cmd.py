@@ -82,7 +82,7 @@ def _labels(files: list[Path], metas: list[dict], given: tuple[str, ...]) -> lis
     file stem; a default that repeats another label gets its file stem added."""
     out = list(given) + [str(m.get("scored") or f.stem) for f, m in zip(files[len(given):], metas[len(given):])]
     for i in range(len(given), len(out)):
-        if out.count(out[i]) > 1 and out[i] != files[i].stem:
+        if out[i] in out[:i] and out[i] != files[i].stem:
             out[i] = f"{out[i]} ({files[i].stem})"
     return out
 
