@@ -113,7 +113,7 @@ def _size(text: str) -> tuple[int, int]:
 
 
 def _coloring(color_by: str, src):
-    from humo.export.colors import normalise_values
+    from humo.export.colors import VALUE_NAMES, normalise_values
     from humo.export.pictures import Coloring
 
     if color_by in ("component", "plain"):
@@ -123,12 +123,46 @@ def _coloring(color_by: str, src):
         have = [k for k, v in src.arrays.items() if np.ndim(v) == 2 and np.shape(v) == (len(src.Q), n)]
         raise HumoError(f"{src.path}: --color-by {color_by!r}: no such array; choose component, plain"
                         + (f" or one of {', '.join(have)}" if have else " (the artifact has no per-component arrays)"))
-    v = np.asarray(src.arrays[color_by], dtype=float)
-    if v.shape != (len(src.Q), n):
-        raise HumoError(f"{src.path}: --color-by {color_by!r}: array has shape {v.shape}, "
+    raw = np.asarray(src.arrays[color_by])
+    if raw.shape != (len(src.Q), n):
+        raise HumoError(f"{src.path}: --color-by {color_by!r}: array has shape {raw.shape}, "
                         f"expected ({len(src.Q)}, {n}): one value per frame and component")
-    scaled, lo, hi = normalise_values(v)
-    return Coloring("values", scaled, color_by, lo, hi)
+    names_key = f"{color_by}_names"
+    if np.issubdtype(raw.dtype, np.integer) or np.issubdtype(raw.dtype, np.bool_) or names_key in src.arrays:
+        return _categories(color_by, raw, src.arrays.get(names_key), src.path)
+    if not np.issubdtype(raw.dtype, np.floating):
+        raise HumoError(f"{src.path}: --color-by {color_by!r}: array holds {raw.dtype}, not numbers")
+    scaled, lo, hi = normalise_values(raw.astype(float))
+    return Coloring("values", scaled, VALUE_NAMES.get(color_by, color_by), lo, hi)
+
+
+#: The blend rule codes of an HMT-I's ``rule`` array, when it carries no ``rule_names``.
+RULE_NAMES = ("inference", "perturbation, open space", "perturbation, constrained space")
+
+
+def _categories(name: str, codes: np.ndarray, names, path):
+    """A categorical colouring from integer ``codes`` (T, 5) named by the artifact's
+    ``<name>_names`` array (code k -> names[k])."""
+    from humo.export.colors import CATEGORY_SRGB
+    from humo.export.pictures import Coloring
+
+    if not (np.issubdtype(codes.dtype, np.integer) or np.issubdtype(codes.dtype, np.bool_)):
+        raise HumoError(f"{path}: --color-by {name!r}: a categorical array must hold integer codes, "
+                        f"not {codes.dtype}")
+    if names is None:
+        if name != "rule":
+            raise HumoError(f"{path}: --color-by {name!r}: integer codes need their names in an array "
+                            f"{name + '_names'!r}")
+        names = RULE_NAMES
+    names = tuple(str(x) for x in np.atleast_1d(np.asarray(names)))
+    codes = codes.astype(int)
+    if codes.size and (codes.min() < 0 or codes.max() >= len(names)):
+        raise HumoError(f"{path}: --color-by {name!r}: codes lie in {codes.min()}..{codes.max()}, "
+                        f"but {len(names)} names are given ({', '.join(names)})")
+    if len(names) > len(CATEGORY_SRGB):
+        raise HumoError(f"{path}: --color-by {name!r}: {len(names)} categories; at most "
+                        f"{len(CATEGORY_SRGB)} can be told apart")
+    return Coloring("categories", codes, name, categories=names)
 
 
 @click.command("render")
@@ -143,7 +177,8 @@ def _coloring(color_by: str, src):
               help="Camera: front|back|left|right|top|iso or AZ,EL[,DIST] (degrees from the body's facing, "
                    "degrees up, metres). Default: chosen to see the whole body.")
 @click.option("--color-by", "color_by", default="component", show_default=True,
-              help="component (A1..A5), plain, or the name of a (T, 5) array in the artifact (e.g. a criterion).")
+              help="component (A1..A5), plain, or the name of a (T, 5) array in the artifact: a criterion "
+                   "(clr, ps, tv: a colour bar) or integer codes such as an HMT-I's rule (a legend).")
 @click.option("--aa", type=click.IntRange(min=1, max=4), default=None,
               help="Supersampling per axis (default 2 for a sheet, 1 for a GIF).")
 @click.option("--columns", type=click.IntRange(min=1, max=32), default=None, help="Sheet columns (default up to 4).")

@@ -31,6 +31,20 @@ _VIRIDIS = np.array([
 ])
 
 
+#: Categories (e.g. which blend rule fired), one colour each in code order (sRGB): orange for
+#: inference, light blue for perturbation in open space, dark violet-blue in constrained space.
+CATEGORY_SRGB = np.array([
+    [0.95, 0.55, 0.15],
+    [0.45, 0.75, 0.95],
+    [0.30, 0.25, 0.65],
+    [0.40, 0.70, 0.35],
+    [0.85, 0.35, 0.55],
+    [0.55, 0.55, 0.55],
+])
+#: Readable names of the criteria arrays a body can be tinted by, for the colour bar.
+VALUE_NAMES = {"clr": "clr: space clearance", "ps": "ps: posture similarity", "tv": "tv: torque variation"}
+
+
 def srgb_to_linear(c: np.ndarray) -> np.ndarray:
     """sRGB (...) in [0, 1] -> linear RGB."""
     c = np.asarray(c, dtype=float)
@@ -99,3 +113,14 @@ def normalise_values(values: np.ndarray) -> tuple[np.ndarray, float, float]:
         return v, 0.0, 1.0
     lo, hi = float(fin.min()), float(fin.max())
     return (v - lo) / (hi - lo if hi > lo else 1.0), lo, hi
+
+
+def category_colors(model: HumanModel, codes: np.ndarray) -> np.ndarray:
+    """Per-frame category tints: integer ``codes`` (T, 5) per component, 0 <= code <
+    len(CATEGORY_SRGB) -> (T, C, 3) linear RGB (held objects with their hand's component)."""
+    codes = np.asarray(codes)
+    if codes.ndim != 2 or codes.shape[1] != len(model.components):
+        raise ValueError(f"codes must have shape (T, {len(model.components)}), got {codes.shape}")
+    if codes.size and (codes.min() < 0 or codes.max() >= len(CATEGORY_SRGB)):
+        raise ValueError(f"codes must lie in 0..{len(CATEGORY_SRGB) - 1}")
+    return srgb_to_linear(CATEGORY_SRGB)[codes[:, capsule_components(model)]]

@@ -59,25 +59,58 @@ def contact_sheet(frames: Sequence[np.ndarray], labels: Sequence[str], *, column
         if title:
             draw.text((x, yc), title, fill=_INK, font=font, anchor="lm")
             x += draw.textlength(title, font=font) + 3 * fs
-        for name, rgb in legend:
-            col = tuple(int(v) for v in np.round(linear_to_srgb(rgb) * 255))
-            draw.rounded_rectangle([x, yc - fs // 2, x + fs, yc + fs // 2], radius=3, fill=col, outline=_INK)
-            x += fs + 6
-            draw.text((x, yc), name, fill=_INK, font=small, anchor="lm")
-            x += draw.textlength(name, font=small) + fs
-        if colorbar is not None:
-            name, lo, hi, ramp = colorbar
-            draw.text((x, yc), name, fill=_INK, font=small, anchor="lm")
-            x += draw.textlength(name, font=small) + fs // 2
-            draw.text((x, yc), f"{lo:.3g}", fill=_INK, font=small, anchor="lm")
-            x += draw.textlength(f"{lo:.3g}", font=small) + 6
-            bar_w = 8 * fs
-            ramp8 = np.round(linear_to_srgb(ramp) * 255).astype(np.uint8)
-            bar = Image.fromarray(np.repeat(ramp8[None], fs, axis=0)).resize((bar_w, fs))
-            sheet.paste(bar, (int(x), yc - fs // 2))
-            x += bar_w + 6
-            draw.text((x, yc), f"{hi:.3g}", fill=_INK, font=small, anchor="lm")
+        _draw_key(draw, x, yc, fs, small, legend, colorbar, sheet)
     return sheet
+
+
+def _draw_key(draw: ImageDraw.ImageDraw, x: float, yc: int, fs: int, font, legend, colorbar, canvas: Image.Image) -> float:
+    """Draw ``legend`` swatches (name, linear RGB (3,)) and/or a ``colorbar`` (name, lo, hi,
+    (K, 3) linear RGB ramp) left to right from ``x`` on the line centred at ``yc``, ``fs``
+    pixels tall; returns the x where drawing ended."""
+    for name, rgb in legend:
+        col = tuple(int(v) for v in np.round(linear_to_srgb(rgb) * 255))
+        draw.rounded_rectangle([x, yc - fs // 2, x + fs, yc + fs // 2], radius=max(1, fs // 5), fill=col, outline=_INK)
+        x += fs + max(3, fs // 3)
+        draw.text((x, yc), name, fill=_INK, font=font, anchor="lm")
+        x += draw.textlength(name, font=font) + fs
+    if colorbar is not None:
+        name, lo, hi, ramp = colorbar
+        gap = max(3, fs // 3)
+        draw.text((x, yc), name, fill=_INK, font=font, anchor="lm")
+        x += draw.textlength(name, font=font) + gap
+        draw.text((x, yc), f"{lo:.3g}", fill=_INK, font=font, anchor="lm")
+        x += draw.textlength(f"{lo:.3g}", font=font) + gap
+        bar_w = 8 * fs
+        ramp8 = np.round(linear_to_srgb(ramp) * 255).astype(np.uint8)
+        bar = Image.fromarray(np.repeat(ramp8[None], fs, axis=0)).resize((bar_w, fs))
+        canvas.paste(bar, (int(x), yc - fs // 2))
+        draw.rectangle([int(x), yc - fs // 2, int(x) + bar_w - 1, yc - fs // 2 + fs - 1], outline=_INK)
+        x += bar_w + gap
+        draw.text((x, yc), f"{hi:.3g}", fill=_INK, font=font, anchor="lm")
+        x += draw.textlength(f"{hi:.3g}", font=font)
+    return x
+
+
+def with_key(frame: np.ndarray, legend: Sequence[tuple[str, np.ndarray]] = (),
+             colorbar: tuple[str, float, float, np.ndarray] | None = None) -> np.ndarray:
+    """``frame`` (H, W, 3) uint8 with the colouring's key drawn on a light band along its
+    bottom edge (a GIF frame carries its own key, the picture keeps its size); unchanged
+    when there is no key."""
+    if not legend and colorbar is None:
+        return frame
+    h, w = frame.shape[:2]
+    fs = max(8, min(h // 24, w // 40))
+    scratch = Image.new("RGB", (1, 1))
+    while fs > 6 and _draw_key(ImageDraw.Draw(scratch), max(3, fs // 2), 0, fs, _font(fs), legend, colorbar,
+                               scratch) > w - 3:
+        fs -= 1  # a long key: smaller type rather than a cut-off one
+    band = int(fs * 1.7)
+    img = Image.fromarray(frame)
+    strip = np.asarray(img.crop((0, h - band, w, h)), dtype=float)
+    img.paste(Image.fromarray((0.25 * strip + 0.75 * np.array(_PAPER)).astype(np.uint8)), (0, h - band))
+    draw = ImageDraw.Draw(img)
+    _draw_key(draw, max(3, fs // 2), h - band // 2, fs, _font(fs), legend, colorbar, img)
+    return np.asarray(img)
 
 
 def png_bytes(image: Image.Image) -> bytes:

@@ -5,8 +5,10 @@ last configuration; a GIF shows the motion at its own timing, sampled at most
 :data:`GIF_MAX_FPS` frames a second (or ``n`` frames evenly spaced in time).
 
 Colouring (:class:`Coloring`): by component (A1..A5, the decomposition), one plain colour,
-or per-frame, per-component values (T, 5) in [0, 1] through the viridis map: the clearance,
-posture-similarity and torque criteria of a CRITERIA artifact tint the body that way.
+per-frame, per-component values (T, 5) in [0, 1] through the viridis map (the clearance,
+posture-similarity and torque criteria of a CRITERIA artifact), or per-frame, per-component
+categories (which blend rule fired in an HMT-I).  A tint comes with its key: a labelled
+colour bar or a legend of swatches, in a sheet's header and on every GIF frame.
 """
 from __future__ import annotations
 
@@ -17,8 +19,8 @@ import numpy as np
 import trimesh
 
 from humo.export.camera import Camera, View, auto_camera, fit_camera, framing_points
-from humo.export.colors import (COMPONENT_SRGB, HELD_SRGB, colormap, component_colors, is_held, plain_colors,
-                                srgb_to_linear, value_colors)
+from humo.export.colors import (CATEGORY_SRGB, COMPONENT_SRGB, HELD_SRGB, category_colors, colormap,
+                                component_colors, is_held, plain_colors, srgb_to_linear, value_colors)
 from humo.export.render import Renderer, StaticScene
 from humo.export.timing import resample
 from humo.model.kinematics import capsules
@@ -33,18 +35,24 @@ SHEET_FRAMES = 8
 
 @dataclass(frozen=True)
 class Coloring:
-    """How to colour the body.  ``mode``: "component", "plain" or "values"; for "values",
-    ``values`` (T, 5) in [0, 1] per artifact frame, and ``name``, ``lo``, ``hi`` for the
-    legend (the range the values were scaled from)."""
+    """How to colour the body.  ``mode``: "component", "plain", "values" or "categories".
+    "values": ``values`` (T, 5) in [0, 1] per artifact frame, with ``name``, ``lo``, ``hi``
+    for the colour bar (the array and the range the values were scaled from).
+    "categories": ``values`` (T, 5) integer codes (e.g. the blend rule that fired), named by
+    ``categories`` (code k -> its name), shown in a legend of swatches."""
 
     mode: str = "component"
     values: np.ndarray | None = None
     name: str = ""
     lo: float = 0.0
     hi: float = 1.0
+    categories: tuple[str, ...] = ()
 
     def colors(self, model: HumanModel, times: np.ndarray, at: np.ndarray) -> np.ndarray:
         """Capsule colours (K, C, 3) linear RGB at the rendered times ``at`` (K,)."""
+        if self.mode == "categories":
+            # a category does not interpolate: each rendered time takes its nearest frame's
+            return category_colors(model, np.asarray(self.values)[nearest_frames(times, at)])
         if self.mode == "values":
             v = np.asarray(self.values, float)
             vk = np.stack([np.interp(at, times, v[:, j]) for j in range(v.shape[1])], axis=1)
@@ -62,7 +70,18 @@ class Coloring:
             return items, None
         if self.mode == "values":
             return [], (self.name, self.lo, self.hi, colormap(np.linspace(0, 1, 64)))
+        if self.mode == "categories":
+            return [(n, srgb_to_linear(CATEGORY_SRGB[k])) for k, n in enumerate(self.categories)], None
         return [], None
+
+
+def nearest_frames(times: np.ndarray, at: np.ndarray) -> np.ndarray:
+    """(K,) index of the frame of ``times`` (T,) [s], increasing, nearest to each of ``at`` (K,)."""
+    times, at = np.asarray(times, float), np.asarray(at, float)
+    if len(times) == 1:
+        return np.zeros(len(at), dtype=int)
+    j = np.clip(np.searchsorted(times, at), 1, len(times) - 1)
+    return np.where(at - times[j - 1] <= times[j] - at, j - 1, j)
 
 
 def key_times(times: np.ndarray, n: int) -> np.ndarray:
@@ -142,6 +161,12 @@ def sheet(model: HumanModel, Q: np.ndarray, times: np.ndarray, n: int = SHEET_FR
 def animation(model: HumanModel, Q: np.ndarray, times: np.ndarray, n: int | None = None, **render_kw):
     """Frames for a GIF of ``Q`` (T, 38) at its timing ``times`` (T,) [s] (see
     :func:`gif_times`): -> (K images, their times (K,))."""
+    from humo.export.images import with_key
+
     at = gif_times(times, n)
     frames, _ = render_at(model, Q, times, at, **render_kw)
+    coloring = render_kw.get("coloring", Coloring())
+    if coloring.mode in ("values", "categories"):  # a tint means nothing without its key
+        legend, bar = coloring.legend(model)
+        frames = [with_key(f, legend, bar) for f in frames]
     return frames, at
