@@ -43,7 +43,13 @@ def contact_sheet(frames: Sequence[np.ndarray], labels: Sequence[str], *, column
     fs = max(11, h // 18)
     font, small = _font(fs), _font(max(10, int(fs * 0.85)))
     header = int(fs * 2.2) if (title or legend or colorbar) else 0
-    sheet = Image.new("RGB", (cols * w + (cols + 1) * gap, header + rows * h + (rows + 1) * gap), _PAPER)
+    width = cols * w + (cols + 1) * gap
+    if header:  # a sheet of few narrow tiles widens to hold its whole key
+        scratch = Image.new("RGB", (1, 1))
+        sd = ImageDraw.Draw(scratch)
+        x = gap + 4 + (sd.textlength(title, font=font) + 3 * fs if title else 0)
+        width = max(width, int(np.ceil(_draw_key(sd, x, 0, fs, small, legend, colorbar, scratch))) + gap + 4)
+    sheet = Image.new("RGB", (width, header + rows * h + (rows + 1) * gap), _PAPER)
     draw = ImageDraw.Draw(sheet)
     y0 = header
     for k, (img, label) in enumerate(zip(frames, labels)):
@@ -94,23 +100,42 @@ def _draw_key(draw: ImageDraw.ImageDraw, x: float, yc: int, fs: int, font, legen
 def with_key(frame: np.ndarray, legend: Sequence[tuple[str, np.ndarray]] = (),
              colorbar: tuple[str, float, float, np.ndarray] | None = None) -> np.ndarray:
     """``frame`` (H, W, 3) uint8 with the colouring's key drawn on a light band along its
-    bottom edge (a GIF frame carries its own key, the picture keeps its size); unchanged
-    when there is no key."""
+    bottom edge (a GIF frame carries its own key, the picture keeps its size); a key wider
+    than the frame wraps onto more lines.  Unchanged when there is no key."""
     if not legend and colorbar is None:
         return frame
     h, w = frame.shape[:2]
     fs = max(8, min(h // 24, w // 40))
+    font = _font(fs)
     scratch = Image.new("RGB", (1, 1))
-    while fs > 6 and _draw_key(ImageDraw.Draw(scratch), max(3, fs // 2), 0, fs, _font(fs), legend, colorbar,
-                               scratch) > w - 3:
-        fs -= 1  # a long key: smaller type rather than a cut-off one
-    band = int(fs * 1.7)
+    sd = ImageDraw.Draw(scratch)
+    x0 = max(3, fs // 2)
+    items = [([it], None) for it in legend] + ([([], colorbar)] if colorbar is not None else [])
+    lines: list[list] = [[]]
+    for it in items:  # greedy: as many entries on a line as fit
+        trial = lines[-1] + [it]
+        if lines[-1] and _key_width(sd, x0, fs, font, trial, scratch) > w - 3:
+            lines.append([it])
+        else:
+            lines[-1] = trial
+    step = int(fs * 1.5)
+    band = step * len(lines) + fs // 3
     img = Image.fromarray(frame)
     strip = np.asarray(img.crop((0, h - band, w, h)), dtype=float)
     img.paste(Image.fromarray((0.25 * strip + 0.75 * np.array(_PAPER)).astype(np.uint8)), (0, h - band))
     draw = ImageDraw.Draw(img)
-    _draw_key(draw, max(3, fs // 2), h - band // 2, fs, _font(fs), legend, colorbar, img)
+    for k, line in enumerate(lines):
+        yc = h - band + fs // 6 + step * k + step // 2
+        leg = [e for items_, _ in line for e in items_]
+        bar = next((b for _, b in line if b is not None), None)
+        _draw_key(draw, x0, yc, fs, font, leg, bar, img)
     return np.asarray(img)
+
+
+def _key_width(draw, x0, fs, font, line, canvas) -> float:
+    leg = [e for items_, _ in line for e in items_]
+    bar = next((b for _, b in line if b is not None), None)
+    return _draw_key(draw, x0, 0, fs, font, leg, bar, canvas)
 
 
 def png_bytes(image: Image.Image) -> bytes:

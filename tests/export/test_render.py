@@ -11,9 +11,10 @@ from PIL import Image
 
 from helpers import random_configurations
 from humo.export.camera import View, fit_camera, framing_points, parse_view
-from humo.export.colors import COMPONENT_SRGB, capsule_components, colormap, component_colors, value_colors
+from humo.export.colors import (CATEGORY_SRGB, COMPONENT_SRGB, capsule_components, category_colors, colormap,
+                                component_colors, srgb_to_linear, value_colors)
 from humo.export.images import contact_sheet, gif_bytes, gif_durations
-from humo.export.pictures import Coloring, gif_times, key_times, make_camera, render_at
+from humo.export.pictures import Coloring, gif_times, key_times, make_camera, nearest_frames, render_at
 from humo.export.raycast import ray_capsule, soft_shadow
 from humo.export.render import Renderer, StaticScene
 from humo.errors import HumoError
@@ -152,3 +153,154 @@ def test_gif_durations_keep_the_total():
     d = gif_durations(t, hold=0.0)
     assert sum(d) == pytest.approx(1000 + 33, abs=10)
     assert set(d) <= {30, 40}
+
+
+# --- the colour key: a labelled bar for values, a legend for categories ---------------------
+def _near(img, srgb, tol=30.0):
+    """(H, W) bool: pixels within ``tol`` (0..255 units) of the sRGB colour ``srgb`` (3,) in [0, 1]."""
+    return np.linalg.norm(np.asarray(img, float)[..., :3] - 255 * np.asarray(srgb), axis=-1) < tol
+
+
+def _viridis_ends():
+    from humo.export.colors import linear_to_srgb
+
+    return linear_to_srgb(colormap(0.0)), linear_to_srgb(colormap(1.0))
+
+
+def test_key_band_on_a_frame_keeps_its_size_and_shows_the_bar():
+    from humo.export.images import with_key
+
+    frame = np.full((120, 200, 3), 200, np.uint8)
+    assert with_key(frame) is frame  # no key, no change
+    out = with_key(frame, colorbar=("ps: posture similarity", 0.0, 1.0, colormap(np.linspace(0, 1, 64))))
+    assert out.shape == frame.shape and out.dtype == np.uint8
+    assert np.array_equal(out[:100], frame[:100])  # only a band along the bottom edge
+    lo, hi = _viridis_ends()
+    band = out[100:]
+    assert _near(band, lo).sum() > 3 and _near(band, hi).sum() > 3
+    # the low end of the bar sits left of the high end
+    assert np.nonzero(_near(band, lo))[1].mean() < np.nonzero(_near(band, hi))[1].mean()
+    legend = [("inference", srgb_to_linear(CATEGORY_SRGB[0])), ("perturbation, constrained space",
+                                                                 srgb_to_linear(CATEGORY_SRGB[2]))]
+    out = with_key(np.full((48, 64, 3), 200, np.uint8), legend)  # a long key on a tiny frame: smaller type
+    assert out.shape == (48, 64, 3) and _near(out[30:], CATEGORY_SRGB[0]).any()
+
+
+def test_sheet_header_holds_the_bar_and_its_range():
+    lo, hi = _viridis_ends()
+    frames = [np.full((60, 80, 3), 220, np.uint8)] * 2
+    sheet = np.asarray(contact_sheet(frames, ["a", "b"], title="T",
+                                     colorbar=("tv: torque variation", 0.0, 7.0, colormap(np.linspace(0, 1, 64)))))
+    header = sheet[:20]
+    assert _near(header, lo).sum() > 5 and _near(header, hi).sum() > 5
+    assert not _near(sheet[20:], lo).any()
+
+
+def test_categories_take_the_nearest_frame_and_name_the_legend(model):
+    codes = np.array([[0, 1, 2, 0, 1], [2, 2, 2, 2, 2]])
+    c = Coloring("categories", codes, "rule", categories=("inference", "open", "constrained"))
+    col = c.colors(model, np.array([0.0, 1.0]), np.array([0.2, 0.5, 0.9]))
+    comp = capsule_components(model)
+    cat = srgb_to_linear(CATEGORY_SRGB)
+    np.testing.assert_allclose(col[0], cat[codes[0, comp]])  # no blending between categories
+    np.testing.assert_allclose(col[1], cat[codes[0, comp]])  # a tie goes to the earlier frame
+    np.testing.assert_allclose(col[2], cat[codes[1, comp]])
+    legend, bar = c.legend(model)
+    assert bar is None and [n for n, _ in legend] == ["inference", "open", "constrained"]
+    np.testing.assert_allclose(legend[2][1], cat[2])
+    assert np.array_equal(nearest_frames(np.array([0.0, 1.0, 3.0]), np.array([-1, 0.4, 0.6, 2.1, 9])), [0, 0, 1, 2, 2])
+    with pytest.raises(ValueError, match="codes must lie"):
+        category_colors(model, np.full((1, 5), len(CATEGORY_SRGB)))
+
+
+# --- humo render --color-by: the key end to end -----------------------------------------------
+def _render(capsys, argv):
+    from humo.cli.main import main
+
+    rc = main([str(a) for a in argv])
+    return rc, capsys.readouterr().err
+
+
+@pytest.fixture
+def blended(model, crouch, tmp_path):
+    """An HMT-I whose rule codes are known: A1 and A4 perturbed in open space throughout, A5
+    perturbed in constrained space in the second half, the rest inferred."""
+    from humo.io.artifacts import Artifact, save
+
+    T = len(crouch)
+    rule = np.zeros((T, 5), np.int8)
+    rule[:, [0, 3]] = 1
+    rule[T // 2:, 4] = 2
+    names = np.array(["inference", "perturbation, open space", "perturbation, constrained space"])
+    return save(tmp_path / "hmt1.npz", Artifact("HMT-I", crouch, np.linspace(0, 1.9, T), {},
+                                                {"rule": rule, "rule_names": names, "odd": rule + 5,
+                                                 "odd_names": names, "codes": rule}))
+
+
+def test_render_rule_draws_a_legend_on_sheets_and_gif_frames(capsys, blended, tmp_path):
+    rc, err = _render(capsys, ["render", blended, "--color-by", "rule", "--frames", "2", "--size", "120x90",
+                               "-o", tmp_path / "rule.png"])
+    assert rc == 0, err
+    sheet = np.asarray(Image.open(tmp_path / "rule.png").convert("RGB"))
+    header = sheet[:25]
+    for k in range(3):  # one swatch per rule, in the header
+        assert _near(header, CATEGORY_SRGB[k], 8).sum() > 20, k
+    lo, hi = _viridis_ends()
+    assert not _near(header, hi, 20).any()  # a legend, not a continuous bar
+    rc, err = _render(capsys, ["render", blended, "--color-by", "rule", "--frames", "2", "--size", "240x180",
+                               "-o", tmp_path / "rule.gif"])
+    assert rc == 0, err
+    g = Image.open(tmp_path / "rule.gif")
+    assert g.size == (240, 180)  # the key is drawn inside the frame
+    for i in range(g.n_frames):
+        g.seek(i)
+        img = np.asarray(g.convert("RGB"))
+        # too long for one line at 240 px: two lines, each starting with a swatch at the left edge,
+        # where the body never is
+        corner = img[140:, :16]
+        assert _near(corner[:20], CATEGORY_SRGB[0], 40).sum() > 10 and _near(corner[20:], CATEGORY_SRGB[2], 40).sum() > 10
+        assert _near(img[140:160, 60:120], CATEGORY_SRGB[1], 40).sum() > 10, i
+
+
+def test_render_criteria_gif_frames_carry_the_colour_bar(capsys, model, crouch, tmp_path):
+    from humo.io.artifacts import Artifact, save
+
+    T = len(crouch)
+    ps = np.linspace(0, 1, T)[:, None] * np.ones(5)
+    crit = save(tmp_path / "c.npz", Artifact("CRITERIA", crouch, np.linspace(0, 1.5, T), {"scored": "HMP"},
+                                             {"ps": ps, "tv": 4 * ps, "clr": ps}))
+    rc, err = _render(capsys, ["render", crit, "--color-by", "ps", "--frames", "2", "--size", "240x180",
+                               "-o", tmp_path / "ps.gif"])
+    assert rc == 0, err
+    g = Image.open(tmp_path / "ps.gif")
+    lo, hi = _viridis_ends()
+    for i in range(g.n_frames):
+        g.seek(i)
+        img = np.asarray(g.convert("RGB"))
+        assert _near(img[165:], lo, 40).sum() > 5 and _near(img[165:], hi, 40).sum() > 5
+    # a component-coloured GIF has no key band: its bottom rows are floor, not paper
+    rc, _ = _render(capsys, ["render", crit, "--frames", "2", "--size", "240x180", "-o", tmp_path / "c.gif"])
+    g = Image.open(tmp_path / "c.gif")
+    assert rc == 0 and not _near(np.asarray(g.convert("RGB"))[170:], lo, 40).any()
+
+
+@pytest.mark.parametrize("color_by,msg", [
+    ("odd", "codes lie in 5..7, but 3 names are given"),
+    ("codes", "integer codes need their names in an array 'codes_names'"),
+])
+def test_render_bad_categories(capsys, blended, tmp_path, color_by, msg):
+    before = set(tmp_path.iterdir())
+    rc, err = _render(capsys, ["render", blended, "--color-by", color_by, "-o", tmp_path / "x.png"])
+    assert rc == 2 and err.startswith("error: ") and err.count("\n") == 1 and msg in err, err
+    assert set(tmp_path.iterdir()) == before
+
+
+def test_render_rule_without_names_uses_the_documented_codes(capsys, model, crouch, tmp_path):
+    from humo.cli.export_cmd import RULE_NAMES, _coloring
+    from humo.export.source import load_source
+    from humo.io.artifacts import Artifact, save
+
+    path = save(tmp_path / "h.npz", Artifact("HMT-I", crouch, None, {}, {"rule": np.ones((len(crouch), 5), np.int8)}))
+    c = _coloring("rule", load_source(path, no_scene=True))
+    assert c.mode == "categories" and c.categories == RULE_NAMES
+    assert RULE_NAMES[1] == "perturbation, open space"
