@@ -7,8 +7,9 @@ the threshold T1 (the paper's 50 %) A_i is in open space.
 The neighbourhood is a box in joint space scaled by the travel metric
 (:mod:`humo.motion.metric`): DOF j varies by ±``reach`` / r_j, so that each DOF alone moves
 the body by at most ``reach`` metres (default 0.1 m), cut to the joint limits.  Only A_i's
-capsules are tested, against the scene, the floor (support bodies excepted) and the rest of
-the body.
+capsules are tested, against the scene's obstacles and the floor (support bodies excepted),
+as the paper counts "samples that collide with obstacles": self-collision is the planner's
+business, and counting it would call a crouch's tucked arms "constrained" in empty space.
 
 The samples are a scrambled Sobol sequence, shifted at random per node (Cranley-Patterson
 rotation): a quasi-Monte Carlo estimate of the same fraction, whose error with 256 points is
@@ -48,6 +49,7 @@ def clearance_ratio(model: HumanModel, checker: CollisionChecker, Q: np.ndarray,
     half = reach / travel_weights(model)
     out = np.zeros((N, len(names)))
     done, total = 0, N * len(names)
+    no_pairs = np.zeros(len(model.capsule_body), bool)  # no self-collision pair
     for k, name in enumerate(names):
         idx = np.asarray(model.components[name])
         mask = np.isin(model.capsule_body, model.component_bodies[name])
@@ -63,7 +65,7 @@ def clearance_ratio(model: HumanModel, checker: CollisionChecker, Q: np.ndarray,
             X = np.repeat(block[:, None], S, axis=1)          # (n, S, 38)
             X[..., idx] = lo + u * (hi - lo)
             hit = np.asarray(checker.in_collision(X.reshape(-1, X.shape[-1]), support=tuple(support),
-                                                  capsules=mask), bool)
+                                                  capsules=mask, pairs=no_pairs), bool)
             out[a:a + per, k] = 1.0 - hit.reshape(len(block), S).mean(axis=1)
             done += len(block)
             if progress is not None:

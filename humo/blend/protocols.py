@@ -14,8 +14,9 @@ __all__ = ["CollisionChecker", "PostureDatabase", "Reporter"]
 
 class CollisionChecker(Protocol):
     def in_collision(self, Q: np.ndarray, support: Sequence[str] | None = None,
-                     capsules: np.ndarray | None = None) -> np.ndarray:
-        """(..., 38) -> (...) bool; ``capsules`` (C,) bool: only these are tested."""
+                     capsules: np.ndarray | None = None, *, pairs="any") -> np.ndarray:
+        """(..., 38) -> (...) bool; ``capsules`` (C,) bool: only these are tested; ``pairs``
+        the self-collision pairs (a (C,) mask W: pairs within W only)."""
         ...
 
 
