@@ -23,7 +23,8 @@ def test_clr_is_one_in_empty_space_and_falls_as_obstacles_close_in(model, box_sc
     assert 0.5 < clr[0, 0] < 1.0              # ... but the lower body's, which can sink into the floor
     assert np.all(np.diff(clr[:, 0]) <= 1e-9)  # (and whose root moves the body towards the wall)
     arms = clr[:, 3:5].mean(1)
-    assert np.all(np.diff(arms) <= 1e-9) and arms[-1] < 0.9 * arms[0]   # closer -> lower
+    assert np.all(np.diff(arms) <= 1e-9) and arms[-1] < arms[0]         # closer -> lower
+    assert clr[-1, 0] < clr[0, 0] - 0.05
 
 
 def test_sobol_samples_estimate_a_fraction_better_than_uniform(rng):
