@@ -28,16 +28,17 @@ from typing import Mapping
 import numpy as np
 
 from humo.errors import MocapError
+from humo.mocap import floor as ground
 from humo.mocap import rotfit
+from humo.mocap.floor import lowest_points, sole_heights  # noqa: F401  (public here too)
 from humo.mocap.jointmap import JointMap, Segment, detect_map, joint_index, segment
 from humo.mocap.source import Motion, Skeleton
-from humo.model.kinematics import capsules_soa, points_soa, pose_soa
+from humo.model.kinematics import pose_soa
 from humo.model.rotations import matrix_to_euler_zyx
 from humo.model.skeleton import DOF, HumanModel
 
 #: Weight of the bone direction against the other two body axes in 1- and 2-DOF fits.
 DIRECTION_WEIGHT = 4.0
-FLOOR_PERCENTILE = 5.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -69,6 +70,14 @@ class Retargeted:
     joint_map: str
     notes: tuple[str, ...] = ()
     binding: Binding | None = field(default=None, repr=False)
+    #: (T, B) bool, bounded fits only: the body's own fit was held at a joint limit (its
+    #: direction is then forced by the limits, not free to match the source)
+    at_limit: np.ndarray | None = field(default=None, repr=False)
+    #: (T, C) bool per body component (model.components order): frames whose source data
+    #: is broken for that component (see :mod:`humo.mocap.sanity`); None: not checked
+    bad: np.ndarray | None = field(default=None, repr=False)
+    #: (3, 3) the rotation that levelled the file's floor (humo axes), applied to the root
+    level: np.ndarray = field(default_factory=lambda: np.eye(3), repr=False)
 
 
 # ------------------------------------------------------------------------------------------
@@ -151,29 +160,43 @@ def retarget(motion: Motion, model: HumanModel, jmap: JointMap | None = None, *,
              floor: bool = True, binding: Binding | None = None) -> Retargeted:
     """Retarget ``motion`` onto ``model``; ``jmap`` defaults to the built-in map that fits.
 
-    Returns q (T, 38) with the limits report.  ``clip``: clip rotational DOFs (not yaw) to the
-    model's limits.  ``floor``: shift the clip vertically so the feet rest on z = 0.
+    Returns q (T, 38) with the limits report.  ``clip``: fit every rotational DOF (not yaw)
+    inside the model's limits (a bounded fit, parents first; see :func:`solve`), else the
+    unconstrained fit.  ``floor``: shift the clip vertically so the feet rest on z = 0.
     """
     if binding is None:
         jmap = jmap if jmap is not None else detect_map(motion.skeleton, motion.source, model)
         binding = bind(jmap, motion.skeleton, model, motion.source)
-    q = solve(motion, model, binding)
+    q, wanted = solve(motion, model, binding, bounded=clip)
     lo, hi = model.lower, model.upper
-    over = np.maximum(lo - q, 0.0) + np.maximum(q - hi, 0.0)
+    over = np.maximum(lo - wanted, 0.0) + np.maximum(wanted - hi, 0.0)
     over[:, 3] = 0.0  # yaw is unwrapped and continuous, never limited
     outside = np.sum(over > 1e-9, axis=0)
     excess = over.max(axis=0)
-    if clip:
-        q[:, 4:] = np.clip(q[:, 4:], lo[4:], hi[4:])
+    notes = motion.notes
+    level = np.eye(3)
     if floor:
-        q[:, 2] -= np.percentile(lowest_points(model, q), FLOOR_PERCENTILE)
+        q, level = place_on_floor(model, q, motion.fps, clip)
+        angle = np.degrees(np.arccos(np.clip(level[2, 2], -1, 1)))
+        if angle > 0:
+            notes = notes + (f"floor levelled (tilted {angle:.2f} deg in the file)",)
+    at_limit = np.zeros((len(q), model.n_bodies), dtype=bool)
+    for b in range(model.n_bodies):
+        dofs = model.body_dof[b][model.body_dof[b] >= 3]
+        at_limit[:, b] = np.any(over[:, dofs] > 1e-9, axis=1) if dofs.size else False
     return Retargeted(motion.name, motion.source, motion.fps, q, outside, excess,
                       int(np.any(over > 1e-9, axis=1).sum()), clip, motion.broken, binding.jmap.name,
-                      motion.notes, binding)
+                      notes, binding, at_limit if clip else None, None, level)
 
 
-def solve(motion: Motion, model: HumanModel, binding: Binding) -> np.ndarray:
-    """The joint angles and root path (T, 38), before limits and floor placement."""
+def solve(motion: Motion, model: HumanModel, binding: Binding, bounded: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """The joint angles and root path (T, 38) before floor placement, and the angles each
+    body wanted (T, 38): its unconstrained fit given its parent's achieved orientation.
+
+    ``bounded``: every body is fitted inside its joint limits (yaw excepted), parents first,
+    so a child aims at its own world target from wherever its parent could go and makes up
+    what it can.  Without it the two arrays are the same.
+    """
     P = binding.jmap.axes
     Rs = motion.world_rotations()
     used = np.unique(binding.joint[binding.joint >= 0])
@@ -182,6 +205,7 @@ def solve(motion: Motion, model: HumanModel, binding: Binding) -> np.ndarray:
     ps = motion.world_positions(Rs) if binding.aim.any() else None
     T = motion.n_frames
     q = np.zeros((T, DOF))
+    wanted = np.zeros((T, DOF))
     Rw = np.empty((model.n_bodies, T, 3, 3))
     for b in range(model.n_bodies):
         par = model.body_parent[b]
@@ -195,24 +219,40 @@ def solve(motion: Motion, model: HumanModel, binding: Binding) -> np.ndarray:
             v = binding.segments[b].world_vector(Rs, ps, motion.skeleton.tail) @ P.T
             target = rotfit.minimal_rotation(target @ model.body_bone[b], v) @ target
         L = target if Rpar is None else np.swapaxes(Rpar, -1, -2) @ target
-        angles, Lfit = fit_joint(model, b, L)
+        free, angles, Lfit = fit_joint_both(model, b, L, bounded)
         for s in range(3):
             if model.body_dof[b, s] >= 0:
                 q[:, model.body_dof[b, s]] = angles[:, s]
+                wanted[:, model.body_dof[b, s]] = free[:, s]
         Rw[b] = Lfit if Rpar is None else Rpar @ Lfit
     # yaw: continuous over the clip, its range centred on zero by whole turns (a clip that
     # spins up to two turns stays inside the model's +-360 degrees)
     q[:, 3] = np.unwrap(q[:, 3])
     q[:, 3] -= 2 * np.pi * np.round(0.5 * (q[:, 3].min() + q[:, 3].max()) / (2 * np.pi))
     q[:, 0:3] = (motion.root @ P.T) * binding.scale
-    return q
+    wanted[:, [0, 1, 2, 3]] = q[:, [0, 1, 2, 3]]
+    return q, wanted
 
 
-def fit_joint(model: HumanModel, b: int, L: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Fit the local rotation L (T, 3, 3) on body b's kept DOFs.
+def fit_joint(model: HumanModel, b: int, L: np.ndarray, bounded: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """Fit the local rotation L (T, 3, 3) on body b's kept DOFs (within its limits when
+    ``bounded``).
 
     Returns angles (T, 3) for the x, y, z slots (0 where dropped) and the achieved local
     rotation (T, 3, 3) ``A Rz Ry Rx A^T``.
+    """
+    _, ang, Lfit = fit_joint_both(model, b, L, bounded)
+    return ang, Lfit
+
+
+def fit_joint_both(model: HumanModel, b: int, L: np.ndarray, bounded: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(free (T, 3), fitted (T, 3), achieved local rotation (T, 3, 3)) for body b.
+
+    ``free`` is the unconstrained fit (angles brought towards the limits by whole turns);
+    ``fitted`` equals it unless ``bounded``, where frames whose free fit leaves the limits are
+    refitted inside them by :func:`rotfit.fit_bounded` on the direction-weighted score (from
+    both Euler solutions of a 3-DOF joint, the better kept), so the bone keeps its direction
+    as well as the limits allow.
     """
     A = model.body_axes[b]
     slots = model.body_dof[b]
@@ -222,6 +262,11 @@ def fit_joint(model: HumanModel, b: int, L: np.ndarray) -> tuple[np.ndarray, np.
     hi = np.where(slots >= 0, model.upper[np.maximum(slots, 0)], np.pi)
     T = L.shape[0]
     ang = np.zeros((T, 3))
+    d = model.body_bone[b]
+    n = np.linalg.norm(d)
+    W = np.eye(3) + (DIRECTION_WEIGHT * np.outer(d, d) / n**2 if n > 1e-9 else 0.0)
+    M = Lp @ (A.T @ W @ A)
+    starts = []
     if len(kept) == 3:
         zyx = matrix_to_euler_zyx(Lp)
         first = zyx[:, ::-1]                                   # x, y, z
@@ -234,11 +279,8 @@ def fit_joint(model: HumanModel, b: int, L: np.ndarray) -> tuple[np.ndarray, np.
         v1 = rotfit.violation(first, lo, hi).sum(axis=1)
         v2 = rotfit.violation(second, lo, hi).sum(axis=1)
         ang = np.where(((v2 == 0) & (v1 > 0))[:, None], second, first)
+        starts = [first, second]
     else:
-        d = model.body_bone[b]
-        n = np.linalg.norm(d)
-        W = np.eye(3) + (DIRECTION_WEIGHT * np.outer(d, d) / n**2 if n > 1e-9 else 0.0)
-        M = Lp @ (A.T @ W @ A)
         if len(kept) == 2:
             a_out, a_in = rotfit.fit_two_axes(M, kept[1], kept[0], init=Lp)
             ang[:, kept[1]], ang[:, kept[0]] = a_out, a_in
@@ -246,21 +288,53 @@ def fit_joint(model: HumanModel, b: int, L: np.ndarray) -> tuple[np.ndarray, np.
             ang[:, kept[0]] = rotfit.best_angle(M, kept[0])
         ang = rotfit.wrap_to_interval(ang, lo, hi)
         ang[:, [s for s in range(3) if s not in kept]] = 0.0
-    R = rotfit.elementary(2, ang[:, 2]) @ rotfit.elementary(1, ang[:, 1]) @ rotfit.elementary(0, ang[:, 0])
-    return ang, A @ R @ A.T
+        starts = [ang]
+    free = ang
+    if bounded:
+        out = np.flatnonzero(rotfit.violation(free, lo, hi).max(axis=1) > 0)
+        if out.size:
+            keep = np.isin(np.arange(3), kept)
+            best, best_score = None, None
+            for st in starts:
+                a = rotfit.fit_bounded(M[out], keep, lo, hi, st[out])
+                sc = rotfit.score(M[out], a)
+                if best is None:
+                    best, best_score = a, sc
+                else:
+                    better = sc > best_score
+                    best = np.where(better[:, None], a, best)
+                    best_score = np.maximum(sc, best_score)
+            ang = free.copy()
+            ang[out] = best
+    return free, ang, A @ rotfit.zyx_matrix(ang) @ A.T
 
 
-def lowest_points(model: HumanModel, q: np.ndarray) -> np.ndarray:
-    """(T,) height of the body's lowest point per frame: sole, knee and toe contact points
-    and the bottoms of the capsules [m]."""
-    pose = pose_soa(model, q)
-    a, b = capsules_soa(model, pose)
-    r = model.capsule_radius[:, None]
-    low = np.minimum(a[:, 2] - r, b[:, 2] - r).min(axis=0)
-    for body, pts in model.contacts.values():
-        z = points_soa(pose, np.full(len(pts), body), pts)[:, 2]
-        low = np.minimum(low, z.min(axis=0))
-    return low
+def place_on_floor(model: HumanModel, q: np.ndarray, fps: float, bounded: bool) -> tuple[np.ndarray, np.ndarray]:
+    """Level the clip's floor and put it at z = 0 (see :mod:`humo.mocap.floor`).
+
+    q (T, 38) -> (q on the floor, the levelling rotation (3, 3), identity when none).  The
+    rotation turns the root rigidly (position and orientation, angles refitted); no joint
+    angle changes.
+    """
+    q = q.copy()
+    Rt = np.eye(3)
+    pts, still = ground.supported(model, q, fps)
+    coef = ground.fit_floor_plane(pts[still])
+    angle = 0.0
+    if coef is not None:
+        angle = float(np.degrees(np.arctan(np.hypot(coef[1], coef[2]))))
+        if 0.05 < angle <= ground.MAX_TILT_DEG:
+            Rt = ground.tilt(coef)
+            q[:, :3] = q[:, :3] @ Rt.T
+            R = Rt @ pose_soa(model, q).R[0].transpose(2, 0, 1)
+            yaw = q[:, 3].copy()
+            _, ang, _ = fit_joint_both(model, 0, R, bounded)
+            q[:, [5, 4, 3]] = ang
+            q[:, 3] = yaw + np.angle(np.exp(1j * (q[:, 3] - yaw)))  # the yaw's turns as before
+            pts, still = ground.supported(model, q, fps)
+    z = pts[still, 2] if still.sum() >= 10 else ground.lowest_points(model, q)
+    q[:, 2] -= np.percentile(z, ground.FLOOR_PERCENTILE)
+    return q, Rt
 
 
 # ------------------------------------------------------------------------------------------
@@ -271,11 +345,14 @@ def body_directions(model: HumanModel, q: np.ndarray) -> np.ndarray:
     return np.einsum("bijt,bj->bti", pose.R, d)
 
 
-def segment_errors(motion: Motion, q: np.ndarray, model: HumanModel, binding: Binding) -> dict[str, np.ndarray]:
+def segment_errors(motion: Motion, q: np.ndarray, model: HumanModel, binding: Binding,
+                   level: np.ndarray | None = None) -> dict[str, np.ndarray]:
     """Angle [rad] per frame between each humo segment (FK of q) and the source segment it
     represents (FK of the source skeleton): ``{name: (T,)}``.  Keys are humo body names, the
-    joint map's report names, and ``root`` (the pelvis orientation error)."""
-    P = binding.jmap.axes
+    joint map's report names, and ``root`` (the pelvis orientation error).  ``level``: the
+    floor-levelling rotation q was turned by (``Retargeted.level``), applied to the source."""
+    Lv = np.eye(3) if level is None else level
+    P = Lv @ binding.jmap.axes          # source vectors -> levelled humo axes
     Rs = motion.world_rotations()
     ps = motion.world_positions(Rs)
     tail = motion.skeleton.tail
@@ -283,7 +360,7 @@ def segment_errors(motion: Motion, q: np.ndarray, model: HumanModel, binding: Bi
     out = {}
     pose = pose_soa(model, q)
     jr = binding.joint[0]
-    Rt = P @ Rs[:, jr] @ P.T @ binding.rest[0]
+    Rt = P @ Rs[:, jr] @ binding.jmap.axes.T @ binding.rest[0]
     Rh = pose.R[0].transpose(2, 0, 1)
     out["root"] = np.arccos(np.clip((np.einsum("tij,tij->t", Rh, Rt) - 1) / 2, -1, 1))
     items = [(model.body_names[b], b, s) for b, s in binding.segments.items()]

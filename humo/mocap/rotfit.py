@@ -9,6 +9,10 @@ The kept-DOF fits maximise ``tr(R^T M)`` over the rotations R the joint can make
 plain chordal/Frobenius closest rotation; ``I + k d d^T`` to favour the bone direction d).
 For one elementary axis this has a closed form; for two, block coordinate ascent (each step
 closed form, monotone) converges in a handful of sweeps.
+
+:func:`fit_bounded` is the same ascent with every angle held inside its joint limits: the
+bounded single-axis step is still closed form (the score is ``c + r cos(a - phi)``, so the
+best angle in ``[lo, hi]`` is ``phi`` where it lies inside, else the nearer-scoring end).
 """
 from __future__ import annotations
 
@@ -56,6 +60,62 @@ def fit_two_axes(M: np.ndarray, outer: int, inner: int, sweeps: int = 12,
         if step < 1e-10:
             break
     return a, b
+
+
+def best_angle_bounded(N: np.ndarray, axis: int, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """The angle a in [lo, hi] maximising ``tr(R_axis(a)^T N)``: (..., 3, 3), (...,), (...,) -> (...,).
+
+    Intervals of 2 pi or more are unbounded; elsewhere the answer is the unconstrained optimum
+    brought into the interval by whole turns, or the end with the higher score.
+    """
+    i, j, k = _CYCLIC[axis]
+    phi = np.arctan2(N[..., k, j] - N[..., j, k], N[..., j, j] + N[..., k, k])
+    phi = wrap_to_interval(phi, lo, hi)
+    end = np.where(np.cos(lo - phi) >= np.cos(hi - phi), lo, hi)
+    inside = (phi >= lo) & (phi <= hi) | (hi - lo >= 2 * np.pi)
+    return np.where(inside, phi, end)
+
+
+def zyx_matrix(ang: np.ndarray) -> np.ndarray:
+    """``Rz(z) Ry(y) Rx(x)`` for angles (..., 3) in x, y, z order -> (..., 3, 3)."""
+    return elementary(2, ang[..., 2]) @ elementary(1, ang[..., 1]) @ elementary(0, ang[..., 0])
+
+
+def score(M: np.ndarray, ang: np.ndarray) -> np.ndarray:
+    """``tr(R(ang)^T M)`` with ``R = Rz Ry Rx``: (..., 3, 3), (..., 3) -> (...,)."""
+    return np.einsum("...ij,...ij->...", zyx_matrix(ang), M)
+
+
+def fit_bounded(M: np.ndarray, kept: np.ndarray, lo: np.ndarray, hi: np.ndarray, init: np.ndarray,
+                sweeps: int = 200, tol: float = 1e-10) -> np.ndarray:
+    """Angles (..., 3) (x, y, z) maximising ``tr((Rz Ry Rx)^T M)`` with ``lo <= angle <= hi``.
+
+    M (..., 3, 3); kept (3,) bool (a dropped axis stays at 0); lo, hi (3,) [rad]; init (..., 3)
+    a start (clipped into the limits).  Block coordinate ascent, one axis at a time, each step
+    the exact bounded optimum, so the score never falls; stops when no angle moves by more
+    than ``tol`` or after ``sweeps``.
+    """
+    ang = np.where(kept, np.clip(init, lo, hi), 0.0)
+    axes = [s for s in range(3) if kept[s]]
+    if not axes or ang.size == 0:
+        return ang
+    Rx, Ry, Rz = (elementary(s, ang[..., s]) for s in range(3))
+    T = lambda X: np.swapaxes(X, -1, -2)  # noqa: E731
+    for _ in range(sweeps):
+        old = ang.copy()
+        for s in axes:
+            if s == 0:
+                N = T(Ry) @ T(Rz) @ M
+            elif s == 1:
+                N = T(Rz) @ M @ T(Rx)
+            else:
+                N = M @ T(Rx) @ T(Ry)
+            ang[..., s] = best_angle_bounded(N, s, lo[s], hi[s])
+            E = elementary(s, ang[..., s])
+            Rx, Ry, Rz = (E if s == 0 else Rx), (E if s == 1 else Ry), (E if s == 2 else Rz)
+        if np.max(np.abs(ang - old)) < tol:
+            break
+    return ang
 
 
 def project_to_rotation(M: np.ndarray) -> np.ndarray:

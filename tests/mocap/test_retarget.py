@@ -15,6 +15,7 @@ from humo.mocap.deepmimic import read_deepmimic
 from humo.mocap.jointmap import load_joint_map
 from humo.mocap.retarget import (direction_differences, fit_joint, lowest_points, retarget,
                                  segment_errors)
+from humo.mocap.floor import FLOOR_PERCENTILE, supported
 from humo.model.kinematics import contact_points, fk, frame_points
 from humo.model.rotations import rot_x, rot_y, rot_z
 
@@ -76,7 +77,7 @@ def test_amc_values_apply_directly(cmu, model):
 def test_cmu_segment_accuracy(cmu, model, clip):
     m = read_amc(cmu / f"{clip}.amc")
     r = retarget(m, model)
-    e = _deg(segment_errors(m, r.q, model, r.binding))
+    e = _deg(segment_errors(m, r.q, model, r.binding, r.level))
     print(f"\n{clip}: " + "  ".join(f"{k} {a:.2f}/{b:.1f}" for k, (a, b) in e.items()))
     for k in TORSO_AND_LIMBS:
         assert e[k][0] < 5.0, (k, e[k])
@@ -95,10 +96,15 @@ def test_root_scale_floor_and_limits(cmu, model):
                        for s in "lr"])
     leg_humo = np.linalg.norm(model.body_bone[model.body("lfemur")]) + np.linalg.norm(model.body_bone[model.body("ltibia")])
     assert r.binding.scale == pytest.approx(leg_humo / leg_cmu)
-    path = r.q[-1, :2] - r.q[0, :2]
+    flat = retarget(m, model, floor=False)
+    path = flat.q[-1, :2] - flat.q[0, :2]
     src = (m.root[-1] - m.root[0]) * r.binding.scale
     np.testing.assert_allclose(path, [src[2], src[0]], atol=1e-9)  # CMU z forward, x left -> humo x, y
-    assert np.percentile(lowest_points(model, r.q), 5) == pytest.approx(0.0, abs=1e-9)
+    # the file's floor climbs ~1 degree along the walk: levelled by turning the root rigidly
+    tilt = np.degrees(np.arccos(r.level[2, 2]))
+    assert 0.5 < tilt < 2.0 and any("floor levelled" in n for n in r.notes)
+    np.testing.assert_allclose(r.q[:, 6:], flat.q[:, 6:], atol=1e-9)
+    np.testing.assert_allclose(np.diff(r.q[:, :3], axis=0), np.diff(flat.q[:, :3], axis=0) @ r.level.T, atol=1e-9)
     # walking: each sole touches the floor within 2 cm at some frame, and never sinks 3 cm into it
     for side in ("lfoot", "rfoot"):
         z = contact_points(model, r.q, side)[..., 2].min(axis=1)
@@ -110,7 +116,12 @@ def test_root_scale_floor_and_limits(cmu, model):
     assert not r.clipped
     c = retarget(m, model, clip=True)
     assert np.all((c.q[:, rot] >= model.lower[rot] - 1e-12) & (c.q[:, rot] <= model.upper[rot] + 1e-12))
-    np.testing.assert_array_equal(c.outside, r.outside)
+    assert c.frames_outside > 0 and c.at_limit.any()
+    # a body held at a limit sits on one of its bounds in that frame
+    for b in np.flatnonzero(c.at_limit.any(axis=0)):
+        d = model.body_dof[b][model.body_dof[b] >= 0]
+        on = np.any(np.isclose(c.q[:, d], model.lower[d], atol=1e-9) | np.isclose(c.q[:, d], model.upper[d], atol=1e-9), axis=1)
+        assert np.all(on[c.at_limit[:, b]]), model.body_names[b]
 
 
 def test_cross_format_asf_vs_daz_bvh(cmu, cmu_bvh, model):
@@ -140,7 +151,7 @@ def test_cross_format_asf_vs_daz_bvh(cmu, cmu_bvh, model):
 
 def test_daz_rest_calibration_reproduces_the_shipped_map(cmu, cmu_bvh, model):
     shipped = load_joint_map("daz", model)
-    a = retarget(read_amc(cmu / "02" / "02_01.amc"), model)
+    a = retarget(read_amc(cmu / "02" / "02_01.amc"), model, floor=False)
     fits = fit_rest(a.q, read_bvh(cmu_bvh / "02_01.bvh"), model, with_rest(shipped, "auto"), frames=slice(3, None))
     for f in fits:
         O = shipped.bodies[f.body].rest
@@ -199,7 +210,7 @@ def test_deepmimic_walk(pybullet_motions, model):
     m = read_deepmimic(pybullet_motions / "humanoid3d_walk.txt")
     r = retarget(m, model)
     assert r.joint_map == "deepmimic"
-    e = _deg(segment_errors(m, r.q, model, r.binding))
+    e = _deg(segment_errors(m, r.q, model, r.binding, r.level))
     for k in ("lfemur", "ltibia", "rfemur", "rtibia", "thorax", "lowerneck", "lhumerus", "lradius", "rhumerus", "rradius"):
         assert e[k][1] < 1e-4, (k, e[k])
     q = r.q
@@ -211,7 +222,8 @@ def test_deepmimic_walk(pybullet_motions, model):
     assert np.all(sh[:, 2] - hand[:, 2] > 0.35)
     local = np.einsum("tji,tj->ti", T[:, 0, :3, :3], hand - T[:, 0, :3, 3])
     assert np.all(local[:, 1] > 0.1)
-    assert np.percentile(lowest_points(model, q), 5) == pytest.approx(0.0, abs=1e-9)
+    pts, still = supported(model, q, m.fps)
+    assert np.percentile(pts[still, 2], FLOOR_PERCENTILE) == pytest.approx(0.0, abs=1e-9)
     assert abs(q[-1, 0] - q[0, 0]) > 0.5  # it walks forward (+x)
 
 
