@@ -150,3 +150,52 @@ def amc_slow(path, lines, start, n_dof):
             present[t, col[n]] = True
             values[n][t] = v
     return values, present, np.array(bad, dtype=bool)
+
+
+def amc_truncation(path, lines, start, n_dof) -> tuple[list[str], str]:
+    """A file cut short: its last frame lists a prefix of the previous frame's bones, the
+    last line possibly cut in the middle (``lowern``, or fewer values than the bone takes).
+    Returns the lines without that frame and a note naming the line, or the lines unchanged
+    and "" when the last frame is complete or broken in some other way (the parsers then say
+    what is wrong)."""
+    frame_at = [i for i in range(start, len(lines)) if lines[i].strip().isdigit()]
+    if len(frame_at) < 2:
+        return lines, ""
+    last, prev = frame_at[-1], frame_at[-2]
+    ref = [lines[i].split()[0] for i in range(prev + 1, last) if lines[i].strip()]
+    body = [(i, lines[i].split()) for i in range(last + 1, len(lines)) if lines[i].strip()]
+    names = [t[0] for _, t in body]
+
+    def whole(tok):
+        if tok[0] not in n_dof or len(tok) - 1 != n_dof[tok[0]]:
+            return False
+        try:
+            [float(x) for x in tok[1:]]
+        except ValueError:
+            return BAD_NUMBER.match(next(x for x in tok[1:] if not _is_float(x))) is not None
+        return True
+
+    if names == ref and all(whole(t) for _, t in body):
+        return lines, ""                                   # complete
+    if not all(whole(t) for _, t in body[:-1]) or names[:-1] != ref[:len(names) - 1] or len(names) > len(ref):
+        return lines, ""                                   # not a clean cut: let the parser explain
+    if body and whole(body[-1][1]) and names != ref[:len(names)]:
+        return lines, ""
+    if body and not whole(body[-1][1]):
+        tok = body[-1][1]
+        cut = tok[0] != ref[len(names) - 1] and ref[len(names) - 1].startswith(tok[0]) \
+            or tok[0] == ref[len(names) - 1] and len(tok) - 1 < n_dof.get(tok[0], 0)
+        if not cut:
+            return lines, ""
+    at = body[-1][0] + 1 if body else last + 1
+    kept = len(frame_at) - 1
+    return lines[:last], (f"truncated at line {at}: frame {lines[last].strip()} is incomplete; kept the {kept} "
+                          f"complete frames")
+
+
+def _is_float(x: str) -> bool:
+    try:
+        float(x)
+        return True
+    except ValueError:
+        return False

@@ -29,9 +29,9 @@ import numpy as np
 
 from humo.errors import MocapError
 from humo.mocap import source as src
-from humo.mocap.amcframes import amc_fast, amc_header, amc_slow
+from humo.mocap.amcframes import amc_fast, amc_header, amc_slow, amc_truncation
 from humo.mocap.source import Motion, Skeleton, fill_broken, where
-from humo.mocap.text import number, read_lines
+from humo.mocap.text import implausible, number, read_lines
 
 log = logging.getLogger(__name__)
 
@@ -319,6 +319,7 @@ def read_amc(path: str | Path, asf: AsfSkeleton | str | Path | None = None, fps:
     start, degrees = amc_header(path, lines, asf.degrees)
     n_dof = {"root": len(asf.root_order)}
     n_dof.update({b.name: len(b.dofs) for b in asf.bones if b.dofs})
+    lines, cut_note = amc_truncation(path, lines, start, n_dof)
     parsed = amc_fast(lines, start, n_dof)
     if parsed is None:
         parsed = amc_slow(path, lines, start, n_dof)
@@ -326,6 +327,18 @@ def read_amc(path: str | Path, asf: AsfSkeleton | str | Path | None = None, fps:
     names = list(n_dof)
     T = bad_value.shape[0]
     _need(T > 0, path, None, "no frames")
+    notes = []
+    if cut_note:
+        notes.append(cut_note)
+        log.warning("%s: %s", path, cut_note)
+    dofs_of = {"root": asf.root_order, **{b.name: b.dofs for b in asf.bones if b.dofs}}
+    rot = [(n, k, d) for n in names for k, d in enumerate(dofs_of[n]) if d[0] == "r"]
+    if degrees and rot:
+        note = implausible(np.stack([values[n][:, k] for n, k, _ in rot], axis=1), bad_value,
+                           [f"{n} {d}" for n, _, d in rot])
+        if note:
+            notes.append(note)
+            log.warning("%s: %s", path, note)
     never = [n for k, n in enumerate(names) if not present[:, k].any()]
     if "root" in never:
         raise MocapError(where(path) + "the root never appears in any frame")
@@ -333,7 +346,6 @@ def read_amc(path: str | Path, asf: AsfSkeleton | str | Path | None = None, fps:
         if n in never:
             present[:, k] = True  # held at rest for the whole clip, said once below
     broken = ~present.all(axis=1) | bad_value
-    notes = []
     if never:
         notes.append(f"bones never given a value (held at rest): {', '.join(never)}")
         log.warning("%s: %s", path, notes[-1])

@@ -10,8 +10,11 @@ channel values per frame.
   skeleton, which may differ from the ASF the clip was converted from (rest compensation is
   the joint map's job, see :mod:`humo.mocap.jointmap`).
 - Converted CMU clips often start with one frame in the rest pose, so they hold one frame
-  more than the AMC.  ``drop_rest_frame="auto"`` drops frame 0 when it is (nearly) the rest
-  pose and the next frame is far from it; the Motion's notes say so.
+  more than the AMC.  ``drop_rest_frame="auto"`` drops frame 0 when the jump from it to
+  frame 1 is far larger than the clip's typical frame step (:func:`is_rest_frame`), in any
+  naming; the Motion's notes say so.
+- A file cut short (fewer frame lines than ``Frames:`` says, the last one possibly cut in
+  the middle) keeps its complete frames, with a note naming the line.
 
 The MOTION block is parsed in one vectorised call; only a block that does not parse goes
 line by line to name the line at fault.  Non-finite values make a frame *broken*: reported
@@ -26,7 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from humo.errors import MocapError
-from humo.mocap.text import ABSURD, BAD_NUMBER, read_lines
+from humo.mocap.text import ABSURD, BAD_NUMBER, implausible, read_lines
 from humo.mocap.rotfit import elementary
 from humo.mocap.source import Motion, Skeleton, fill_broken, nice_fps, where
 
@@ -36,6 +39,10 @@ _CHANNELS = {"xposition": ("t", 0), "yposition": ("t", 1), "zposition": ("t", 2)
              "xrotation": ("r", 0), "yrotation": ("r", 1), "zrotation": ("r", 2)}
 #: A frame 0 whose rotations are all within this of the rest pose counts as a rest frame [deg].
 REST_TOLERANCE_DEG = 12.0
+#: Frame 0 is a rest frame when its step to frame 1 is this many times the typical step ...
+REST_JUMP_FACTOR = 10.0
+#: ... and larger than this [deg].
+REST_JUMP_MIN_DEG = 5.0
 
 
 def read_bvh(path: str | Path, drop_rest_frame: str | bool = "auto") -> Motion:
@@ -45,9 +52,15 @@ def read_bvh(path: str | Path, drop_rest_frame: str | bool = "auto") -> Motion:
     lines = read_lines(path)
     names, parent, offset, tail, channels, motion_line = _hierarchy(path, lines)
     n_ch = sum(len(c) for c in channels)
-    T, dt, data = _motion(path, lines, motion_line, n_ch)
+    T, dt, data, notes = _motion(path, lines, motion_line, n_ch)
     bad = ~np.all(np.isfinite(data) & (np.abs(data) < ABSURD), axis=1)
-    notes = []
+    rot_cols = np.array([kind == "r" for chans in channels for kind, _ in chans], dtype=bool)
+    note = implausible(data[:, rot_cols] if rot_cols.size else data[:, :0], bad,
+                       [f"{names[j]} {'XYZ'[ax]}rotation" for j, chans in enumerate(channels)
+                        for kind, ax in chans if kind == "r"], first_line=motion_line + 4)
+    if note:
+        notes.append(note)
+        log.warning("%s: %s", path, note)
     if bad.all():
         raise MocapError(where(path) + "every frame is broken (non-finite or absurd values)")
     if bad.any():
@@ -91,13 +104,27 @@ def read_bvh(path: str | Path, drop_rest_frame: str | bool = "auto") -> Motion:
 
 
 def is_rest_frame(motion: Motion) -> bool:
-    """True when frame 0 is (nearly) the rest pose: every joint and the root within
-    ``REST_TOLERANCE_DEG`` of identity, and frame 1 clearly further from rest than frame 0."""
-    if motion.n_frames < 2:
+    """True when frame 0 is a rest pose put in front of the motion, by either of two signs:
+
+    - the jump from frame 0 to frame 1 (the largest joint rotation between them) is more than
+      ``REST_JUMP_FACTOR`` times the clip's typical frame step (the median of the same
+      measure over the later frames) and more than ``REST_JUMP_MIN_DEG``: a rest pose need not
+      be all zeros (a 3dsMax-named CMU take starts from a T-pose with 8-21 degree offsets);
+    - every joint of frame 0 lies within ``REST_TOLERANCE_DEG`` of the rest pose and frame 1
+      clearly further (the Daz conversions, which blend from the rest pose into the motion
+      over their first three frames, so their first jump is only ~10 typical steps).
+    """
+    if motion.n_frames < 3:
         return False
     tr = np.trace(motion.local[:2], axis1=-2, axis2=-1)  # (2, J)
-    ang = np.degrees(np.arccos(np.clip((tr - 1) / 2, -1, 1)))
-    return bool(ang[0].max() < REST_TOLERANCE_DEG and ang[1].sum() > 2.0 * ang[0].sum() + 1.0)
+    near = np.degrees(np.arccos(np.clip((tr - 1) / 2, -1, 1)))
+    if near[0].max() < REST_TOLERANCE_DEG and near[1].sum() > 2.0 * near[0].sum() + 1.0:
+        return True
+    L = motion.local
+    d = np.einsum("tjki,tjkl->tjil", L[:-1], L[1:])                # (T-1, J, 3, 3) per-step rotation
+    ang = np.degrees(np.arccos(np.clip((np.trace(d, axis1=-2, axis2=-1) - 1) / 2, -1, 1))).max(axis=1)
+    typical = float(np.median(ang[1:]))
+    return bool(ang[0] > REST_JUMP_MIN_DEG and ang[0] > REST_JUMP_FACTOR * max(typical, 0.05))
 
 
 def _hierarchy(path, lines):
@@ -235,28 +262,35 @@ def _motion(path, lines, motion_line, n_ch):
         raise MocapError(where(path, hdr["frame time"][1]) + "Frame Time must be positive")
     if T <= 0:
         raise MocapError(where(path, hdr["frames"][1]) + "Frames must be positive")
-    body = [ln for ln in lines[i:] if ln.strip()]
-    if len(body) != T:
+    rows = [(i + j + 1, ln) for j, ln in enumerate(lines[i:]) if ln.strip()]
+    if len(rows) > T:
         raise MocapError(where(path, hdr["frames"][1]) + f"frame count mismatch: header says {T} frames, "
-                         f"the file holds {len(body)} lines of values")
+                         f"the file holds {len(rows)} lines of values")
+    notes = []
+    if len(rows) < T:
+        # a cut file: keep its complete frames; a last line cut short goes
+        cut = rows[-1][0] if rows else hdr["frame time"][1]
+        if rows and len(rows[-1][1].split()) != n_ch:
+            rows = rows[:-1]
+        if not rows:
+            raise MocapError(where(path, cut) + f"truncated: the header says {T} frames, the file holds none complete")
+        notes.append(f"truncated at line {cut}: the header says {T} frames, kept the {len(rows)} complete ones")
+        log.warning("%s: %s", path, notes[-1])
+        T = len(rows)
     if n_ch == 0:
-        return T, dt, np.zeros((T, 0))
+        return T, dt, np.zeros((T, 0)), notes
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         try:
-            nums = np.fromstring(" ".join(body), dtype=float, sep=" ")
+            nums = np.fromstring(" ".join(r for _, r in rows), dtype=float, sep=" ")
         except ValueError:  # newer numpy raises on junk; the line parser says where
             nums = np.zeros(0)
     if nums.size == T * n_ch:
-        return T, dt, nums.reshape(T, n_ch)
+        return T, dt, nums.reshape(T, n_ch), notes
     # Something is off: find the line and say what.
     data = np.empty((T, n_ch))
-    k = 0
-    for j, raw in enumerate(lines[i:]):
+    for k, (ln, raw) in enumerate(rows):
         tok = raw.split()
-        if not tok:
-            continue
-        ln = i + j + 1
         if len(tok) != n_ch:
             raise MocapError(where(path, ln) + f"expected {n_ch} channel values, got {len(tok)}")
         for c, t in enumerate(tok):
@@ -267,8 +301,7 @@ def _motion(path, lines, motion_line, n_ch):
                     data[k, c] = np.nan
                 else:
                     raise MocapError(where(path, ln) + f"not a number: {t[:20]!r}") from None
-        k += 1
-    return T, dt, data
+    return T, dt, data, notes
 
 
 def _num(tok: str, path, line) -> float:

@@ -29,7 +29,7 @@ import numpy as np
 
 from humo.errors import MocapError
 from humo.mocap import floor as ground
-from humo.mocap import rotfit
+from humo.mocap import rotfit, sanity
 from humo.mocap.floor import lowest_points, sole_heights  # noqa: F401  (public here too)
 from humo.mocap.jointmap import JointMap, Segment, detect_map, joint_index, segment
 from humo.mocap.source import Motion, Skeleton
@@ -78,6 +78,8 @@ class Retargeted:
     bad: np.ndarray | None = field(default=None, repr=False)
     #: (3, 3) the rotation that levelled the file's floor (humo axes), applied to the root
     level: np.ndarray = field(default_factory=lambda: np.eye(3), repr=False)
+    #: bones whose source data is broken (far outside human range, or flipping)
+    broken_bones: tuple = ()
 
 
 # ------------------------------------------------------------------------------------------
@@ -168,6 +170,7 @@ def retarget(motion: Motion, model: HumanModel, jmap: JointMap | None = None, *,
         jmap = jmap if jmap is not None else detect_map(motion.skeleton, motion.source, model)
         binding = bind(jmap, motion.skeleton, model, motion.source)
     q, wanted = solve(motion, model, binding, bounded=clip)
+    broken = tuple(sanity.find_broken(model, wanted, motion.fps))
     lo, hi = model.lower, model.upper
     over = np.maximum(lo - wanted, 0.0) + np.maximum(wanted - hi, 0.0)
     over[:, 3] = 0.0  # yaw is unwrapped and continuous, never limited
@@ -186,7 +189,8 @@ def retarget(motion: Motion, model: HumanModel, jmap: JointMap | None = None, *,
         at_limit[:, b] = np.any(over[:, dofs] > 1e-9, axis=1) if dofs.size else False
     return Retargeted(motion.name, motion.source, motion.fps, q, outside, excess,
                       int(np.any(over > 1e-9, axis=1).sum()), clip, motion.broken, binding.jmap.name,
-                      notes, binding, at_limit if clip else None, None, level)
+                      notes, binding, at_limit if clip else None,
+                      sanity.component_mask(model, list(broken), len(q)), level, broken)
 
 
 def solve(motion: Motion, model: HumanModel, binding: Binding, bounded: bool = False) -> tuple[np.ndarray, np.ndarray]:

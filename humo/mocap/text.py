@@ -14,6 +14,9 @@ from humo.mocap.source import where
 BAD_NUMBER = re.compile(r"^[-+]?(1\.#(ind|qnan|snan|inf)\d*|nan|inf|infinity)$", re.IGNORECASE)
 #: A value this large (degrees or length units) is garbage, like NaN: its frame is broken.
 ABSURD = 1e6
+#: A rotation value beyond this [deg] is not garbage enough to drop, but no joint or root
+#: turn recorded frame by frame needs it: it is reported.
+PLAUSIBLE_DEG = 1000.0
 
 
 def read_lines(path: Path) -> list[str]:
@@ -36,3 +39,20 @@ def number(tok: str, path, line, allow_inf: bool = False) -> float:
     if not np.isfinite(v) and not (allow_inf and np.isinf(v)):
         raise MocapError(where(path, line) + f"not a finite number: {tok[:20]!r}")
     return v
+
+
+def implausible(values, bad, names, first_line: int | None = None) -> str:
+    """A note naming the largest rotation value beyond :data:`PLAUSIBLE_DEG`, or "".
+
+    values (T, n) degrees; bad (T,) frames already counted broken (skipped); names (n,) the
+    channel of each column; first_line: the file line of frame 0 (frames one per line)."""
+    if values.size == 0:
+        return ""
+    v = np.where(bad[:, None] | ~np.isfinite(values), 0.0, np.abs(values))
+    over = v > PLAUSIBLE_DEG
+    if not over.any():
+        return ""
+    t, c = np.unravel_index(int(np.argmax(v)), v.shape)
+    at = f" (line {first_line + t})" if first_line is not None else ""
+    return (f"implausible rotation values above {PLAUSIBLE_DEG:.0f} deg in {int(over.any(axis=1).sum())} frame(s); "
+            f"largest {values[t, c]:.0f} deg, {names[c]}, frame {t}{at}; kept as read")

@@ -95,7 +95,7 @@ def test_broken_frames(tmp_path, caplog):
 
 
 @pytest.mark.parametrize("mutate,message,line", [
-    (lambda t: t.replace("Frames: 3", "Frames: 4"), "frame count mismatch: header says 4 frames", 22),
+    (lambda t: t.replace("Frames: 3", "Frames: 2"), "frame count mismatch: header says 2 frames", 22),
     (lambda t: t.replace("1.1 35.1", "1.1 abc"), "not a number", 25),
     (lambda t: t.replace("1.1 35.1 2.1 ", "1.1 35.1 "), "expected 12 channel values, got 11", 25),
     (lambda t: t.replace("Xrotation Yrotation Zrotation", "Xrotation Yrotation Wrotation"), "unknown channel", 13),
