@@ -50,10 +50,14 @@ def mocap_option(default: str = "deepmimic"):
               help="Clustering threshold [rad] (Euclidean over a component's joint angles).")
 @click.option("--joint-map", default=None, help="Joint map for BVH files: a built-in name or a YAML file "
               "(default: detected per file).")
-@click.option("--no-clip", is_flag=True, help="Keep joint angles outside the model's limits (default: clip, and say so).")
+@click.option("--no-clip", is_flag=True, help="Keep joint angles outside the model's limits (default: fit inside "
+              "them, and say how often they were reached).")
+@click.option("--keep-broken", is_flag=True, help="Keep frames whose source data is broken (a bone far outside "
+              "human range or flipping; named in a warning) in the postures (default: leave them out for "
+              "that body component).")
 @click.option("--jobs", type=int, default=None, help="Worker processes (default: CPU count, at most 4).")
 @model_options
-def index_cmd(folder, output, threshold, joint_map, no_clip, jobs, model_path, height, mass) -> None:
+def index_cmd(folder, output, threshold, joint_map, no_clip, keep_broken, jobs, model_path, height, mass) -> None:
     """Index a folder tree of ASF/AMC, BVH or DeepMimic files into a posture database.
 
     FOLDER may also be the word 'deepmimic': the DeepMimic clips shipped with pybullet."""
@@ -73,7 +77,7 @@ def index_cmd(folder, output, threshold, joint_map, no_clip, jobs, model_path, h
     bar = Progress("index")
     try:
         db = library.index(folder, m, threshold=th, joint_map=joint_map, clip=not no_clip, jobs=jobs, progress=bar,
-                           files=files)
+                           files=files, keep_broken=keep_broken)
     finally:
         bar.close()
     db.save(output)
@@ -120,7 +124,9 @@ def fetch_cmd(subjects, output, trials, base_url, max_missing) -> None:
 @click.option("--joint-map", default=None, help="Joint map for BVH files (default: detected).")
 @model_options
 def accuracy_cmd(paths, joint_map, model_path, height, mass) -> None:
-    """Retargeting error per segment (humo FK vs the source skeleton's FK) over all frames."""
+    """Retargeting error per segment (humo FK vs the source skeleton's FK) over all frames:
+    what the database stores (the fit inside the joint limits) and the unconstrained fit,
+    and the sole height in stance frames.  Files that cannot be read are skipped."""
     from humo.mocap.accuracy import accuracy
     from humo.mocap.jointmap import load_joint_map
 

@@ -11,16 +11,19 @@ and the joint map's report entries for segments humo folds away (``lhand``, ``he
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+import logging
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Sequence
 
 import numpy as np
 
-from humo.errors import MocapError
+from humo.errors import HumoError, MocapError
 from humo.mocap.library import discover, read_motion
-from humo.mocap.retarget import direction_differences, retarget, segment_errors
+from humo.mocap.retarget import direction_differences, retarget, segment_errors, sole_heights, solve
 from humo.model.skeleton import HumanModel
+
+log = logging.getLogger(__name__)
 
 #: Display order; anything else follows.
 ORDER = ("root", "lfemur", "ltibia", "lfoot", "rfemur", "rtibia", "rfoot", "lowerback", "upperback", "thorax",
@@ -29,56 +32,128 @@ ORDER = ("root", "lfemur", "ltibia", "lfoot", "rfemur", "rtibia", "rfoot", "lowe
 
 @dataclass(frozen=True)
 class Table:
-    """Per segment: frames, mean, 95th percentile and max angle [deg]."""
+    """Per segment: frames, mean, 95th percentile and max angle [deg].
+
+    ``accuracy`` fills the rest: ``free`` the same rows for the unconstrained fit (``rows`` is
+    then what the database stores, the fit inside the joint limits), ``kept`` per segment the
+    angle between the stored and the unconstrained direction over the frames where the
+    segment's own joint is not held at a limit, ``forced`` per segment the share of frames
+    where it is, ``soles`` per clip the median sole height in stance frames [m], ``skipped``
+    the files that could not be read, with the reason.
+    """
 
     rows: dict[str, tuple[int, float, float, float]]
     clips: int
     frames: int
     outside: dict[str, int]      # DOF -> frames outside the model's limits
     frames_outside: int
+    free: dict[str, tuple[int, float, float, float]] = field(default_factory=dict)
+    kept: dict[str, tuple[int, float, float, float]] = field(default_factory=dict)
+    forced: dict[str, float] = field(default_factory=dict)
+    soles: dict[str, float] = field(default_factory=dict)
+    skipped: tuple[str, ...] = ()
 
     def format(self, title: str = "") -> str:
         out = [title] if title else []
-        out.append(f"{'segment':<10} {'mean':>6} {'p95':>6} {'max':>6}   (degrees; {self.frames} frames, {self.clips} clips)")
-        for name in sorted(self.rows, key=lambda n: (ORDER.index(n) if n in ORDER else len(ORDER), n)):
-            n, mean, p95, mx = self.rows[name]
-            out.append(f"{name:<10} {mean:>6.2f} {p95:>6.2f} {mx:>6.2f}")
+        order = sorted(self.rows, key=lambda n: (ORDER.index(n) if n in ORDER else len(ORDER), n))
+        if not self.free:
+            out.append(f"{'segment':<10} {'mean':>6} {'p95':>6} {'max':>6}   (degrees; {self.frames} frames, {self.clips} clips)")
+            for name in order:
+                n, mean, p95, mx = self.rows[name]
+                out.append(f"{name:<10} {mean:>6.2f} {p95:>6.2f} {mx:>6.2f}")
+        else:
+            out.append(f"segment direction vs the source [deg]; {self.frames} frames, {self.clips} clips")
+            out.append(f"{'':<10} {'stored (within limits)':^20}   {'unconstrained fit':^20}   {'stored vs unconstr.':^20}  forced")
+            out.append(f"{'segment':<10} " + "   ".join([f"{'mean':>6} {'p95':>6} {'max':>6}"] * 3) + "  frames")
+            for name in order:
+                cells = []
+                for tab in (self.rows, self.free, self.kept):
+                    r = tab.get(name)
+                    cells.append(f"{r[1]:>6.2f} {r[2]:>6.2f} {r[3]:>6.2f}" if r else f"{'-':>6} {'-':>6} {'-':>6}")
+                f = self.forced.get(name)
+                out.append(f"{name:<10} " + "   ".join(cells) + (f"  {100 * f:5.1f}%" if f is not None else ""))
+            out.append("(stored vs unconstrained: over the frames where the segment's own joint is not held at a "
+                       "limit; forced: the share where it is)")
         if self.outside:
             worst = sorted(self.outside.items(), key=lambda kv: -kv[1])
             out.append(f"frames outside the joint limits: {self.frames_outside} of {self.frames}; by DOF: "
                        + ", ".join(f"{k} {100 * v / self.frames:.1f}%" for k, v in worst))
+        if self.soles:
+            vals = np.array(list(self.soles.values()))
+            worst = sorted(self.soles.items(), key=lambda kv: -kv[1])[:5]
+            out.append(f"median sole height in stance frames: {100 * np.median(vals):.2f} cm over clips; under 1 cm in "
+                       f"{int((vals < 0.01).sum())} of {len(vals)}; highest: "
+                       + ", ".join(f"{k} {100 * v:.2f} cm" for k, v in worst))
+        for sk in self.skipped:
+            out.append(f"skipped {sk}")
         return "\n".join(out)
 
 
-def _table(errs: dict[str, list[np.ndarray]], clips: int, frames: int, outside=None, frames_outside=0) -> Table:
+def _rows(errs: dict[str, list[np.ndarray]]) -> dict[str, tuple[int, float, float, float]]:
     rows = {}
     for k, v in errs.items():
-        a = np.degrees(np.concatenate(v))
-        rows[k] = (int(a.size), float(a.mean()), float(np.percentile(a, 95)), float(a.max()))
-    return Table(rows, clips, frames, dict(outside or {}), int(frames_outside))
+        a = np.degrees(np.concatenate(v)) if v else np.zeros(0)
+        if a.size:
+            rows[k] = (int(a.size), float(a.mean()), float(np.percentile(a, 95)), float(a.max()))
+    return rows
+
+
+def _table(errs: dict[str, list[np.ndarray]], clips: int, frames: int, outside=None, frames_outside=0) -> Table:
+    return Table(_rows(errs), clips, frames, dict(outside or {}), int(frames_outside))
 
 
 def accuracy(paths: Sequence[str | Path], model: HumanModel, joint_map=None, progress=None) -> Table:
-    """Segment direction errors over every clip under ``paths`` (files or folders)."""
+    """Segment direction errors over every clip under ``paths`` (files or folders): of what
+    the database stores (the fit inside the joint limits) and of the unconstrained fit, their
+    difference, and the clips' sole heights in stance frames.  A file that cannot be read is
+    skipped with a warning (as ``index`` does); raises :class:`MocapError` when none can."""
     files = [f for p in paths for f in discover(p)]
     if not files:
         raise MocapError(f"{', '.join(map(str, paths))}: no motion files found")
-    errs: dict[str, list[np.ndarray]] = {}
+    stored: dict[str, list[np.ndarray]] = {}
+    free: dict[str, list[np.ndarray]] = {}
+    kept: dict[str, list[np.ndarray]] = {}
+    forced: dict[str, list[int]] = {}
+    soles: dict[str, float] = {}
+    skipped: list[str] = []
     frames = 0
     outside = np.zeros(model.dof, dtype=np.int64)
     frames_outside = 0
     for k, f in enumerate(files):
-        motion = read_motion(f)
-        r = retarget(motion, model, joint_map if joint_map is not None and motion.skeleton.kind in joint_map.formats else None)
-        for name, e in segment_errors(motion, r.q, model, r.binding).items():
-            errs.setdefault(name, []).append(e)
+        try:
+            motion = read_motion(f)
+            jm = joint_map if joint_map is not None and motion.skeleton.kind in joint_map.formats else None
+            r = retarget(motion, model, jm, clip=True)
+            u = retarget(motion, model, jm, clip=False, binding=r.binding)
+        except HumoError as exc:
+            msg = str(exc)
+            log.warning("skipping an unreadable file: %s", msg)
+            skipped.append(msg if str(f) in msg else f"{f}: {msg}")
+            continue
+        for name, e in segment_errors(motion, r.q, model, r.binding, r.level).items():
+            stored.setdefault(name, []).append(e)
+        for name, e in segment_errors(motion, u.q, model, u.binding, u.level).items():
+            free.setdefault(name, []).append(e)
+        # before floor placement: each fit levels its own floor, which is no joint's doing
+        rq, uq = solve(motion, model, r.binding, bounded=True)[0], solve(motion, model, r.binding)[0]
+        for name, e in direction_differences(model, rq, uq).items():
+            b = model.body_names.index(name) if name in model.body_names else 0
+            ok = ~r.at_limit[:, b]
+            kept.setdefault(name, []).append(e[ok])
+            forced.setdefault(name, []).append(int((~ok).sum()))
+        H, stance = sole_heights(model, r.q, motion.fps)
+        if stance.any():
+            soles[f.stem] = float(np.median(H[stance]))
         frames += len(r.q)
         outside += r.outside
         frames_outside += r.frames_outside
         if progress is not None:
             progress.update(k + 1, len(files), f.name)
-    return _table(errs, len(files), frames, {model.dof_names[i]: int(v) for i, v in enumerate(outside) if v},
-                  frames_outside)
+    if frames == 0:
+        raise MocapError(f"none of the {len(files)} motion files could be read; first problem: {skipped[0]}")
+    return Table(_rows(stored), len(files) - len(skipped), frames,
+                 {model.dof_names[i]: int(v) for i, v in enumerate(outside) if v}, frames_outside,
+                 _rows(free), _rows(kept), {k: sum(v) / frames for k, v in forced.items()}, soles, tuple(skipped))
 
 
 def compare(a: str | Path, b: str | Path, model: HumanModel, skip: int = 0, joint_map_b=None) -> Table:

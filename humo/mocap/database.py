@@ -41,6 +41,10 @@ class Clip:
     source: str
     fps: float
     q: np.ndarray
+    #: (T, C) bool per component (model.components order), or None: frames whose source data
+    #: is broken for that component; they stay in the clip (timing, mapping) but are left out
+    #: of that component's postures
+    bad: np.ndarray | None = None
 
     @property
     def n_frames(self) -> int:
@@ -100,6 +104,10 @@ class PostureDB:
             "clip_start": starts.astype(np.int64),
             "components": np.array(list(self.postures), dtype=str),
         }
+        if any(c.bad is not None for c in self.clips):
+            C = len(self.postures)
+            arrays["clip_bad"] = np.concatenate([c.bad if c.bad is not None else np.zeros((c.n_frames, C), bool)
+                                                 for c in self.clips])
         for c in self.postures:
             arrays[f"postures_{c}"] = self.postures[c]
             arrays[f"counts_{c}"] = self.counts[c]
@@ -134,7 +142,12 @@ class PostureDB:
             if postures[c].shape != (K, DOF) or counts[c].shape != (K,) or source[c].shape != (K, 2) \
                     or np.any(counts[c] < 1) or np.any(source[c][:, 0] >= C) or np.any(source[c] < 0):
                 raise ArtifactError(f"{path}: component {c} tables are inconsistent")
-        clips = tuple(Clip(n, s, float(f), a.q[start[i]:start[i + 1]]) for i, (n, s, f) in enumerate(zip(names, sources, fps)))
+        bad = np.asarray(ar["clip_bad"], bool) if "clip_bad" in ar else None
+        if bad is not None and bad.shape != (a.q.shape[0], len(comps)):
+            raise ArtifactError(f"{path}: clip_bad has shape {bad.shape}, expected ({a.q.shape[0]}, {len(comps)})")
+        clips = tuple(Clip(n, s, float(f), a.q[start[i]:start[i + 1]],
+                           None if bad is None else bad[start[i]:start[i + 1]])
+                      for i, (n, s, f) in enumerate(zip(names, sources, fps)))
         meta = dict(a.meta)
         return cls(clips, MappingProxyType(postures), MappingProxyType(counts), MappingProxyType(source),
                    float(meta.get("threshold", np.nan)), MappingProxyType(meta))
@@ -202,15 +215,20 @@ def build(clips: Sequence[Clip], model: HumanModel, threshold: float = DEFAULT_T
         raise ValueError("the clustering threshold must be positive")
     t0 = time.perf_counter()
     Q = np.concatenate([c.q for c in clips])
+    comps = list(model.components)
+    bad = np.concatenate([c.bad if c.bad is not None else np.zeros((c.n_frames, len(comps)), bool) for c in clips])
     clip_of = np.repeat(np.arange(len(clips)), [c.n_frames for c in clips])
     frame_of = np.concatenate([np.arange(c.n_frames) for c in clips])
     postures, counts, source = {}, {}, {}
-    comps = list(model.components)
     for k, c in enumerate(comps):
         par = model.parent_component[c]
-        own = Q[:, component_key(model, c)]
-        pv = Q[:, component_key(model, par)] if par is not None else None
+        use = np.flatnonzero(~bad[:, k])  # a component's broken frames are left out of its postures
+        if use.size == 0:
+            raise ValueError(f"every frame is broken for component {c}")
+        own = Q[use][:, component_key(model, c)]
+        pv = Q[use][:, component_key(model, par)] if par is not None else None
         leaders, labels = greedy_cluster(own, pv, threshold)
+        leaders = use[leaders]
         postures[c] = Q[leaders].copy()
         postures[c][:, 3] = np.angle(np.exp(1j * postures[c][:, 3]))  # a posture's yaw in (-pi, pi]
         counts[c] = np.bincount(labels, minlength=len(leaders)).astype(np.int64)
@@ -220,6 +238,7 @@ def build(clips: Sequence[Clip], model: HumanModel, threshold: float = DEFAULT_T
     m = dict(meta or {})
     m["seconds"] = {**dict(m.get("seconds", {})), "mocap_cluster": round(time.perf_counter() - t0, 3)}
     m["threshold"] = float(threshold)
+    m["left_out"] = {c: int(bad[:, k].sum()) for k, c in enumerate(comps) if bad[:, k].any()}
     m.setdefault("model", model.source)
     m.setdefault("model_sha256", model.sha256)
     m.setdefault("model_height", model.height)
@@ -247,7 +266,7 @@ def for_model(db: PostureDB, model: HumanModel, where: str = "") -> PostureDB:
         q[..., :3] *= s
         return q
 
-    clips = tuple(Clip(c.name, c.source, c.fps, scaled(c.q)) for c in db.clips)
+    clips = tuple(Clip(c.name, c.source, c.fps, scaled(c.q), c.bad) for c in db.clips)
     meta = dict(db.meta)
     meta["rescaled_from_height"] = h
     meta["model_height"] = model.height
@@ -280,6 +299,12 @@ def describe(db: PostureDB, per_clip: bool = False) -> str:
         if worst:
             lines.append("  most often: " + ", ".join(
                 f"{k} {100 * v / n:.1f}%" + (f" (up to {exc[k]:.0f} deg beyond)" if k in exc else "") for k, v in worst))
+    for f in files:
+        for bb in f.get("broken_bones", [])[:8]:
+            lines.append(f"broken source data: {f['path']}: {bb}")
+    if db.meta.get("left_out"):
+        lines.append("frames left out of the postures (broken source data): "
+                     + ", ".join(f"{c} {v}" for c, v in db.meta["left_out"].items()))
     broken = [f for f in files if f.get("broken")]
     if broken:
         lines.append("broken frames (filled): " + ", ".join(f"{f['path']} {f['broken']}" for f in broken[:8]))

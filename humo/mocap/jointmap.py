@@ -85,14 +85,24 @@ class JointMap:
 
 
 def load_joint_map(spec: str | Path, model=None) -> JointMap:
-    """A joint map from a YAML path or a built-in name (``cmu``, ``daz``, ``motionbuilder``,
-    ``3dsmax``, ``deepmimic``).  ``model`` checks the body names (default model if None)."""
-    path = Path(spec)
-    if not path.suffix and not path.exists():
-        path = BUILTIN_DIR / f"{spec}.yaml"
-        if not path.exists():
-            names = builtin_names()
-            raise ConfigError(f"no joint map {str(spec)!r}{suggest(str(spec), names)}")
+    """A joint map from a built-in name (``cmu``, ``daz``, ``motionbuilder``, ``3dsmax``,
+    ``deepmimic``) or a YAML path.  ``model`` checks the body names (default model if None).
+
+    A built-in name always means the built-in map, whatever the working directory holds (a
+    folder called ``cmu`` next to the user must not hide it); a user's map is a path with a
+    suffix (``mymap.yaml``).  Raises :class:`ConfigError` listing the built-in names.
+    """
+    spec_s = str(spec)
+    names = builtin_names()
+    if isinstance(spec, str) and spec_s in names:
+        path = BUILTIN_DIR / f"{spec_s}.yaml"
+    else:
+        path = Path(spec)
+        if not path.suffix:
+            raise ConfigError(f"no built-in joint map {spec_s!r}{suggest(spec_s, names)}; built-in maps: "
+                              f"{', '.join(names)}; a map file is a path ending in .yaml")
+        if not path.is_file():
+            raise ConfigError(f"{path}: no such joint map file (built-in maps: {', '.join(names)})")
     if model is None:
         from humo import model as model_mod
 

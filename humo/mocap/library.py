@@ -14,6 +14,7 @@ indexed.
 from __future__ import annotations
 
 import concurrent.futures
+import dataclasses
 import hashlib
 import json
 import logging
@@ -37,7 +38,7 @@ log = logging.getLogger(__name__)
 
 MOTION_SUFFIXES = (".amc", ".bvh", ".txt", ".json")
 #: Bump when retargeting or clustering changes what a cached database would hold.
-INDEX_VERSION = 1
+INDEX_VERSION = 2  # 2: bounded fit, floor from feet and knees, broken bones left out
 
 
 def cache_dir() -> Path:
@@ -106,11 +107,13 @@ def content_key(files: Sequence[Path], root: Path, model: HumanModel, threshold:
 # ------------------------------------------------------------------------------------------
 def index(root: str | Path, model: HumanModel, *, threshold: float = DEFAULT_THRESHOLD,
           joint_map: JointMap | str | None = None, clip: bool = True, jobs: int | None = None,
-          progress=None, files: Sequence[Path] | None = None) -> PostureDB:
+          progress=None, files: Sequence[Path] | None = None, keep_broken: bool = False) -> PostureDB:
     """Read, retarget and cluster every motion file under ``root`` into a PostureDB.
 
-    ``joint_map``: force one map for every BVH (default: detected per file).  ``clip``: clip
-    joint angles to the model's limits (the counts go into the provenance).  ``jobs``: worker
+    ``joint_map``: force one map for every BVH (default: detected per file).  ``clip``: fit
+    joint angles inside the model's limits (the counts go into the provenance).  Bones whose
+    source data is broken (:mod:`humo.mocap.sanity`) are named in a warning, and their frames
+    left out of that component's postures unless ``keep_broken``.  ``jobs``: worker
     processes (default: the CPU count, at most 4).  Raises :class:`MocapError` when nothing
     under ``root`` could be read.
     """
@@ -140,13 +143,17 @@ def index(root: str | Path, model: HumanModel, *, threshold: float = DEFAULT_THR
             continue
         r: Retargeted = res
         name = str(Path(rel).with_suffix("")) if f.stem in dup else f.stem
-        clips.append(Clip(name, rel, r.fps, r.q))
+        for bb in r.broken_bones:
+            log.warning("broken source data: %s%s", bb.describe(name),
+                        "; kept (--keep-broken)" if keep_broken else "; those frames are left out of its postures")
+        clips.append(Clip(name, rel, r.fps, r.q, None if keep_broken or r.bad is None or not r.bad.any() else r.bad))
         per_dof += r.outside
         excess = np.maximum(excess, r.excess)
         frames_outside += r.frames_outside
         entry = {"path": rel, "sha256": digest[rel],
                  "frames": int(len(r.q)), "fps": r.fps, "joint_map": r.joint_map,
-                 "broken": int(len(r.broken)), "notes": list(r.notes)}
+                 "broken": int(len(r.broken)), "notes": list(r.notes),
+                 "broken_bones": [bb.describe(name).split(": ", 1)[1] for bb in r.broken_bones]}
         if f.suffix.lower() == ".amc":
             asf = asfamc.find_asf(f)
             entry["asf"] = _rel(asf, root)
@@ -166,6 +173,7 @@ def index(root: str | Path, model: HumanModel, *, threshold: float = DEFAULT_THR
                                       for i, v in enumerate(per_dof) if v and i >= 3}},
         "joint_map": joint_map.name if joint_map is not None else "auto",
         "index_version": INDEX_VERSION,
+        "keep_broken": bool(keep_broken),
     })
     return build(clips, model, threshold, meta, progress=None)
 
@@ -193,7 +201,7 @@ def _retarget_all(files, model, joint_map, clip, jobs, progress) -> list[Retarge
     for f, r in zip(files, out):  # the workers kept quiet; say here what the readers noted
         if isinstance(r, Retargeted):
             for note in r.notes:
-                if "broken" in note or "never" in note or "vary" in note:
+                if any(w in note for w in ("broken", "never", "vary", "truncated", "implausible")):
                     log.warning("%s: %s", f, note)
     return out
 
@@ -210,8 +218,7 @@ def _one(path: Path, model: HumanModel, joint_map: JointMap | None, clip: bool) 
         else:
             jm = joint_map
         r = retarget(motion, model, jm, clip=clip)
-        return Retargeted(r.name, r.source, r.fps, r.q, r.outside, r.excess, r.frames_outside, r.clipped,
-                          r.broken, r.joint_map, r.notes, None)
+        return dataclasses.replace(r, binding=None, at_limit=None)
     except HumoError as exc:
         msg = str(exc)
         return msg if str(path) in msg else f"{path}: {msg}"

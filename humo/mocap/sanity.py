@@ -39,7 +39,7 @@ class BrokenBone:
     reason: str
 
     def describe(self, clip: str) -> str:
-        return f"{clip}: bone {self.body} ({self.component}) {self.reason} in {len(self.frames)} frame(s): " \
+        return f"{clip}: bone {self.body} ({self.component}) {self.reason} in {len(self.frames)} frame(s), counted from 0: " \
                f"{frame_ranges(self.frames)}"
 
 

@@ -58,12 +58,18 @@ def test_bad_inputs_are_one_line_errors(small_tree, tmp_path, capsys):
         assert not out.exists()
 
 
-def test_accuracy_and_compare(small_tree, cmu, cmu_bvh, capsys):
-    assert main(["-q", "mocap", "accuracy", str(small_tree)]) == 0
+def test_accuracy_and_compare(small_tree, cmu, cmu_bvh, capsys, tmp_path):
+    bad = tmp_path / "tree"
+    shutil.copytree(small_tree, bad)
+    (bad / "16" / "16_99.amc").write_text(":FULLY-SPECIFIED\n:DEGREES\n1\nroot 1 2 3 4 5 6\nlknee 1\n")
+    assert main(["-q", "mocap", "accuracy", str(bad)]) == 0  # goes on past a bad file, as index does
     out = capsys.readouterr().out
-    rows = {ln.split()[0]: [float(x) for x in ln.split()[1:4]] for ln in out.splitlines()[1:] if ln[:1].isalpha()
-            and len(ln.split()) == 4}
+    rows = {ln.split()[0]: [float(x) if x != "-" else np.nan for x in ln.split()[1:10]] for ln in out.splitlines()
+            if ln[:1].isalpha() and len(ln.split()) in (10, 11) and ln.split()[1][:1].isdigit()}
+    # stored (within limits), unconstrained, stored vs unconstrained: mean p95 max each
     assert rows["lfemur"][0] < 1e-3 and rows["upperback"][0] < 5 and rows["lhand"][0] > 5
+    assert rows["lfemur"][3] < 1e-3 and rows["lowerback"][6] < 1.0
+    assert "skipped" in out and "16_99.amc" in out and "median sole height in stance frames" in out
     assert main(["mocap", "compare", str(cmu / "02" / "02_02.amc"), str(cmu_bvh / "02_02.bvh"), "--skip", "3"]) == 0
     out = capsys.readouterr().out
     assert "295 frames" in out and "lfemur" in out
