@@ -28,6 +28,12 @@ demo: install
 	$(BIN)/humo mocap index deepmimic -o $(OUT)/mocap-db.npz
 	$(BIN)/humo mocap info $(OUT)/mocap-db.npz
 	$(BIN)/humo plan scenes/picking.yaml -o $(OUT)/hmp.npz
+	$(BIN)/humo map $(OUT)/hmp.npz --mocap $(OUT)/mocap-db.npz -o $(OUT)/map.npz
+	$(BIN)/humo criteria $(OUT)/map.npz -o $(OUT)/criteria-hmp.npz
+	$(BIN)/humo blend $(OUT)/hmp.npz --mocap $(OUT)/mocap-db.npz --map $(OUT)/map.npz --criteria $(OUT)/criteria-hmp.npz -o $(OUT)/hmt1.npz
+	$(BIN)/humo criteria $(OUT)/hmt1.npz -o $(OUT)/criteria-hmt1.npz
+	$(BIN)/humo plot $(OUT)/criteria-hmp.npz --compare $(OUT)/criteria-hmt1.npz -o $(OUT)/fig7.png
+	$(BIN)/humo render $(OUT)/hmt1.npz --color-by rule -o $(OUT)/hmt1-rules.png
 	$(BIN)/humo export $(OUT)/hmp.npz -o $(OUT)/hmp.glb
 	$(BIN)/humo export $(OUT)/hmp.npz -o $(OUT)/hmp.bvh
 	$(BIN)/humo render $(OUT)/hmp.npz -o $(OUT)/sheet.png
