@@ -1,0 +1,75 @@
+"""Exact distances of the capsule body to the obstacles, the floor and itself, per sample.
+
+- obstacles: :meth:`humo.collision.Checker.clearance` (the exact segment-triangle narrow
+  phase of :mod:`humo.collision.narrow`; the distance field only prunes capsules it has
+  proven farther than the nearest one), negative inside;
+- floor: the lowest point of each capsule, ``min(a_z, b_z) - r - floor_z``, over the
+  capsules that may not touch it;
+- self: exact segment-segment distances (:func:`humo.collision.geometry.seg_seg_sq`) minus
+  both radii, over the model's self-collision pairs (:func:`humo.collision.body.tables`,
+  the pairs the checker tests).
+
+A sample collides with an obstacle when its clearance is <= 0, with the floor when its floor
+clearance is < 0, with itself when a pair's distance is <= 0: the conventions of
+``Checker.in_collision``.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from humo.collision.body import tables
+from humo.collision.geometry import seg_seg_sq
+from humo.model.kinematics import capsules_soa, pose_soa
+from humo.model.skeleton import HumanModel
+
+CHUNK = 4000  # configurations per batch (bounds the memory of the pair and triangle passes)
+
+
+def capsule_segments(model: HumanModel, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """World capsule segments of Q (N, 38): end points A, B (C, 3, N) [m]."""
+    return capsules_soa(model, pose_soa(model, np.asarray(Q, float)))
+
+
+def obstacle_clearance(checker, Q: np.ndarray, chunk: int = CHUNK) -> np.ndarray:
+    """(N, 38) -> (N,) [m] signed distance from the body to the nearest obstacle."""
+    Q = np.asarray(Q, float)
+    return np.concatenate([checker.clearance(Q[i:i + chunk]) for i in range(0, len(Q), chunk)]) \
+        if len(Q) else np.zeros(0)
+
+
+def floor_clearance(model: HumanModel, A: np.ndarray, B: np.ndarray, exempt: np.ndarray,
+                    floor_z: float) -> tuple[np.ndarray, np.ndarray]:
+    """Height [m] of the lowest capsule point above the floor, over the capsules not exempt.
+
+    A, B (C, 3, N) segments; exempt (N, C) bool (support capsules).  Returns the value (N,)
+    (inf when every capsule is exempt) and the capsule index (N,) where it is reached."""
+    low = np.minimum(A[:, 2], B[:, 2]) - np.asarray(model.capsule_radius)[:, None] - floor_z  # (C, N)
+    low = np.where(exempt.T, np.inf, low)
+    k = np.argmin(low, axis=0)
+    return low[k, np.arange(low.shape[1])], k
+
+
+def self_distance(model: HumanModel, A: np.ndarray, B: np.ndarray, chunk: int = CHUNK) -> tuple[np.ndarray, np.ndarray]:
+    """Smallest surface distance [m] between capsules that may not touch, per sample.
+
+    A, B (C, 3, N).  Returns the distance (N,) (inf without pairs) and the index (N,) into
+    ``tables(model).pairs`` of the closest pair."""
+    pairs = tables(model).pairs
+    r = np.asarray(model.capsule_radius, float)
+    N = A.shape[2]
+    if len(pairs) == 0:
+        return np.full(N, np.inf), np.zeros(N, np.int64)
+    i, j = pairs[:, 0], pairs[:, 1]
+    best = np.empty(N)
+    arg = np.empty(N, np.int64)
+    for s in range(0, N, chunk):
+        a, b = A[:, :, s:s + chunk], B[:, :, s:s + chunk]
+        p1 = tuple(a[i, k] for k in range(3))                     # (P, n) each
+        d1 = tuple(b[i, k] - a[i, k] for k in range(3))
+        p2 = tuple(a[j, k] for k in range(3))
+        d2 = tuple(b[j, k] - a[j, k] for k in range(3))
+        d = np.sqrt(seg_seg_sq(p1, d1, p2, d2)) - (r[i] + r[j])[:, None]  # (P, n)
+        k = np.argmin(d, axis=0)
+        best[s:s + chunk] = d[k, np.arange(d.shape[1])]
+        arg[s:s + chunk] = k
+    return best, arg

@@ -1,0 +1,210 @@
+"""``humo check``: an independent validation of a motion (HMP, HMT-I, HMT-II).
+
+It does not use the planner (no ``humo.plan`` import), only the layers below it: the model,
+the exact collision narrow phase, the travel metric and the balance functions.
+
+What is checked, on the frames and, for what can happen between frames, on
+:func:`humo.check.sampling.subdivide`'s configurations (no body point moves more than
+``step`` = 1 cm between two of them):
+
+- hard constraints (any violation: exit 1): collision with obstacles and the floor (support
+  capsules may touch the floor), self-collision, joint limits (frames; the motion between
+  frames is linear, so it stays within limits when the frames do), static balance (the
+  CoM's ground projection inside the support polygon: margin >= 0, on every sample);
+- reported only: the ZMP margin, joint speed / acceleration / jerk (from the timing), foot
+  skate per stance.
+"""
+from __future__ import annotations
+
+import logging
+import time
+from pathlib import Path
+
+import numpy as np
+
+from humo.check import distances as dist
+from humo.check.report import Constraint, Extreme, Report
+from humo.check.sampling import subdivide
+from humo.check.support import foot_skate, frame_supports, scene_groups
+from humo.check.timing import check_times, derivatives, peak, zmp
+from humo.collision.body import tables
+from humo.errors import ArtifactError
+from humo.model.skeleton import HumanModel
+from humo.motion.balance import com_margin, polygon_margin, support_points
+
+log = logging.getLogger(__name__)
+
+#: The artifact kinds ``humo check`` validates.
+CHECK_KINDS = ("HMP", "HMT-I", "HMT-II")
+LIMIT_TOL = 1e-9  # [rad | m] the tolerance of HumanModel.within_limits
+
+
+def check_artifact(path: str | Path, scene: str | Path | None = None, step: float = 0.01) -> Report:
+    """Load artifact ``path`` with its model and scene (``scene`` overrides ``meta["scene"]``)
+    and check it.  Raises ArtifactError (exit 2) for a missing file, a wrong kind, bad
+    timing or a scene that cannot be found."""
+    from humo import scene as scene_mod
+    from humo.collision import Checker
+    from humo.export.source import load_source
+    from humo.io import artifacts
+
+    t0 = time.perf_counter()
+    path = Path(path)
+    art = artifacts.load(path, CHECK_KINDS)  # the kind (and meta), before anything heavier
+    src = load_source(path, no_scene=True)   # the model the artifact records
+    scene_path = _scene_path(path, scene, art.meta.get("scene"))
+    sc = scene_mod.load(scene_path)
+    model = sc.model(src.model)
+    t1 = time.perf_counter()
+    checker = Checker(sc, model)
+    t2 = time.perf_counter()
+    report = check_motion(model, sc, checker, src.Q, src.t, src.kind, src.arrays, step=step,
+                          artifact=str(path), scene_name=str(scene_path))
+    seconds = {"load": t1 - t0, "collision_setup": t2 - t1, **report.seconds}
+    seconds["total"] = time.perf_counter() - t0
+    return _replace_seconds(report, seconds)
+
+
+def _scene_path(path: Path, scene, ref: str | None) -> Path:
+    """The scene file: ``scene`` (--scene), else the artifact's ``meta["scene"]`` relative to
+    the working directory or to the artifact's folder (as :mod:`humo.export.source` finds it)."""
+    if scene is not None:
+        p = Path(scene)
+        if not p.exists():
+            raise ArtifactError(f"--scene {p}: no such file")
+        return p
+    if ref is None:
+        raise ArtifactError(f"{path}: records no scene; pass --scene PATH")
+    for cand in (Path(ref), path.parent / ref):
+        if cand.exists():
+            return cand
+    raise ArtifactError(f"{path}: its scene {ref} is not found; pass --scene PATH")
+
+
+def check_motion(model: HumanModel, scene, checker, Q: np.ndarray, t: np.ndarray | None, kind: str,
+                 arrays: dict | None = None, *, step: float = 0.01, artifact: str = "",
+                 scene_name: str = "") -> Report:
+    """Check frames Q (T, 38) [at times t (T,) s] of an artifact of ``kind`` (with its extra
+    ``arrays``, e.g. an HMP's ``phase``) in ``scene`` with ``checker`` (a
+    :class:`humo.collision.Checker` of ``model``, the scene's held model)."""
+    Q = np.asarray(Q, float)
+    if Q.ndim != 2 or Q.shape[1] != model.dof or len(Q) == 0:
+        raise ArtifactError(f"{artifact}: q must have shape (T, {model.dof}) with T >= 1, got {Q.shape}")
+    if t is not None:
+        bad = check_times(t)
+        if bad:
+            raise ArtifactError(f"{artifact}: {bad}")
+    sec: dict[str, float] = {}
+    clock = time.perf_counter()
+
+    def lap(name):
+        nonlocal clock
+        now = time.perf_counter()
+        sec[name] = now - clock
+        clock = now
+
+    sup = frame_supports(model, scene, kind, dict(arrays or {}), Q)
+    S = subdivide(model, Q, t, step)
+    tm = S.time
+    lap("sampling")
+
+    def at(k: int, value: float, what: str = "") -> Extreme:
+        return Extreme(float(value), int(S.piece[k]), None if tm is None else float(tm[k]), what)
+
+    # -- collision -------------------------------------------------------------------------
+    A, B = dist.capsule_segments(model, S.q)
+    obst = dist.obstacle_clearance(checker, S.q)
+    lap("obstacles")
+    body = tables(model)
+    masks = np.stack([body.support_capsules(model, g) for g in sup.groups])  # (G, C)
+    fl, fl_cap = dist.floor_clearance(model, A, B, masks[sup.floor[S.piece]], scene.floor_z)
+    names = model.capsule_names
+    hit = (obst <= 0.0) | (fl < 0.0)
+    ko = int(np.argmin(obst))
+    obst_ex = at(ko, obst[ko], _nearest(checker, S.q[ko]))
+    fl_ex = None
+    if np.isfinite(fl).any():
+        kf = int(np.argmin(fl))
+        fl_ex = at(kf, fl[kf], f"{names[fl_cap[kf]]} - floor")
+    worst = obst_ex if fl_ex is None or obst_ex.value <= fl_ex.value else fl_ex
+    collision = Constraint(not hit.any(), _frames(S.piece, hit), worst)
+    # -- self-collision --------------------------------------------------------------------
+    sd, pair = dist.self_distance(model, A, B)
+    lap("self")
+    shit = sd <= 0.0
+    ks = int(np.argmin(sd))
+    i, j = body.pairs[pair[ks]] if len(body.pairs) else (0, 0)
+    self_c = Constraint(not shit.any(), _frames(S.piece, shit),
+                        at(ks, sd[ks], f"{names[i]} - {names[j]}") if np.isfinite(sd[ks]) else None)
+    contacts = ()
+    if hit.any() or shit.any():
+        depth = np.minimum(np.minimum(obst, fl), sd)
+        kd = int(np.argmin(depth))
+        grp = sup.groups[sup.floor[S.piece[kd]]]
+        contacts = tuple(checker.explain(S.q[kd], support=grp))
+    # -- joint limits (frames) -------------------------------------------------------------
+    lower, upper = np.asarray(model.lower), np.asarray(model.upper)
+    excess = np.maximum(Q - upper, lower - Q)  # (T, 38), > 0 outside
+    f, d = np.unravel_index(int(np.argmax(excess)), excess.shape)
+    lbad = (excess > LIMIT_TOL).any(axis=1)
+    limits = Constraint(not lbad.any(), tuple(int(x) for x in np.flatnonzero(lbad)),
+                        Extreme(float(excess[f, d]), int(f), None if t is None else float(t[f]), model.dof_names[d]))
+    # -- static balance (samples) ----------------------------------------------------------
+    cm = np.full(len(S), -np.inf)
+    for g, grp in enumerate(sup.groups):
+        sel = sup.balance[S.piece] == g
+        if sel.any() and grp:
+            cm[sel] = com_margin(model, S.q[sel], grp)
+    kc = int(np.argmin(cm))
+    com = Constraint(not (cm < 0.0).any(), _frames(S.piece, cm < 0.0), at(kc, cm[kc], "+".join(sup.groups[sup.balance[S.piece[kc]]])))
+    lap("balance")
+    # -- timing: ZMP, speed, acceleration, jerk (frames) -----------------------------------
+    zc = speed = acc = jerk = None
+    if t is not None and len(Q) >= 3:
+        der = derivatives(Q, t)
+        z = zmp(model, Q, der, scene.floor_z)
+        zm = np.full(len(Q), -np.inf)
+        for g, grp in enumerate(sup.groups):
+            sel = sup.balance == g
+            if sel.any() and grp:
+                pts = support_points(model, Q[sel], grp)[..., :2]
+                zm[sel] = polygon_margin(pts, z[sel])
+        zm = np.where(np.isnan(zm), -np.inf, zm)
+        kz = int(np.argmin(zm))
+        zc = Constraint(not (zm < 0).any(), tuple(int(x) for x in np.flatnonzero(zm < 0)),
+                        Extreme(float(zm[kz]), kz, float(t[kz]), "+".join(sup.groups[sup.balance[kz]])))
+        speed, acc, jerk = (Extreme(v, fr, float(t[fr]), model.dof_names[dof])
+                            for v, fr, dof in (peak(der.qd), peak(der.qdd), peak(der.qddd)))
+    lap("dynamics")
+    stances = foot_skate(model, Q, scene_groups(scene), scene.floor_z)
+    lap("foot_skate")
+    duration = None if t is None else float(t[-1] - t[0])
+    log.info("checked %s: %d frames, %d configurations", artifact, len(Q), len(S))
+    return Report(artifact, kind, scene_name, len(Q), duration, len(S), float(step), sup.source,
+                  collision, obst_ex, fl_ex, contacts, self_c, limits, com, zc, speed, acc, jerk, stances, sec)
+
+
+def _frames(piece: np.ndarray, bad: np.ndarray) -> tuple[int, ...]:
+    return tuple(int(x) for x in np.unique(piece[bad]))
+
+
+def _nearest(checker, q: np.ndarray) -> str:
+    """'capsule - obstacle' of the closest capsule-obstacle pair of one configuration (38,)."""
+    from humo.model.kinematics import capsules
+
+    p0, p1, r = capsules(checker.model, q)
+    best, name = np.inf, ""
+    c_min = float(checker.clearance(q[None])[0])
+    R = max(c_min, 0.0) + 1e-3
+    for c in range(len(r)):
+        per = checker.tri.nearest_obstacles(p0[c], p1[c], R + r[c], len(checker.names)) - r[c]
+        k = int(np.argmin(per))
+        if per[k] < best:
+            best, name = per[k], f"{checker.model.capsule_names[c]} - {checker.names[k]}"
+    return name
+
+
+def _replace_seconds(report: Report, seconds: dict) -> Report:
+    from dataclasses import replace
+
+    return replace(report, seconds=seconds)
