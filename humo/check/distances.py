@@ -2,7 +2,12 @@
 
 - obstacles: :meth:`humo.collision.Checker.clearance` (the exact segment-triangle narrow
   phase of :mod:`humo.collision.narrow`; the distance field only prunes capsules it has
-  proven farther than the nearest one), negative inside;
+  proven farther than the nearest one), negative inside.  Clearance is 1-Lipschitz in
+  body-point travel (a body that moves by at most d changes its distance to a fixed set by
+  at most d), so :func:`bounded_clearance` evaluates it exactly on every ``stride``-th
+  sample, bounds the others from below by ``c_k - |arc_l - arc_k|`` and evaluates exactly
+  every sample whose bound could make it a collision or the minimum: the minimum and the
+  colliding samples are exact, the rest are proven lower bounds;
 - floor: the lowest point of each capsule, ``min(a_z, b_z) - r - floor_z``, over the
   capsules that may not touch it;
 - self: exact segment-segment distances (:func:`humo.collision.geometry.seg_seg_sq`) minus
@@ -35,6 +40,36 @@ def obstacle_clearance(checker, Q: np.ndarray, chunk: int = CHUNK) -> np.ndarray
     Q = np.asarray(Q, float)
     return np.concatenate([checker.clearance(Q[i:i + chunk]) for i in range(0, len(Q), chunk)]) \
         if len(Q) else np.zeros(0)
+
+
+def bounded_clearance(checker, Q: np.ndarray, arc: np.ndarray, stride: int = 8) -> tuple[np.ndarray, np.ndarray]:
+    """Obstacle clearance of samples Q (N, 38) along a motion whose cumulative body-point
+    travel bound is ``arc`` (N,) [m].  Returns values (N,) [m] and ``exact`` (N,) bool:
+    where not exact, the value is a lower bound that is > 0 and > the exact minimum, so
+    ``values.min()`` is the exact minimum and ``values <= 0`` are exactly the collisions."""
+    Q, arc = np.asarray(Q, float), np.asarray(arc, float)
+    N = len(Q)
+    val = np.full(N, -np.inf)
+    exact = np.zeros(N, bool)
+    if N == 0:
+        return val, exact
+    K = np.unique(np.r_[np.arange(0, N, max(1, stride)), N - 1])
+    val[K] = obstacle_clearance(checker, Q[K])
+    exact[K] = True
+    # Lower bound from the coarse neighbours on either side (travel grows along arc).
+    right = np.searchsorted(K, np.arange(N))                 # first coarse index >= k
+    left = np.clip(right - 1, 0, len(K) - 1)
+    right = np.clip(right, 0, len(K) - 1)
+    kl, kr = K[left], K[right]
+    lb = np.maximum(val[kl] - np.abs(arc - arc[kl]), val[kr] - np.abs(arc[kr] - arc))
+    lb[K] = val[K]
+    todo = np.flatnonzero(~exact & (lb <= max(float(val[K].min()), 0.0)))
+    if len(todo):
+        val[todo] = obstacle_clearance(checker, Q[todo])
+        exact[todo] = True
+    rest = ~exact
+    val[rest] = lb[rest]
+    return val, exact
 
 
 def floor_clearance(model: HumanModel, A: np.ndarray, B: np.ndarray, exempt: np.ndarray,

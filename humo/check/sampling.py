@@ -23,13 +23,17 @@ class Samples:
 
     ``q`` (N, 38); ``piece`` (N,) int: the frame i whose piece [i, i + 1) holds the sample
     (T - 1 for the last frame); ``u`` (N,) in [0, 1): the position inside the piece (0 on a
-    frame); ``time`` (N,) [s] interpolated from the artifact's timing, or None.
+    frame); ``time`` (N,) [s] interpolated from the artifact's timing, or None; ``arc`` (N,)
+    [m]: the cumulative body-point travel bound from the first sample (no body point moves
+    more than ``arc[l] - arc[k]`` between samples k < l; arc grows by at most ``step`` per
+    sample).
     """
 
     q: np.ndarray
     piece: np.ndarray
     u: np.ndarray
     time: np.ndarray | None
+    arc: np.ndarray
 
     def __len__(self) -> int:
         return len(self.q)
@@ -53,7 +57,8 @@ def subdivide(model: HumanModel, Q: np.ndarray, t: np.ndarray | None = None, ste
         raise ValueError(f"step must be positive, got {step}")
     Q = np.asarray(Q, float)
     T = len(Q)
-    n = np.maximum(1, np.ceil(piece_travel(model, Q) / step).astype(np.int64))  # (T - 1,)
+    bound = piece_travel(model, Q)                                             # (T - 1,)
+    n = np.maximum(1, np.ceil(bound / step).astype(np.int64))
     piece = np.concatenate([np.repeat(np.arange(T - 1), n), [T - 1]])
     first = np.repeat(np.cumsum(n) - n, n)
     u = np.concatenate([(np.arange(int(n.sum())) - first) / np.repeat(n, n), [0.0]])
@@ -63,4 +68,5 @@ def subdivide(model: HumanModel, Q: np.ndarray, t: np.ndarray | None = None, ste
     if t is not None:
         t = np.asarray(t, float)
         time = t[piece] + u * (t[nxt] - t[piece])
-    return Samples(q, piece, u, time)
+    arc = np.concatenate([[0.0], np.cumsum(np.repeat(bound / n, n))])
+    return Samples(q, piece, u, time, arc)

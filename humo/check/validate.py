@@ -113,7 +113,7 @@ def check_motion(model: HumanModel, scene, checker, Q: np.ndarray, t: np.ndarray
 
     # -- collision -------------------------------------------------------------------------
     A, B = dist.capsule_segments(model, S.q)
-    obst = dist.obstacle_clearance(checker, S.q)
+    obst, exact = dist.bounded_clearance(checker, S.q, S.arc)
     lap("obstacles")
     body = tables(model)
     masks = np.stack([body.support_capsules(model, g) for g in sup.groups])  # (G, C)
@@ -121,7 +121,7 @@ def check_motion(model: HumanModel, scene, checker, Q: np.ndarray, t: np.ndarray
     names = model.capsule_names
     hit = (obst <= 0.0) | (fl < 0.0)
     ko = int(np.argmin(obst))
-    obst_ex = at(ko, obst[ko], _nearest(checker, S.q[ko]))
+    obst_ex = at(ko, obst[ko], _nearest(checker, S.q[ko], obst[ko]))
     fl_ex = None
     if np.isfinite(fl).any():
         kf = int(np.argmin(fl))
@@ -179,7 +179,8 @@ def check_motion(model: HumanModel, scene, checker, Q: np.ndarray, t: np.ndarray
     stances = foot_skate(model, Q, scene_groups(scene), scene.floor_z)
     lap("foot_skate")
     duration = None if t is None else float(t[-1] - t[0])
-    log.info("checked %s: %d frames, %d configurations", artifact, len(Q), len(S))
+    log.info("checked %s: %d frames, %d configurations (%d exact obstacle distances)",
+             artifact, len(Q), len(S), int(exact.sum()))
     return Report(artifact, kind, scene_name, len(Q), duration, len(S), float(step), sup.source,
                   collision, obst_ex, fl_ex, contacts, self_c, limits, com, zc, speed, acc, jerk, stances, sec)
 
@@ -188,14 +189,14 @@ def _frames(piece: np.ndarray, bad: np.ndarray) -> tuple[int, ...]:
     return tuple(int(x) for x in np.unique(piece[bad]))
 
 
-def _nearest(checker, q: np.ndarray) -> str:
-    """'capsule - obstacle' of the closest capsule-obstacle pair of one configuration (38,)."""
+def _nearest(checker, q: np.ndarray, clearance: float) -> str:
+    """'capsule - obstacle' of the closest capsule-obstacle pair of one configuration (38,)
+    whose clearance [m] is known."""
     from humo.model.kinematics import capsules
 
     p0, p1, r = capsules(checker.model, q)
     best, name = np.inf, ""
-    c_min = float(checker.clearance(q[None])[0])
-    R = max(c_min, 0.0) + 1e-3
+    R = max(float(clearance), 0.0) + 1e-3
     for c in range(len(r)):
         per = checker.tri.nearest_obstacles(p0[c], p1[c], R + r[c], len(checker.names)) - r[c]
         k = int(np.argmin(per))

@@ -37,10 +37,10 @@ def cli(debug: bool, verbose: int, quiet: bool) -> None:
 def _register() -> None:
     # One module per command family; each exposes COMMANDS.  A family that is not built yet
     # registers commands that say so and exit 2.
-    from humo.cli import export_cmd, mocap_cmd, model_cmd, plan_cmd, scene_cmd, stages
+    from humo.cli import check_cmd, export_cmd, mocap_cmd, model_cmd, plan_cmd, scene_cmd, stages
 
     cli.add_command(model_cmd.model)
-    for module in (scene_cmd, mocap_cmd, plan_cmd, stages, export_cmd):
+    for module in (scene_cmd, mocap_cmd, plan_cmd, stages, export_cmd, check_cmd):
         for cmd in module.COMMANDS:
             cli.add_command(cmd)
 
