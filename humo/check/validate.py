@@ -18,14 +18,15 @@ from __future__ import annotations
 
 import logging
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
 from humo.check import distances as dist
 from humo.check.report import Constraint, Extreme, Report
-from humo.check.sampling import subdivide
-from humo.check.support import foot_skate, frame_supports, scene_groups
+from humo.check.sampling import Samples, subdivide
+from humo.check.support import Supports, foot_skate, frame_supports, scene_groups
 from humo.check.timing import check_times, derivatives, peak, zmp
 from humo.collision.body import tables
 from humo.errors import ArtifactError
@@ -62,7 +63,7 @@ def check_artifact(path: str | Path, scene: str | Path | None = None, step: floa
                           artifact=str(path), scene_name=str(scene_path))
     seconds = {"load": t1 - t0, "collision_setup": t2 - t1, **report.seconds}
     seconds["total"] = time.perf_counter() - t0
-    return _replace_seconds(report, seconds)
+    return replace(report, seconds=seconds)
 
 
 def _scene_path(path: Path, scene, ref: str | None) -> Path:
@@ -95,25 +96,41 @@ def check_motion(model: HumanModel, scene, checker, Q: np.ndarray, t: np.ndarray
         if bad:
             raise ArtifactError(f"{artifact}: {bad}")
     sec: dict[str, float] = {}
-    clock = time.perf_counter()
+    clock = [time.perf_counter()]
 
     def lap(name):
-        nonlocal clock
         now = time.perf_counter()
-        sec[name] = now - clock
-        clock = now
+        sec[name] = now - clock[0]
+        clock[0] = now
 
     sup = frame_supports(model, scene, kind, dict(arrays or {}), Q)
     S = subdivide(model, Q, t, step)
-    tm = S.time
     lap("sampling")
+    collision, obst_ex, fl_ex, self_c, contacts = _collisions(model, scene, checker, S, sup, lap)
+    limits = _limits(model, Q, t)
+    com = _static_balance(model, S, sup)
+    lap("balance")
+    zc, speed, acc, jerk = _timing(model, scene, Q, t, sup)
+    lap("dynamics")
+    stances = foot_skate(model, Q, scene_groups(scene), scene.floor_z)
+    lap("foot_skate")
+    duration = None if t is None else float(t[-1] - t[0])
+    log.info("checked %s: %d frames, %d configurations", artifact, len(Q), len(S))
+    return Report(artifact, kind, scene_name, len(Q), duration, len(S), float(step), sup.source,
+                  collision, obst_ex, fl_ex, contacts, self_c, limits, com, zc, speed, acc, jerk, stances, sec)
 
-    def at(k: int, value: float, what: str = "") -> Extreme:
-        return Extreme(float(value), int(S.piece[k]), None if tm is None else float(tm[k]), what)
 
-    # -- collision -------------------------------------------------------------------------
+def _at(S: Samples, k: int, value: float, what: str = "") -> Extreme:
+    """The :class:`Extreme` of sample k."""
+    return Extreme(float(value), int(S.piece[k]), None if S.time is None else float(S.time[k]), what)
+
+
+def _collisions(model, scene, checker, S: Samples, sup: Supports, lap):
+    """Obstacles, floor and self on every sample: (collision, obstacle extreme, floor extreme
+    or None, self-collision, contacts at the deepest collision)."""
     A, B = dist.capsule_segments(model, S.q)
     obst, exact = dist.bounded_clearance(checker, S.q, S.arc)
+    log.debug("%d of %d obstacle clearances computed exactly", int(exact.sum()), len(S))
     lap("obstacles")
     body = tables(model)
     masks = np.stack([body.support_capsules(model, g) for g in sup.groups])  # (G, C)
@@ -121,68 +138,68 @@ def check_motion(model: HumanModel, scene, checker, Q: np.ndarray, t: np.ndarray
     names = model.capsule_names
     hit = (obst <= 0.0) | (fl < 0.0)
     ko = int(np.argmin(obst))
-    obst_ex = at(ko, obst[ko], _nearest(checker, S.q[ko], obst[ko]))
+    obst_ex = _at(S, ko, obst[ko], _nearest(checker, S.q[ko], obst[ko]))
     fl_ex = None
     if np.isfinite(fl).any():
         kf = int(np.argmin(fl))
-        fl_ex = at(kf, fl[kf], f"{names[fl_cap[kf]]} - floor")
+        fl_ex = _at(S, kf, fl[kf], f"{names[fl_cap[kf]]} - floor")
     worst = obst_ex if fl_ex is None or obst_ex.value <= fl_ex.value else fl_ex
     collision = Constraint(not hit.any(), _frames(S.piece, hit), worst)
-    # -- self-collision --------------------------------------------------------------------
     sd, pair = dist.self_distance(model, A, B)
     lap("self")
     shit = sd <= 0.0
     ks = int(np.argmin(sd))
-    i, j = body.pairs[pair[ks]] if len(body.pairs) else (0, 0)
-    self_c = Constraint(not shit.any(), _frames(S.piece, shit),
-                        at(ks, sd[ks], f"{names[i]} - {names[j]}") if np.isfinite(sd[ks]) else None)
+    self_ex = None
+    if np.isfinite(sd[ks]):
+        i, j = body.pairs[pair[ks]]
+        self_ex = _at(S, ks, sd[ks], f"{names[i]} - {names[j]}")
+    self_c = Constraint(not shit.any(), _frames(S.piece, shit), self_ex)
     contacts = ()
     if hit.any() or shit.any():
-        depth = np.minimum(np.minimum(obst, fl), sd)
-        kd = int(np.argmin(depth))
-        grp = sup.groups[sup.floor[S.piece[kd]]]
-        contacts = tuple(checker.explain(S.q[kd], support=grp))
-    # -- joint limits (frames) -------------------------------------------------------------
-    lower, upper = np.asarray(model.lower), np.asarray(model.upper)
-    excess = np.maximum(Q - upper, lower - Q)  # (T, 38), > 0 outside
+        kd = int(np.argmin(np.minimum(np.minimum(obst, fl), sd)))
+        contacts = tuple(checker.explain(S.q[kd], support=sup.groups[sup.floor[S.piece[kd]]]))
+    return collision, obst_ex, fl_ex, self_c, contacts
+
+
+def _limits(model, Q: np.ndarray, t) -> Constraint:
+    """Joint limits on the frames (the motion between frames is linear)."""
+    excess = np.maximum(Q - np.asarray(model.upper), np.asarray(model.lower) - Q)  # (T, 38), > 0 outside
     f, d = np.unravel_index(int(np.argmax(excess)), excess.shape)
-    lbad = (excess > LIMIT_TOL).any(axis=1)
-    limits = Constraint(not lbad.any(), tuple(int(x) for x in np.flatnonzero(lbad)),
-                        Extreme(float(excess[f, d]), int(f), None if t is None else float(t[f]), model.dof_names[d]))
-    # -- static balance (samples) ----------------------------------------------------------
+    bad = (excess > LIMIT_TOL).any(axis=1)
+    return Constraint(not bad.any(), tuple(int(x) for x in np.flatnonzero(bad)),
+                      Extreme(float(excess[f, d]), int(f), None if t is None else float(t[f]), model.dof_names[d]))
+
+
+def _static_balance(model, S: Samples, sup: Supports) -> Constraint:
+    """CoM margin on every sample, in the polygon of its piece's support (-inf: none)."""
     cm = np.full(len(S), -np.inf)
+    grp_of = sup.balance[S.piece]
     for g, grp in enumerate(sup.groups):
-        sel = sup.balance[S.piece] == g
+        sel = grp_of == g
         if sel.any() and grp:
             cm[sel] = com_margin(model, S.q[sel], grp)
-    kc = int(np.argmin(cm))
-    com = Constraint(not (cm < 0.0).any(), _frames(S.piece, cm < 0.0), at(kc, cm[kc], "+".join(sup.groups[sup.balance[S.piece[kc]]])))
-    lap("balance")
-    # -- timing: ZMP, speed, acceleration, jerk (frames) -----------------------------------
-    zc = speed = acc = jerk = None
-    if t is not None and len(Q) >= 3:
-        der = derivatives(Q, t)
-        z = zmp(model, Q, der, scene.floor_z)
-        zm = np.full(len(Q), -np.inf)
-        for g, grp in enumerate(sup.groups):
-            sel = sup.balance == g
-            if sel.any() and grp:
-                pts = support_points(model, Q[sel], grp)[..., :2]
-                zm[sel] = polygon_margin(pts, z[sel])
-        zm = np.where(np.isnan(zm), -np.inf, zm)
-        kz = int(np.argmin(zm))
-        zc = Constraint(not (zm < 0).any(), tuple(int(x) for x in np.flatnonzero(zm < 0)),
-                        Extreme(float(zm[kz]), kz, float(t[kz]), "+".join(sup.groups[sup.balance[kz]])))
-        speed, acc, jerk = (Extreme(v, fr, float(t[fr]), model.dof_names[dof])
-                            for v, fr, dof in (peak(der.qd), peak(der.qdd), peak(der.qddd)))
-    lap("dynamics")
-    stances = foot_skate(model, Q, scene_groups(scene), scene.floor_z)
-    lap("foot_skate")
-    duration = None if t is None else float(t[-1] - t[0])
-    log.info("checked %s: %d frames, %d configurations (%d exact obstacle distances)",
-             artifact, len(Q), len(S), int(exact.sum()))
-    return Report(artifact, kind, scene_name, len(Q), duration, len(S), float(step), sup.source,
-                  collision, obst_ex, fl_ex, contacts, self_c, limits, com, zc, speed, acc, jerk, stances, sec)
+    k = int(np.argmin(cm))
+    return Constraint(not (cm < 0.0).any(), _frames(S.piece, cm < 0.0), _at(S, k, cm[k], "+".join(sup.groups[grp_of[k]])))
+
+
+def _timing(model, scene, Q: np.ndarray, t, sup: Supports):
+    """(ZMP constraint, max speed, max acceleration, max jerk) on the frames; Nones without
+    timing (or fewer than 3 frames)."""
+    if t is None or len(Q) < 3:
+        return None, None, None, None
+    der = derivatives(Q, t)
+    z = zmp(model, Q, der, scene.floor_z)
+    zm = np.full(len(Q), -np.inf)
+    for g, grp in enumerate(sup.groups):
+        sel = sup.balance == g
+        if sel.any() and grp:
+            zm[sel] = polygon_margin(support_points(model, Q[sel], grp)[..., :2], z[sel])
+    zm = np.where(np.isnan(zm), -np.inf, zm)  # no vertical ground force: nothing supports
+    k = int(np.argmin(zm))
+    zc = Constraint(not (zm < 0).any(), tuple(int(x) for x in np.flatnonzero(zm < 0)),
+                    Extreme(float(zm[k]), k, float(t[k]), "+".join(sup.groups[sup.balance[k]])))
+    peaks = (Extreme(v, f, float(t[f]), model.dof_names[d]) for v, f, d in (peak(der.qd), peak(der.qdd), peak(der.qddd)))
+    return (zc, *peaks)
 
 
 def _frames(piece: np.ndarray, bad: np.ndarray) -> tuple[int, ...]:
@@ -203,9 +220,3 @@ def _nearest(checker, q: np.ndarray, clearance: float) -> str:
         if per[k] < best:
             best, name = per[k], f"{checker.model.capsule_names[c]} - {checker.names[k]}"
     return name
-
-
-def _replace_seconds(report: Report, seconds: dict) -> Report:
-    from dataclasses import replace
-
-    return replace(report, seconds=seconds)

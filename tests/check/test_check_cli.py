@@ -168,3 +168,23 @@ def test_missing_scene_exits_2(planted, tmp_path, capsys):
     rc = main(["check", str(planted()), "--scene", str(tmp_path / "none.yaml")])
     err = capsys.readouterr().err
     assert rc == 2 and err.startswith("error: ") and "none.yaml" in err and err.count("\n") == 1
+
+
+def test_planted_self_collision(planted, picking, capsys):
+    _, m, _ = picking
+    q = planted.art.q.copy()
+    el = m.dof_names.index("rradius_rx")
+    q[60:62, el] = m.upper[el]  # the right elbow folded to its limit: forearm into upper arm
+    rc, r = run_json(capsys, planted(q=q))
+    assert rc == 1 and r["violations"] == ["self_collision"]
+    assert set(r["self_collision"]["frames"]) == {59, 60, 61}
+    worst = r["self_collision"]["min_distance"]
+    assert worst["what"] == "rupperarm - rwristarm" and 60 <= worst["frame"] <= 61
+    # brute force: the two segments densely sampled, minus both radii
+    A, B, rad = kin.capsules(m, q[worst["frame"]])
+    i, j = m.capsule_names.index("rupperarm"), m.capsule_names.index("rwristarm")
+    s = np.linspace(0.0, 1.0, 2001)[:, None]
+    P, R = A[i] + s * (B[i] - A[i]), A[j] + s * (B[j] - A[j])
+    ref = np.sqrt(((P[:, None] - R[None]) ** 2).sum(-1)).min() - rad[i] - rad[j]
+    assert ref < -0.03 and worst["value"] == pytest.approx(ref, abs=2e-4)
+    assert r["collision"]["contacts"][0]["other"] == "rwristarm"

@@ -2,6 +2,9 @@
 derivatives, each against a direct computation."""
 from __future__ import annotations
 
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 
@@ -9,7 +12,6 @@ from humo.check.sampling import subdivide
 from humo.check.support import foot_skate, frame_supports
 from humo.check.timing import derivatives, peak
 from humo.check.validate import check_motion
-from humo.io import artifacts
 from humo.model import kinematics as kin
 
 
@@ -77,3 +79,11 @@ def test_derivative_peaks_of_a_known_motion(model):
     assert dof == j and f == len(t) - 1 and v == pytest.approx(1.0, rel=1e-9)
     assert peak(d.qdd)[0] == pytest.approx(0.5, rel=1e-6)
     assert peak(d.qddd)[0] == pytest.approx(0.0, abs=1e-6)
+
+
+def test_check_does_not_use_the_planner(picking_hmp):
+    """The validator is independent: checking an artifact never imports humo.plan."""
+    code = ("import sys; from humo.check.validate import check_artifact; "
+            f"r = check_artifact({str(picking_hmp)!r}); "
+            "assert r.ok; assert not [m for m in sys.modules if m.startswith('humo.plan')], 'humo.plan imported'")
+    subprocess.run([sys.executable, "-c", code], check=True, timeout=120)

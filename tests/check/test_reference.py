@@ -94,7 +94,6 @@ def test_self_distance_matches_coal(samples, picking):
     A, B = dist.capsule_segments(m, samples.q)
     d, arg = dist.self_distance(m, A, B)
     pairs = tables(m).pairs
-    I = coal.Transform3s()
     for k in (int(np.argmin(d)), 0, len(samples) // 2, len(samples) - 1):
         a, b, r = kin.capsules(m, samples.q[k])
         ref = np.inf
@@ -103,7 +102,6 @@ def test_self_distance_matches_coal(samples, picking):
             cj, Tj = _capsule(a[j], b[j], r[j])
             ref = min(ref, coal.distance(ci, Ti, cj, Tj, coal.DistanceRequest(), coal.DistanceResult()))
         assert d[k] == pytest.approx(ref, abs=TOL)
-    del I
 
 
 def test_verdict_matches_checker(samples, picking):
@@ -122,4 +120,4 @@ def test_verdict_matches_checker(samples, picking):
     sd, _ = dist.self_distance(m, A, B)
     mine = (obst <= 0) | (fl < 0) | (sd <= 0)
     assert np.array_equal(mine, ch.in_collision(q, support=sc.start_support))
-    assert (obst <= 0).any() and (fl < 0).any()
+    assert (obst <= 0).any() and (fl < 0).any() and (sd <= 0).any()
