@@ -110,10 +110,8 @@ def _place(out: np.ndarray, own: np.ndarray, new: np.ndarray) -> np.ndarray:
 
 def _gaussian_in_time(X: np.ndarray, t: np.ndarray, sd: float) -> np.ndarray:
     """Gaussian-weighted average of rows X (T, d) over times t (T,) [s], standard deviation sd
-    [s]; the first and last rows are kept (the blend does not move the motion's ends by
-    filtering)."""
+    [s].  The ends are not pinned: pinning them would put a kink (an acceleration spike) in
+    the first and last frames."""
     dt = t[:, None] - t[None, :]
     W = np.exp(-0.5 * (dt / sd) ** 2)
-    Y = (W @ X) / W.sum(1, keepdims=True)
-    Y[0], Y[-1] = X[0], X[-1]
-    return Y
+    return (W @ X) / W.sum(1, keepdims=True)

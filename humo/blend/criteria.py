@@ -16,7 +16,7 @@ import numpy as np
 from humo.blend.clearance import clearance_ratio
 from humo.blend.protocols import CollisionChecker, PostureDatabase, Reporter
 from humo.blend.similarity import SimilarityConfig, posture_similarity
-from humo.blend.torque import joint_torques, torque_variation
+from humo.blend.torque import joint_torques, static_torques, torque_variation
 from humo.model.skeleton import HumanModel
 from humo.motion.metric import travel
 
@@ -82,6 +82,6 @@ def compute(model: HumanModel, checker: CollisionChecker, db: PostureDatabase, Q
     seconds["ps"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     tau = joint_torques(model, Q, np.asarray(t, float))
-    tv = torque_variation(model, tau, t, cfg.tv.floor)
+    tv = torque_variation(model, tau, t, cfg.tv.floor, ends=static_torques(model, Q[[0, -1]]))
     seconds["tv"] = time.perf_counter() - t0
     return Criteria(clr, ps, tv.per_component, tv.per_joint, tau, idx, seconds)
