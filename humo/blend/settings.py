@@ -36,7 +36,7 @@ class BlendSettings:
 # YAML key -> dataclass field where they differ ("lambda" is a Python keyword).
 _RENAME = {"lambda": "lam"}
 _POSITIVE = {"nodes", "search_fps", "min_matches", "ends_per_clip", "max_segments", "samples", "max_frames",
-             "sigma2", "travel_ratio", "effort_ratio", "smoothing_unused"}
+             "sigma2", "travel_ratio", "effort_ratio"}
 
 
 def _read(node: Node, cls, *, extra=None):
