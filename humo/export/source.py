@@ -15,7 +15,7 @@ import trimesh
 
 from humo.errors import ArtifactError, HumoError
 from humo.io import artifacts
-from humo.context import find_scene as _find_scene, model_from_meta as _model_from_meta
+from humo.context import find_scene, model_from_meta as _model_from_meta
 from humo.model.skeleton import HumanModel
 
 log = logging.getLogger(__name__)
@@ -38,6 +38,13 @@ class Source:
     obstacles: tuple
     floor_z: float | None
     scene_path: Path | None
+
+
+def _find_scene(artifact_path: Path, scene: str | Path) -> Path:
+    try:
+        return find_scene(artifact_path, scene)
+    except ArtifactError as exc:  # an export can also go without its scene
+        raise ArtifactError(f"{exc}, or --no-scene") from None
 
 
 def load_scene(path: Path, model: HumanModel) -> tuple[tuple, float | None, HumanModel]:

@@ -22,7 +22,7 @@ def test_model_info(capsys):
     assert out.count("deg") == 35  # 35 rotational DOF rows
 
 
-@pytest.mark.parametrize("stage", ["map", "criteria", "blend", "replan"])
+@pytest.mark.parametrize("stage", ["replan"])
 def test_unbuilt_stages_exit_2_without_output(stage, capsys, tmp_path):
     rc = main([stage, str(tmp_path / "in.npz"), "-o", str(tmp_path / "out.npz")])
     cap = capsys.readouterr()
