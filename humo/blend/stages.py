@@ -9,7 +9,8 @@ and ``blend`` are thin wrappers around them).
   ``clr_frames`` (n,); ``meta["scored"]`` names the kind scored.
 - :func:`blend_stage`: HMP + MAP + CRITERIA -> HMT-I.  ``q``, ``t``; arrays ``rule`` (T, 5)
   int8 (codes in ``rule_names``), ``mu`` (T, 5), ``chosen`` (T, 5) database posture per
-  component, ``qm``, ``s``, ``phase``; ``meta["hmt1"]`` reports collision frames and CoM
+  component, ``qm``, ``hmp`` (T, 38) the HMP's frames (replanning starts and ends on them),
+  ``s``, ``phase``; ``meta["hmt1"]`` reports collision frames and CoM
   margins (HMT-I may collide; replanning fixes it).
 """
 from __future__ import annotations
@@ -125,6 +126,6 @@ def blend_stage(hmp: Artifact, mapped: Artifact, crit: Artifact, ctx, db, spec, 
                                mapping=mapped.meta.get("mapping"), settings=settings.source,
                                rule=dataclasses.asdict(settings.rule), blend=dataclasses.asdict(settings.blend))
     arrays = {"rule": rule, "rule_names": np.array(RULE_NAMES), "mu": res.mu, "chosen": res.chosen,
-              "qm": mapped.arrays["qm"], "s": mapped.arrays.get("s", np.linspace(0, 1, T)),
+              "qm": mapped.arrays["qm"], "hmp": hmp.q, "s": mapped.arrays.get("s", np.linspace(0, 1, T)),
               "phase": mapped.arrays.get("phase", np.ones(T, int))}
     return Artifact("HMT-I", res.q, mapped.t, meta, arrays)

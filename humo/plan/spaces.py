@@ -48,6 +48,12 @@ class StepContext:
     weights: np.ndarray              # (38,) travel weights
     balance: bool = True             # False in the walking phase (the gait comes from mocap)
     counters: Counters = field(default_factory=Counters)
+    # Replanning's biased sampling (paper "Replanning"): with probability ``p_follow`` a sample
+    # lies on the guide, a callable u (n,) in [0, 1] -> (n, 38) configurations along HMT-I
+    # from the step's start (u = 0) to its goal (u = 1), jittered by ``guide_noise`` [rad].
+    guide: Any = None
+    p_follow: float = 0.0
+    guide_noise: float = 0.02
     hull: Any = None                 # the support polygon at the anchor (set in __post_init__)
     anchor_points: Any = None        # (P, 3) the anchor's support contact points
 
@@ -276,6 +282,7 @@ class LowerBodySpace(_Base):
         X[:] = base + rng.normal(0.0, 0.35, size=base.shape)
         X[:, :6] = rng.uniform(lo, hi, size=(n, 6))
         m = self.ctx.model
+        X = _follow(self.ctx, rng, X, u[:, 0], self.dofs)
         X = np.clip(X, m.lower[self.dofs], m.upper[self.dofs])
         X = self.project(X)
         return X[self.states_valid(X)]
@@ -350,12 +357,26 @@ class ConstrainedSpace(_Base):
         near = (1 - s[:, None]) * self.theta_start + s[:, None] * self.theta_goal
         near = near + rng.normal(0.0, 0.4, size=near.shape)
         pick = rng.random(n) < 0.5
-        theta = np.clip(np.where(pick[:, None], uniform, near), lo, hi)
+        theta = np.clip(_follow(self.ctx, rng, np.where(pick[:, None], uniform, near), s, self.dofs), lo, hi)
         X = self.project(np.concatenate([s[:, None], theta], axis=1))
         return X[self.states_valid(X)]
 
     def endpoints(self) -> tuple[np.ndarray, np.ndarray]:
         return (np.concatenate([[0.0], self.theta_start]), np.concatenate([[1.0], self.theta_goal]))
+
+
+def _follow(ctx: StepContext, rng: np.random.Generator, X: np.ndarray, u: np.ndarray, dofs: np.ndarray) -> np.ndarray:
+    """Samples X (n, d) of ``dofs`` with a ``ctx.p_follow`` share replaced by the guide's
+    values at progress u (n,): the replanner's bias onto HMT-I's one-dimensional path."""
+    if ctx.guide is None or ctx.p_follow <= 0:
+        return X
+    on = rng.random(len(X)) < ctx.p_follow
+    if not on.any():
+        return X
+    X = X.copy()
+    G = ctx.guide(u[on])[:, dofs]
+    X[on] = G + rng.normal(0.0, ctx.guide_noise, size=G.shape)
+    return X
 
 
 def _support_points(model: HumanModel, pose, support) -> np.ndarray:

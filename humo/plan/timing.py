@@ -145,6 +145,14 @@ def dynamic_balance(ctx: StepContext, path: Path, cfg: TimingConfig) -> tuple[np
     """
     duration = default_duration(path, cfg)
     Q, s, t = retime(path, duration, cfg.fps)
+    Q, t, report = balance_frames(ctx, Q, t, cfg)
+    return Q, s, t, report
+
+
+def balance_frames(ctx: StepContext, Q: np.ndarray, t: np.ndarray, cfg: TimingConfig) -> tuple[np.ndarray, np.ndarray, ZmpReport]:
+    """The dynamic-balance pass on timed frames Q (T, 38) at times t (T,) [s]: smoothing, then
+    rounds of ZMP perturbation and local slow-downs (see :func:`dynamic_balance`).  Returns the
+    frames, the new times and the report."""
     Q, smoothed = smooth_frames(ctx, Q, cfg.smooth_sigma * cfg.fps)
     dt = np.diff(t)
     perturbed = slowdowns = 0
@@ -180,7 +188,7 @@ def dynamic_balance(ctx: StepContext, path: Path, cfg: TimingConfig) -> tuple[np
     margin, _ = zmp_margins(ctx, Q, t)
     report = ZmpReport(float(t[-1]), rounds, perturbed, slowdowns, smoothed, float(margin.min()),
                        float(np.percentile(margin, 5)), float(margin.mean()), int((margin < cfg.zmp_margin).sum()))
-    return Q, s, t, report
+    return Q, t, report
 
 
 def _spread(ctx: StepContext, Q: np.ndarray, idx: np.ndarray, Qp: np.ndarray, width: float = 2.0) -> np.ndarray:

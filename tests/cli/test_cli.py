@@ -22,12 +22,14 @@ def test_model_info(capsys):
     assert out.count("deg") == 35  # 35 rotational DOF rows
 
 
-@pytest.mark.parametrize("stage", ["replan"])
-def test_unbuilt_stages_exit_2_without_output(stage, capsys, tmp_path):
-    rc = main([stage, str(tmp_path / "in.npz"), "-o", str(tmp_path / "out.npz")])
+@pytest.mark.parametrize("stage", ["map", "criteria", "blend", "replan", "check"])
+def test_stages_on_a_missing_file_exit_2_without_output(stage, capsys, tmp_path):
+    extra = ["--mocap", "deepmimic"] if stage in ("map", "blend") else []
+    out = [] if stage == "check" else ["-o", str(tmp_path / "out.npz")]
+    rc = main([stage, str(tmp_path / "in.npz"), *extra, *out])
     cap = capsys.readouterr()
     assert rc == 2 and cap.out == ""
-    assert cap.err.startswith("error: ") and "not built yet" in cap.err and cap.err.count("\n") == 1
+    assert cap.err.startswith("error: ") and "no such file" in cap.err and cap.err.count("\n") == 1
     assert not (tmp_path / "out.npz").exists()
 
 

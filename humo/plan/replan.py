@@ -1,0 +1,268 @@
+"""Replanning (paper "Replanning"): from HMT-I to HMT-II, collision-free, continuous, within
+the limits, balanced and timed.
+
+HMT-I keeps the mocap's look but may collide, float or lean off its feet.  Per phase:
+
+1. **Projection.**  Every HMT-I frame is put back on the phase's constraints by the balance
+   IK of :mod:`humo.motion.ik`: the contact feet where the HMP holds them, the CoM inside
+   their polygon.  The first and last frames are the HMP's (the task's start and goal).
+2. **Windows.**  The projected frames and the pieces between them are checked at the
+   planner's resolution; every run of failing frames, widened by ``pad`` frames on each side,
+   becomes a window whose two ends pass.
+3. **Guided decomposition.**  Each window is planned again by the decomposition planner,
+   from its first to its last frame, with the paper's biased sampling: with probability
+   ``p_follow`` a sample lies on HMT-I's one-dimensional path through the window (projected),
+   otherwise in the component's full space.  The planned piece replaces the window; it takes
+   the window's time, or longer when the piece is longer (the default speed limits).
+4. **Post-processing.**  The spliced motion is resampled every 1 / ``fps`` s of the mapped
+   timing, smoothed and made dynamically balanced (the planner's ZMP pass:
+   :func:`humo.plan.timing.balance_frames`), and certified: every chord between frames passes
+   the checker's edge test (:func:`humo.plan.timing.certify` inserts the path's own points
+   where one would cut a corner).
+
+**Walking.**  A walk phase's gait is the mapped walking clip's: stance intervals of each foot
+are found in the mapped mocap q_m (the sole low and still), and in HMT-II's walk every stance
+foot is pinned where it lands by IK on the root and legs (no skate); the upper body is
+HMT-I's.  Frames whose upper body collides take the HMP's upper body there, blended in over
+``walk_blend`` seconds.  What a walk cannot meet (a frame still colliding) fails the replan.
+
+Nothing invalid is returned: :class:`PlanningFailed` (exit 1) when a window cannot be planned
+in the time limit or a frame cannot be certified.
+"""
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from humo.errors import PlanningFailed
+from humo.model import kinematics as kin
+from humo.model.skeleton import DOF, HumanModel
+from humo.motion import ik
+from humo.motion.metric import travel_weights
+from humo.motion.path import Path
+from humo.plan.decomposition import DecompositionConfig, plan_phase
+from humo.plan.spaces import StepContext, check_configurations
+from humo.plan.timing import TimingConfig, balance_frames, certify, default_duration
+from humo.plan import walk as walk_mod
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class ReplanConfig:
+    p_follow: float = 0.5            # share of samples on HMT-I's path (the paper's p_follow)
+    guide_noise: float = 0.02        # [rad] jitter of a guided sample
+    pad: int = 4                     # frames added on each side of a failing run
+    margin: float = 0.01             # static CoM margin [m] (the planner's)
+    resolution: float = 0.02         # body travel between checked configurations [m]
+    fps: float = 30.0                # frame rate of HMT-II [Hz]
+    walk_blend: float = 0.3          # [s] blend of the HMP's upper body into a colliding walk
+    decomposition: DecompositionConfig = field(default_factory=DecompositionConfig)
+    timing: TimingConfig = field(default_factory=TimingConfig)
+
+
+@dataclass(frozen=True)
+class ReplanResult:
+    q: np.ndarray        # (T, 38)
+    t: np.ndarray        # (T,) [s]
+    phase: np.ndarray    # (T,) 0 walk, 1 act
+    stats: dict
+
+
+def replan(scene, base_model: HumanModel, q1: np.ndarray, t1: np.ndarray, phase: np.ndarray, hmp_q: np.ndarray,
+           qm: np.ndarray | None = None, *, seed: int = 0, time_limit: float = 60.0,
+           config: ReplanConfig | None = None, checker=None, progress=None) -> ReplanResult:
+    """HMT-I frames q1 (T, 38) at times t1 (T,) [s], phase ids (T,), the HMP's frames hmp_q
+    (T, 38) and the mapped mocap qm (T, 38) -> HMT-II.  Raises PlanningFailed (exit 1)."""
+    cfg = config or ReplanConfig()
+    t0 = time.perf_counter()
+    deadline = t0 + time_limit
+    model = scene.model(base_model)
+    if checker is None:
+        from humo.collision import Checker
+
+        checker = Checker(scene, model)
+    rng = np.random.default_rng(seed)
+    weights = travel_weights(model)
+    ranges = _ranges(np.asarray(phase))
+    parts, stats = [], {"phases": [], "seed": seed, "p_follow": cfg.p_follow}
+    for pid, a, b in ranges:
+        if pid == 0 and len(ranges) > 1:
+            ctx = StepContext(model, checker, tuple(scene.start_support), hmp_q[a], cfg.margin, cfg.resolution,
+                              weights, balance=False)
+            Q, t, st = walk_mod.replan_walk(ctx, q1[a:b + 1], t1[a:b + 1] - t1[a], hmp_q[a:b + 1],
+                                            None if qm is None else qm[a:b + 1], scene.start_support, cfg)
+        else:
+            support = tuple(scene.goal_support)
+            ctx = StepContext(model, checker, support, hmp_q[a], cfg.margin, cfg.resolution, weights,
+                              p_follow=cfg.p_follow, guide_noise=cfg.guide_noise)
+            Q, t, st = _replan_act(ctx, q1[a:b + 1], t1[a:b + 1] - t1[a], hmp_q[a:b + 1], cfg, rng, deadline,
+                                   progress)
+        st["name"] = "walk" if pid == 0 and len(ranges) > 1 else "act"
+        parts.append((Q, t, pid))
+        stats["phases"].append(st)
+    Q = np.concatenate([p[0] if i == 0 else p[0][1:] for i, p in enumerate(parts)])
+    ts, off = [], 0.0
+    for i, (_, tp, _) in enumerate(parts):
+        ts.append((tp if i == 0 else tp[1:]) + off)
+        off += tp[-1]
+    t = np.concatenate(ts)
+    ph = np.concatenate([np.full(len(p[0]) - (i > 0), p[2]) for i, p in enumerate(parts)])
+    stats["seconds"] = {"replanning": time.perf_counter() - t0}
+    stats["frames"] = len(Q)
+    return ReplanResult(Q, t, ph, stats)
+
+
+def _ranges(phase: np.ndarray) -> list[tuple[int, int, int]]:
+    cut = np.flatnonzero(np.diff(phase) != 0) + 1
+    starts = np.concatenate([[0], cut])
+    ends = np.concatenate([cut - 1, [len(phase) - 1]])
+    return [(int(phase[a]), int(a), int(b)) for a, b in zip(starts, ends)]
+
+
+def project(ctx: StepContext, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Frames (n, 38) put on the phase's constraints (feet at the anchor, CoM margin) ->
+    (frames, ik ok (n,))."""
+    r = ik.solve(ctx.model, Q, hold=ctx.support, anchors=np.broadcast_to(ctx.anchor, Q.shape), support=ctx.support,
+                 margin=ctx.margin, iterations=40)
+    return r.q, r.ok
+
+
+def failing_frames(ctx: StepContext, Q: np.ndarray) -> np.ndarray:
+    """(n,) bool: frame i fails, or the piece from frame i to i + 1 does (checked every
+    ``ctx.resolution`` of body travel)."""
+    bad = ~check_configurations(ctx, Q, None)
+    d = np.abs(np.diff(Q, axis=0)) @ ctx.weights
+    k = np.maximum(np.ceil(d / ctx.resolution).astype(int), 1)
+    seg = np.repeat(np.arange(len(Q) - 1), k - 1)
+    if len(seg):
+        f = np.concatenate([np.arange(1, n) / n for n in k])
+        P = Q[seg] + f[:, None] * (Q[seg + 1] - Q[seg])
+        pbad = ~check_configurations(ctx, P, None)
+        bad[seg[pbad]] = True
+    return bad
+
+
+def windows(bad: np.ndarray, pad: int) -> list[tuple[int, int]]:
+    """Runs of True in ``bad`` (n,), widened by ``pad`` and merged: (first, last) frames, both
+    passing (the first and last frames of the phase always pass)."""
+    n = len(bad)
+    idx = np.flatnonzero(bad)
+    out: list[list[int]] = []
+    for i in idx:
+        a, b = max(i - pad, 0), min(i + 1 + pad, n - 1)
+        if out and a <= out[-1][1]:
+            out[-1][1] = max(out[-1][1], b)
+        else:
+            out.append([a, b])
+    # the ends of a window must pass themselves
+    for w in out:
+        while w[0] > 0 and bad[w[0]]:
+            w[0] -= 1
+        while w[1] < n - 1 and bad[w[1]]:
+            w[1] += 1
+    merged: list[tuple[int, int]] = []
+    for a, b in out:
+        if merged and a <= merged[-1][1]:
+            merged[-1] = (merged[-1][0], max(merged[-1][1], b))
+        else:
+            merged.append((a, b))
+    return merged
+
+
+def _replan_act(ctx: StepContext, Q1: np.ndarray, t1: np.ndarray, Qh: np.ndarray, cfg: ReplanConfig,
+                rng: np.random.Generator, deadline: float, progress) -> tuple[np.ndarray, np.ndarray, dict]:
+    Qp, _ = project(ctx, Q1)
+    Qp[0], Qp[-1] = Qh[0], Qh[-1]
+    bad = failing_frames(ctx, Qp)
+    bad[0] = bad[-1] = False
+    wins = windows(bad, cfg.pad)
+    st = {"frames_in": len(Q1), "failing_frames": int(bad.sum()), "windows": [list(w) for w in wins],
+          "planned": []}
+    nodes, times = [Qp[:1]], [t1[:1]]
+    cur = 0
+    shift = 0.0
+    for a, b in wins:
+        # frames before the window, unchanged
+        nodes.append(Qp[cur + 1:a + 1])
+        times.append(t1[cur + 1:a + 1] + shift)
+        guide_q = Qp[a:b + 1]
+        u_g = (t1[a:b + 1] - t1[a]) / max(t1[b] - t1[a], 1e-9)
+        gctx = _with_guide(ctx, guide_q, u_g)
+        t_w = time.perf_counter()
+        try:
+            res = plan_phase(gctx, Qp[a], Qp[b], cfg.decomposition, rng, deadline, progress)
+        except PlanningFailed as exc:
+            raise PlanningFailed(f"replanning frames {a}-{b} (t = {t1[a]:.2f}-{t1[b]:.2f} s): {exc}") from None
+        piece = res.path.resample(2.0 * ctx.resolution)
+        speed = replace(cfg.timing, min_duration=0.0)  # the window's own time, unless too fast
+        dur = max(t1[b] - t1[a], default_duration(piece, speed) if len(piece.q) > 1 else 0.0)
+        tp = t1[a] + shift + piece.s * dur
+        nodes.append(piece.q[1:])
+        times.append(tp[1:])
+        shift += dur - (t1[b] - t1[a])
+        st["planned"].append({"frames": [int(a), int(b)], "order": list(res.order), "nodes": int(len(piece.q)),
+                              "seconds": time.perf_counter() - t_w, "duration": float(dur)})
+        cur = b
+    nodes.append(Qp[cur + 1:])
+    times.append(t1[cur + 1:] + shift)
+    Qn = np.concatenate(nodes)
+    tn = np.concatenate(times)
+    keep = np.concatenate([[True], np.diff(tn) > 1e-9])
+    Qn, tn = Qn[keep], tn[keep]
+    path = Path.from_nodes(Qn, ctx.weights)
+    s_of_t = path.s if len(path.s) == len(tn) else np.linspace(0, 1, len(tn))
+    # Resample every 1 / fps of the timing; smooth and balance; certify every chord.
+    n = max(int(np.ceil(tn[-1] * cfg.fps)) + 1, 3)
+    tf = np.linspace(0.0, tn[-1], n)
+    sf = np.interp(tf, tn, s_of_t)
+    Qf = path.at(sf)
+    Qf, tf, zmp = balance_frames(ctx, Qf, tf, cfg.timing)
+    Qf, sf, tf, added = certify(ctx, path, Qf, sf, tf, ctx.support)
+    st.update({"zmp": zmp.as_dict(), "certify_added_frames": added, "duration": float(tf[-1])})
+    return Qf, tf, st
+
+
+def _with_guide(ctx: StepContext, guide_q: np.ndarray, u_g: np.ndarray) -> StepContext:
+    """The context with HMT-I's window as the sampling guide."""
+    def guide(u: np.ndarray) -> np.ndarray:
+        u = np.clip(np.asarray(u, float), 0.0, 1.0)
+        return np.stack([np.interp(u, u_g, guide_q[:, j]) for j in range(DOF)], axis=1)
+
+    return replace(ctx, guide=guide, hull=ctx.hull, anchor_points=ctx.anchor_points)
+
+
+def default_config_path():
+    from pathlib import Path
+
+    return Path(__file__).resolve().parents[2] / "configs" / "replan.yaml"
+
+
+def load_config(path=None, **overrides) -> ReplanConfig:
+    """ReplanConfig from ``configs/replan.yaml`` (or ``path``), then ``overrides`` (not None)."""
+    from pathlib import Path
+
+    from humo.io.config import read_yaml
+
+    p = Path(path) if path is not None else default_config_path()
+    values: dict = {}
+    if path is not None or p.exists():
+        names = ("p_follow", "guide_noise", "pad", "margin", "resolution", "fps", "walk_blend")
+        kids = read_yaml(p).mapping(names)
+        for k, node in kids.items():
+            if k == "pad":
+                values[k] = node.integer(0, 1000)
+            elif k == "p_follow":
+                values[k] = node.number(0.0, 1.0)
+            elif k in ("fps", "resolution"):
+                values[k] = node.number(1e-6)
+            else:
+                values[k] = node.number(0.0)
+    values.update({k: v for k, v in overrides.items() if v is not None})
+    cfg = ReplanConfig(**values)
+    if values.get("fps") is not None:
+        cfg = replace(cfg, timing=replace(cfg.timing, fps=cfg.fps))
+    return cfg
