@@ -97,15 +97,40 @@ def balance_report(model, Q: np.ndarray, t: np.ndarray, support_of_frame: np.nda
     return {"com_margin": com, "zmp_margin": zmp}
 
 
-def replan_stage(hmt1: Artifact, ctx, *, seed: int, time_limit: float, config=None, progress=None) -> Artifact:
-    """HMT-I -> HMT-II (:func:`humo.plan.replan.replan`), with the final frames' balance."""
+def walk_clip(hmt1: Artifact, db, model) -> tuple | None:
+    """(frames (F, 38), fps, first, last) of the clip segment HMT-I's walk phase was mapped
+    onto (unrolled again when it loops), or None (no walk, no database, clip not found)."""
+    phases = hmt1.meta.get("mapping") or []
+    if db is None or len(phases) < 2 or phases[0].get("phase") != 0:
+        return None
+    name = str(phases[0]["clip"])
+    loops = 1
+    if name.endswith(")") and " (looped x" in name:
+        name, _, rest = name.rpartition(" (looped x")
+        loops = int(rest[:-1])
+    try:
+        clip = db.clips[db.clip_index(name)]
+    except KeyError:
+        return None
+    q = np.asarray(clip.q, float)
+    if loops > 1:
+        from humo.blend.clipindex import unroll
+
+        q = unroll(model, q, loops)
+    return q, float(clip.fps), int(round(phases[0]["start"])), int(round(phases[0]["end"]))
+
+
+def replan_stage(hmt1: Artifact, ctx, *, seed: int, time_limit: float, config=None, progress=None,
+                 db=None) -> Artifact:
+    """HMT-I -> HMT-II (:func:`humo.plan.replan.replan`), with the final frames' balance.
+    ``db``: the posture database the mapping used (its walking clip gives the walk's gait)."""
     from humo.plan.replan import ReplanConfig, replan
 
     cfg = config or ReplanConfig()
     t0 = time.perf_counter()
     res = replan(ctx.scene, ctx.base, hmt1.q, hmt1.t, hmt1.arrays["phase"], hmt1.arrays["hmp"],
-                 hmt1.arrays.get("qm"), seed=seed, time_limit=time_limit, config=cfg, checker=ctx.checker,
-                 progress=progress)
+                 hmt1.arrays.get("qm"), walk_clip=walk_clip(hmt1, db, ctx.model), seed=seed,
+                 time_limit=time_limit, config=cfg, checker=ctx.checker, progress=progress)
     seconds = {"replanning": time.perf_counter() - t0}
     sc = ctx.scene
     walking = len(np.unique(res.phase)) > 1

@@ -58,8 +58,18 @@ def replan_cmd(path, output, scene, replan_config, p_follow, fps, time_limit, se
     def progress(k, n, nodes):
         bar.update(time.perf_counter() - start, limit, f"step {k}/{n}, {nodes} nodes")
 
+    db = None
+    spec = hmt1.meta.get("mocap", {}).get("spec")
+    if spec is not None:
+        try:
+            with timings("mocap"):
+                db = ctx.database(spec)
+        except Exception as exc:  # the walk then pins HMT-I's own legs
+            import logging
+
+            logging.getLogger(__name__).warning("mocap %s not available (%s): the walk keeps HMT-I's legs", spec, exc)
     try:
-        out = pipeline.replan_stage(hmt1, ctx, seed=seed, time_limit=limit, config=cfg, progress=progress)
+        out = pipeline.replan_stage(hmt1, ctx, seed=seed, time_limit=limit, config=cfg, progress=progress, db=db)
     finally:
         bar.close()
     timings.seconds["replanning"] = out.meta["seconds"]["replanning"]

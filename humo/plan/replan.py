@@ -44,7 +44,7 @@ from humo.motion import ik
 from humo.motion.metric import travel_weights
 from humo.motion.path import Path
 from humo.plan.decomposition import DecompositionConfig, plan_phase
-from humo.plan.spaces import StepContext, check_configurations
+from humo.plan.spaces import StepContext, failing_frames
 from humo.plan.timing import TimingConfig, balance_frames, certify, default_duration
 from humo.plan import walk as walk_mod
 
@@ -73,10 +73,12 @@ class ReplanResult:
 
 
 def replan(scene, base_model: HumanModel, q1: np.ndarray, t1: np.ndarray, phase: np.ndarray, hmp_q: np.ndarray,
-           qm: np.ndarray | None = None, *, seed: int = 0, time_limit: float = 60.0,
+           qm: np.ndarray | None = None, *, walk_clip=None, seed: int = 0, time_limit: float = 60.0,
            config: ReplanConfig | None = None, checker=None, progress=None) -> ReplanResult:
     """HMT-I frames q1 (T, 38) at times t1 (T,) [s], phase ids (T,), the HMP's frames hmp_q
-    (T, 38) and the mapped mocap qm (T, 38) -> HMT-II.  Raises PlanningFailed (exit 1)."""
+    (T, 38) and the mapped mocap qm (T, 38) -> HMT-II.  ``walk_clip``: (frames (F, 38), fps,
+    first, last) of the walking clip segment the walk phase was mapped onto (its gait is
+    used).  Raises PlanningFailed (exit 1)."""
     cfg = config or ReplanConfig()
     t0 = time.perf_counter()
     deadline = t0 + time_limit
@@ -94,7 +96,8 @@ def replan(scene, base_model: HumanModel, q1: np.ndarray, t1: np.ndarray, phase:
             ctx = StepContext(model, checker, tuple(scene.start_support), hmp_q[a], cfg.margin, cfg.resolution,
                               weights, balance=False)
             Q, t, st = walk_mod.replan_walk(ctx, q1[a:b + 1], t1[a:b + 1] - t1[a], hmp_q[a:b + 1],
-                                            None if qm is None else qm[a:b + 1], scene.start_support, cfg)
+                                            None if qm is None else qm[a:b + 1], scene.start_support, cfg,
+                                            clip=walk_clip)
         else:
             support = tuple(scene.goal_support)
             ctx = StepContext(model, checker, support, hmp_q[a], cfg.margin, cfg.resolution, weights,
@@ -129,21 +132,6 @@ def project(ctx: StepContext, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     r = ik.solve(ctx.model, Q, hold=ctx.support, anchors=np.broadcast_to(ctx.anchor, Q.shape), support=ctx.support,
                  margin=ctx.margin, iterations=40)
     return r.q, r.ok
-
-
-def failing_frames(ctx: StepContext, Q: np.ndarray) -> np.ndarray:
-    """(n,) bool: frame i fails, or the piece from frame i to i + 1 does (checked every
-    ``ctx.resolution`` of body travel)."""
-    bad = ~check_configurations(ctx, Q, None)
-    d = np.abs(np.diff(Q, axis=0)) @ ctx.weights
-    k = np.maximum(np.ceil(d / ctx.resolution).astype(int), 1)
-    seg = np.repeat(np.arange(len(Q) - 1), k - 1)
-    if len(seg):
-        f = np.concatenate([np.arange(1, n) / n for n in k])
-        P = Q[seg] + f[:, None] * (Q[seg + 1] - Q[seg])
-        pbad = ~check_configurations(ctx, P, None)
-        bad[seg[pbad]] = True
-    return bad
 
 
 def windows(bad: np.ndarray, pad: int) -> list[tuple[int, int]]:

@@ -112,6 +112,21 @@ def check_configurations(ctx: StepContext, Q: np.ndarray, mask: np.ndarray | Non
     return ok
 
 
+def failing_frames(ctx: StepContext, Q: np.ndarray) -> np.ndarray:
+    """(n,) bool: frame i fails, or the piece from frame i to i + 1 does (checked every
+    ``ctx.resolution`` of body travel)."""
+    bad = ~check_configurations(ctx, Q, None)
+    d = np.abs(np.diff(Q, axis=0)) @ ctx.weights
+    k = np.maximum(np.ceil(d / ctx.resolution).astype(int), 1)
+    seg = np.repeat(np.arange(len(Q) - 1), k - 1)
+    if len(seg):
+        f = np.concatenate([np.arange(1, n) / n for n in k])
+        P = Q[seg] + f[:, None] * (Q[seg + 1] - Q[seg])
+        pbad = ~check_configurations(ctx, P, None)
+        bad[seg[pbad]] = True
+    return bad
+
+
 def _lines(space, XA: np.ndarray, XB: np.ndarray, max_len: float, res: float):
     """For k moves XA (k, d) -> XB (k, d): the points (m_i, d) from xa towards xb, at most
     ``max_len`` long in the space's metric, spaced so that no checked body point travels more

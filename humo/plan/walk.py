@@ -3,10 +3,12 @@
 HMT-I's walk has the mocap's legs (inference) on the HMP's root path, so its feet slide: the
 stride of the clip and the speed of the path do not agree frame by frame.  Here:
 
-1. The walk is resampled every 1 / fps of its mapped timing.
+1. The walk is worked on at HMT-I's frames (the HMP's, whose pieces are certified) and its
+   mapped timing, resampled every 1 / fps s at the end (:func:`humo.plan.timing.certify`
+   puts the walk's own points where a chord between two frames would cut a corner).
 2. **Stances** come from the mapped mocap q_m: a foot is in stance while its lowest sole point
-   is within ``stance_height`` of the floor (q_m is aligned onto the path frame by frame, so
-   heights are the clip's own); runs shorter than ``min_stance`` frames are dropped.
+   is within ``STANCE_HEIGHT`` of the floor and it does not swing forward relative to the
+   pelvis (:func:`stances`); runs shorter than ``MIN_STANCE`` frames are dropped.
 3. **Ends.**  The first and last ``walk_blend`` seconds blend into the HMP's first and last
    walk frames (the task's start and the act's stance), so the walk joins the act exactly.
 4. **Pinning.**  During each stance the foot stays where it landed (position and orientation
@@ -14,7 +16,13 @@ stride of the clip and the speed of the path do not agree frame by frame.  Here:
    the walk stays where the HMP's end frame puts the foot), by IK on the root and the legs,
    with every stance foot of the frame held at once.
 5. **Collision.**  Frames that collide take the HMP's upper body (A2..A5), blended in over
-   ``walk_blend`` seconds; a frame that still collides fails the replan.
+   ``walk_blend`` seconds; where that is not enough, also the HMP's trunk placement (root
+   height, pitch, roll: the legs are pinned again), and last the HMP's whole frame (its feet
+   glide there: the skate is reported); a frame that still collides fails the replan.
+
+The walk is first stretched in time where the mapped segment is faster than a person turns
+(``TURN_RATE``) or walks (``WALK_SPEED``): Placing's 180° turn on the spot maps onto a
+half-second segment.
 
 A walk is not statically balanced (single support moves the CoM off the stance foot's
 polygon): its balance is the actor's.  The ZMP margin is reported, not enforced.
@@ -27,10 +35,16 @@ from humo.errors import PlanningFailed
 from humo.model import kinematics as kin
 from humo.model.skeleton import DOF
 from humo.motion import ik
-from humo.plan.spaces import StepContext, check_configurations
+from humo.motion.path import Path
+from humo.plan.spaces import StepContext, check_configurations, failing_frames
+from humo.plan.timing import certify
 
-STANCE_HEIGHT = 0.03   # [m] sole above the floor that still counts as stance
+WALK_TRAVEL = 0.5      # [m] a walk this long or longer takes the clip's gait
+STANCE_HEIGHT = 0.04   # [m] sole above the floor that still counts as stance
+SWING_SPEED = 0.15     # [m/s] forward sole speed relative to the pelvis above which a foot swings
 MIN_STANCE = 3         # frames
+TURN_RATE = 1.5        # [rad/s] fastest heading change of a walk (a brisk turn on the spot)
+WALK_SPEED = 1.4       # [m/s] fastest root speed of a walk
 
 
 def resample(Q: np.ndarray, t: np.ndarray, fps: float) -> tuple[np.ndarray, np.ndarray]:
@@ -45,10 +59,20 @@ def sole_heights(model, Q: np.ndarray, foot: str) -> np.ndarray:
     return kin.contact_points(model, Q, foot)[..., 2].min(axis=-1)
 
 
-def stances(model, Qm: np.ndarray, foot: str, floor: float, height: float = STANCE_HEIGHT,
-            min_len: int = MIN_STANCE) -> list[tuple[int, int]]:
-    """Stance intervals (first, last frame) of ``foot`` in the mapped mocap Qm (n, 38)."""
-    low = sole_heights(model, Qm, foot) <= floor + height
+def stances(model, Qm: np.ndarray, t: np.ndarray, foot: str, floor: float, height: float = STANCE_HEIGHT,
+            swing: float = SWING_SPEED, min_len: int = MIN_STANCE) -> list[tuple[int, int]]:
+    """Stance intervals (first, last frame) of ``foot`` in the mapped mocap Qm (n, 38) at
+    times t (n,): the sole low, and the foot not swinging forward relative to the pelvis.
+
+    Relative to the pelvis a stance foot moves backward (at the walking speed, whatever the
+    path's speed) or stands, a swinging foot moves forward.  The relative motion is the clip's
+    own: it does not depend on how q_m was placed on the path frame by frame, nor on whether
+    the path walks as fast as the actor did."""
+    x = kin.frame_points(model, Qm, foot)[:, :2] - Qm[:, :2]
+    c, s = np.cos(Qm[:, 3]), np.sin(Qm[:, 3])
+    forward = c * x[:, 0] + s * x[:, 1]          # along the pelvis' heading [m]
+    vf = np.gradient(forward, t) if len(Qm) > 2 else np.zeros(len(Qm))
+    low = (sole_heights(model, Qm, foot) <= floor + height) & (vf <= swing)
     out, start = [], None
     for i, v in enumerate(np.append(low, False)):  # a scan over frames of one walk (tens)
         if v and start is None:
@@ -60,15 +84,97 @@ def stances(model, Qm: np.ndarray, foot: str, floor: float, height: float = STAN
     return out
 
 
+def progress(Q: np.ndarray) -> np.ndarray:
+    """(n,) in [0, 1]: half horizontal root travel, half frame count, along frames Q (n, 38).
+    A walk's path has stretches where the root stands while the arms move; pure distance
+    would squeeze those into an instant."""
+    d = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(Q[:, :2], axis=0), axis=1))])
+    k = np.linspace(0.0, 1.0, len(Q))
+    return 0.5 * (d / max(d[-1], 1e-12) + k) if d[-1] > 1e-9 else k
+
+
+def gait_frames(model, clip_q: np.ndarray, fps: float, a: int, b: int, Q1: np.ndarray, Qh: np.ndarray,
+                rate: float = 60.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The walk on the path with the clip's own gait and pace.
+
+    Clip frames a..b (full rate ``fps``; sampled at about ``rate`` Hz) give the times, root
+    height, pitch and roll and the legs; each is placed at the path frame of the same progress
+    (:func:`progress` of the clip segment and of the HMP's walk frames Qh): the root's x, y and
+    heading from the HMP, the upper body (A2..A5) from HMT-I's frames Q1.  Returns the frames
+    (k, 38), their times (k,) [s], the clip frames (k, 38) in the clip's own world (for the
+    stances) and each frame's progress (k,)."""
+    step = max(int(round(fps / rate)), 1)
+    idx = np.unique(np.concatenate([np.arange(a, b + 1, step), [b]]))
+    C = clip_q[idx]
+    t = (idx - a) / fps
+    pc = progress(clip_q[a:b + 1])[idx - a]
+    ph = progress(Qh)
+    out = np.empty_like(C)
+    for j in range(DOF):  # interpolation column by column (38 columns)
+        out[:, j] = np.interp(pc, ph, Q1[:, j])
+    yaw = np.interp(pc, ph, np.unwrap(Qh[:, 3]))
+    out[:, 0] = np.interp(pc, ph, Qh[:, 0])
+    out[:, 1] = np.interp(pc, ph, Qh[:, 1])
+    out[:, 3] = yaw
+    lower = np.setdiff1d(np.asarray(model.components["A1"]), [0, 1, 3])
+    out[:, lower] = C[:, lower]
+    return model.clip(out), t, C, pc
+
+
+def stances_world(model, C: np.ndarray, t: np.ndarray, foot: str, height: float = STANCE_HEIGHT,
+                  speed: float = 0.35, min_len: int = MIN_STANCE) -> list[tuple[int, int]]:
+    """Stance intervals of ``foot`` in clip frames C (k, 38) in the clip's own world at times t:
+    the sole within ``height`` of the clip's floor (its lowest sole point) and slower than
+    ``speed`` [m/s]."""
+    h = sole_heights(model, C, foot)
+    x = kin.frame_points(model, C, foot)[:, :2]
+    v = np.linalg.norm(np.gradient(x, t, axis=0), axis=1) if len(C) > 2 else np.zeros(len(C))
+    return _runs((h <= h.min() + height) & (v <= speed), min_len)
+
+
+def _runs(flag: np.ndarray, min_len: int) -> list[tuple[int, int]]:
+    out, start = [], None
+    for i, v in enumerate(np.append(flag, False)):  # a scan over frames of one walk (a few hundred)
+        if v and start is None:
+            start = i
+        elif not v and start is not None:
+            if i - start >= min_len:
+                out.append((start, i - 1))
+            start = None
+    return out
+
+
 def replan_walk(ctx: StepContext, Q1: np.ndarray, t1: np.ndarray, Qh: np.ndarray, qm: np.ndarray | None,
-                support, cfg) -> tuple[np.ndarray, np.ndarray, dict]:
+                support, cfg, clip=None) -> tuple[np.ndarray, np.ndarray, dict]:
     """HMT-II's walk from HMT-I's walk frames Q1 (n, 38) at times t1 (n,), the HMP's walk
-    frames Qh (n, 38) and the mapped mocap qm (n, 38)."""
+    frames Qh (n, 38) and the mapped mocap qm (n, 38).  ``clip``: (clip frames (F, 38), fps,
+    first, last) of the mapped walking segment; with it, and a walk that travels, the gait is
+    the clip's (:func:`gait_frames`), else HMT-I's frames are pinned where they stand."""
     m = ctx.model
     floor = float(ctx.checker.floor_z) if hasattr(ctx.checker, "floor_z") else 0.0
-    Q, t = resample(Q1, t1, cfg.fps)
-    H, _ = resample(Qh, t1, cfg.fps)
-    M, _ = resample(qm if qm is not None else Q1, t1, cfg.fps)
+    travel = float(np.linalg.norm(np.diff(Qh[:, :2], axis=0), axis=1).sum())
+    mode = "clip gait" if clip is not None and travel >= WALK_TRAVEL else "in place"
+    stretch = 1.0
+    if mode == "clip gait":
+        cq, fps, a, b = clip
+        Q, t, C, pc = gait_frames(m, np.asarray(cq, float), float(fps), int(a), int(b), Q1, Qh)
+        step_stances = lambda f: stances_world(m, C, t, f)  # noqa: E731
+    else:
+        # a walk no faster than a person turns and walks (the mapped segment may be short)
+        turn = float(np.abs(np.diff(np.unwrap(Qh[:, 3]))).sum())
+        need = max(turn / TURN_RATE, travel / WALK_SPEED, 1e-9)
+        stretch = max(1.0, need / max(t1[-1] - t1[0], 1e-9))
+        # HMT-I's own frames (the HMP's: their pieces are certified), resampled at the end
+        Q, t = Q1.copy(), t1[0] + (t1 - t1[0]) * stretch
+        M = qm if qm is not None else Q1
+        step_stances = lambda f: stances(m, M, t, f, floor)  # noqa: E731
+    ph = progress(Qh)
+    if mode == "clip gait":  # the HMP at each gait frame's progress (for the ends and the fallbacks)
+        H = np.stack([np.interp(pc, ph, Qh[:, j]) for j in range(DOF)], axis=1)
+        H[:, 3] = np.interp(pc, ph, np.unwrap(Qh[:, 3]))
+        H[0], H[-1] = Qh[0], Qh[-1]
+    else:
+        H = Qh
     n = len(Q)
     # 3. ends blend into the HMP's walk start and end
     w_end = _ramp(t, cfg.walk_blend)
@@ -77,8 +183,11 @@ def replan_walk(ctx: StepContext, Q1: np.ndarray, t1: np.ndarray, Qh: np.ndarray
     # 2.+4. stances and pinning
     feet = [f for f in support if f in m.frames]
     pins = {}
+    counts = {}
     for f in feet:
-        for a, b in stances(m, M, f, floor):
+        found = step_stances(f)
+        counts[f] = len(found)
+        for a, b in found:
             if a == 0:
                 src = Q[0]
             elif b == n - 1:
@@ -90,44 +199,63 @@ def replan_walk(ctx: StepContext, Q1: np.ndarray, t1: np.ndarray, Qh: np.ndarray
             lift = floor - pos[:, 2].min() if 0 < a and b < n - 1 else 0.0
             for i in range(a, b + 1):
                 pins.setdefault(i, []).append((f, kin.frame_points(m, src, f) + np.array([0.0, 0.0, lift]), R))
-    movable = np.zeros(DOF, bool)
-    movable[np.asarray(m.components["A1"])] = True
     skate_before = _skate(m, Q, pins)
-    groups: dict = {}
-    for i, ps in pins.items():
-        if 0 < i < n - 1:
-            groups.setdefault(tuple(p[0] for p in ps), []).append(i)
-    for names, idx in groups.items():
-        idx = np.array(idx)
-        targets = []
-        for k, f in enumerate(names):
-            pos = np.stack([pins[i][k][1] for i in idx])
-            ori = np.stack([pins[i][k][2] for i in idx])
-            targets.append(ik.FrameTarget(f, pos, ori))
-        r = ik.solve(m, Q[idx], targets=targets, movable=movable, iterations=40, target_tol=2e-3)
-        Q[idx] = r.q
-    skate_after = _skate(m, Q, pins)
-    # 5. collision: the HMP's upper body where the walk collides
-    bad = ~check_configurations(ctx, Q, None)
-    replaced = 0
-    if bad.any():
-        upper = np.concatenate([np.asarray(m.components[c]) for c in ("A2", "A3", "A4", "A5")])
+    legs = np.setdiff1d(np.asarray(m.components["A1"]), [2, 4, 5])   # root x, y, yaw and the legs
+    Q = _pin(m, Q, pins, np.asarray(m.components["A1"]))
+    # 5. collision: the HMP's upper body where the walk collides; then its trunk's placement
+    # (root height, pitch, roll) too, the legs re-pinned; then the HMP's whole frame.
+    upper = np.concatenate([np.asarray(m.components[c]) for c in ("A2", "A3", "A4", "A5")])
+    levels = [upper, np.concatenate([upper, [2, 4, 5]])] + [np.arange(DOF)] * 8   # the last repeats
+    bad = failing_frames(ctx, Q)
+    replaced = {}
+    for level, dofs in enumerate(levels):
+        if not bad.any():
+            break
         w = _dilate(bad, t, cfg.walk_blend)
-        Q[:, upper] = (1 - w[:, None]) * Q[:, upper] + w[:, None] * H[:, upper]
-        replaced = int((w > 0).sum())
-        bad = ~check_configurations(ctx, Q, None)
+        Q[:, dofs] = (1 - w[:, None]) * Q[:, dofs] + w[:, None] * H[:, dofs]
+        if level == 1:
+            Q = _pin(m, Q, pins, legs, only=np.flatnonzero(w > 0))
+        name = ["upper body", "trunk"][level] if level < 2 else "whole frame"
+        replaced[name] = replaced.get(name, 0) + int((w > 0).sum())
+        bad = failing_frames(ctx, Q)
+    skate_after = _skate(m, Q, pins)
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
-        raise PlanningFailed(f"walk: frame {i} (t = {t[i]:.2f} s) still collides with the HMP's upper body "
-                             "on the mocap gait")
-    ok = np.asarray(ctx.checker.edge_free(Q[:-1], Q[1:], support=tuple(support)), bool)
-    if not ok.all():
-        # the pieces between frames: halve them where a chord fails (a few rounds)
-        Q, t = _refine(ctx, Q, t, ok, support)
-    stats = {"frames_in": len(Q1), "frames": len(Q), "stances": {f: len(stances(m, M, f, floor)) for f in feet},
-             "foot_skate_before": skate_before, "foot_skate": skate_after, "upper_body_from_hmp_frames": replaced,
-             "duration": float(t[-1] - t[0])}
+        raise PlanningFailed(f"walk: frame {i} (t = {t[i]:.2f} s) or the piece after it still collides with the HMP's upper body "
+                             f"on the mocap gait{_what(ctx, Q[i], support)}")
+    # every 1 / fps s of the timing; chords that cut a corner get the walk's own points
+    path = Path.from_nodes(Q, ctx.weights)
+    s_of_t = path.s if len(path.s) == len(t) else np.linspace(0.0, 1.0, len(t))
+    tf = np.linspace(t[0], t[-1], max(int(np.ceil((t[-1] - t[0]) * cfg.fps)) + 1, 2))
+    sf = np.interp(tf, t, s_of_t)
+    try:
+        Q, sf, t, added = certify(ctx, path, path.at(sf), sf, tf, tuple(support))
+    except PlanningFailed as exc:
+        raise PlanningFailed(f"walk: {exc}") from None
+    stats = {"frames_in": len(Q1), "frames": len(Q), "stances": counts,
+             "foot_skate_before": skate_before, "foot_skate": skate_after, "from_hmp_frames": replaced,
+             "mode": mode, "time_stretch": stretch, "certify_added_frames": added, "duration": float(t[-1] - t[0])}
     return Q, t - t[0], stats
+
+
+def _pin(m, Q: np.ndarray, pins: dict, movable_dofs: np.ndarray, only: np.ndarray | None = None) -> np.ndarray:
+    """Frames with every stance foot at its pin, by IK on ``movable_dofs`` (the ends of the
+    walk are not moved); frames grouped by which feet stand."""
+    movable = np.zeros(DOF, bool)
+    movable[movable_dofs] = True
+    n = len(Q)
+    keep = set(range(1, n - 1)) if only is None else set(int(i) for i in only) & set(range(1, n - 1))
+    groups: dict = {}
+    for i, ps in pins.items():
+        if i in keep:
+            groups.setdefault(tuple(p[0] for p in ps), []).append(i)
+    Q = Q.copy()
+    for names, idx in groups.items():
+        idx = np.array(idx)
+        targets = [ik.FrameTarget(f, np.stack([pins[i][k][1] for i in idx]), np.stack([pins[i][k][2] for i in idx]))
+                   for k, f in enumerate(names)]
+        Q[idx] = ik.solve(m, Q[idx], targets=targets, movable=movable, iterations=40, target_tol=2e-3).q
+    return Q
 
 
 def _ramp(t: np.ndarray, width: float) -> np.ndarray:
@@ -156,19 +284,6 @@ def _skate(model, Q: np.ndarray, pins: dict) -> float:
     return worst
 
 
-def _refine(ctx, Q, t, ok, support, rounds: int = 4):
-    for _ in range(rounds):
-        bad = np.flatnonzero(~ok)
-        if not len(bad):
-            return Q, t
-        mid = 0.5 * (Q[bad] + Q[bad + 1])
-        Q = np.insert(Q, bad + 1, mid, axis=0)
-        t = np.insert(t, bad + 1, 0.5 * (t[bad] + t[bad + 1]))
-        if not check_configurations(ctx, Q, None).all():
-            break
-        ok = np.asarray(ctx.checker.edge_free(Q[:-1], Q[1:], support=tuple(support)), bool)
-    if not ok.all():
-        i = int(np.flatnonzero(~ok)[0])
-        raise PlanningFailed(f"walk: the piece between frames {i} and {i + 1} (t = {t[i]:.2f} s) "
-                             "could not be certified collision-free")
-    return Q, t
+def _what(ctx, q, support) -> str:
+    hits = ctx.checker.explain(q, support=tuple(support)) if hasattr(ctx.checker, "explain") else []
+    return (": " + "; ".join(f"{a} meets {b}" for a, b, _ in hits[:3])) if hits else ""
