@@ -29,7 +29,8 @@ def _scene_options(f):
 
 def _fps_option(f):
     return click.option("--fps", type=click.FloatRange(min=0.1, max=1000.0), default=None,
-                        help="Frame rate of a path without timing (an HMP; default 30). BVH: also resamples a timed motion to it.")(f)
+                        help="Frame rate of a path without timing (default 30). BVH: the file's exact rate (default 30); a timed "
+                             "motion is resampled to it.")(f)
 
 
 def _load(artifact: Path, scene: Path | None, no_scene: bool, timings: Timings):
@@ -68,7 +69,8 @@ def export(artifact: Path, out: Path, fmt: str | None, unit: str, budget: int | 
            fps: float | None, scene: Path | None, no_scene: bool) -> None:
     """Export ARTIFACT's motion as BVH (skeleton) or glTF binary (scene + animated body).
 
-    BVH: CMU joint names, y up, metres (--unit), uniform frames.  GLB: obstacles
+    BVH: CMU joint names, y up, metres (--unit), exactly --fps frames a second (default
+    30; a timed motion is resampled, its last frame held).  GLB: obstacles
     (decimated above the triangle budget), floor, one capsule mesh per body segment on a
     node animated by translation and rotation.  View a GLB in Blender (File > Import >
     glTF 2.0) or any web glTF viewer.
@@ -84,8 +86,8 @@ def export(artifact: Path, out: Path, fmt: str | None, unit: str, budget: int | 
 
         with timings("bvh"), _writing(out):
             info = write_bvh(out, src.model, src.Q, src.t, fps=fps, unit=unit)
-        what = (f"BVH, {info.frames} frames at {1.0 / info.frame_time:.4g} fps"
-                + (", resampled" if info.resampled else "") + f", {unit}")
+        what = (f"BVH, {info.frames} frames at {info.fps:g} fps"
+                + (f", resampled from {info.source_frames} timed frames" if info.resampled else "") + f", {unit}")
     else:
         from humo.export.colors import component_colors, plain_colors
         from humo.export.decimate import TRIANGLE_BUDGET

@@ -28,9 +28,13 @@ limit): there rx and rz are not separate in any rotation encoding, only their su
 difference is, so the reader returns an equivalent pair; the pose, and every position, is
 the same.
 
-Frames are uniform (BVH has one ``Frame Time``): a motion whose ``t`` is not uniform is
-resampled at its median step (see :mod:`humo.export.timing`), a path without ``t`` plays at
-the default 30 fps.
+**Frame rate: exactly ``fps``** (default 30; ``Frame Time`` is written with the digits that
+parse back to ``1 / fps`` exactly, ``0.03333333333333333``), because BVH has one frame time
+and Blender and MotionBuilder set their scene rate from it.  A timed motion is resampled
+onto ``t[0] + k / fps`` by linear interpolation; the last frame is the first at or past the
+end, holding the last configuration (at most one frame's time is added: see
+:func:`humo.export.timing.uniform_clock`).  A motion already on that clock, and a path
+without ``t`` (one node per frame at ``fps``), are written frame for frame.
 
 Shapes: ``Q`` (T, 38) [m, rad]; B = 17 bodies; angles in the file are degrees.
 """
@@ -45,7 +49,7 @@ import numpy as np
 
 from humo.errors import MocapError
 from humo.io.atomic import write_atomic
-from humo.export.timing import resample, timeline, uniform_clock
+from humo.export.timing import frame_rate, resample, timeline, uniform_clock
 from humo.export.geometry import joint_matrices
 from humo.model.rotations import rot_x, rot_y, rot_z
 from humo.model.skeleton import CMU_TO_HUMO, DOF, HumanModel
@@ -62,13 +66,16 @@ _POS = {"Xposition": 0, "Yposition": 1, "Zposition": 2}
 
 @dataclass(frozen=True)
 class BvhInfo:
-    """What :func:`write_bvh` wrote: frame count, frame time [s], and whether the motion was
-    resampled onto a uniform clock."""
+    """What :func:`write_bvh` wrote: frame count, frame rate [1/s] and frame time
+    (``1 / fps``) [s], whether the motion was resampled onto that clock, and how many
+    configurations it had before."""
 
     path: Path
     frames: int
     frame_time: float
     resampled: bool
+    fps: float
+    source_frames: int
 
 
 # ------------------------------------------------------------------------------------------
@@ -139,7 +146,8 @@ def bvh_text(model: HumanModel, Q: np.ndarray, frame_time: float, unit: str = "m
 
     joint(0, 0)
     values = bvh_channels(model, Q, unit)
-    lines += ["MOTION", f"Frames: {len(values)}", f"Frame Time: {frame_time:.10f}"]
+    # repr: the shortest digits that parse back to this very float, so 1/30 reads as 1/30
+    lines += ["MOTION", f"Frames: {len(values)}", f"Frame Time: {float(frame_time)!r}"]
     buf = io.StringIO()
     np.savetxt(buf, values, fmt="%.10f", delimiter=" ")  # 1e-10 deg: exact well past 1e-6 rad
     return "\n".join(lines) + "\n" + buf.getvalue()
@@ -147,18 +155,21 @@ def bvh_text(model: HumanModel, Q: np.ndarray, frame_time: float, unit: str = "m
 
 def write_bvh(path: str | Path, model: HumanModel, Q: np.ndarray, t: np.ndarray | None = None, *,
               fps: float | None = None, unit: str = "m") -> BvhInfo:
-    """Write (T, 38) configurations timed by ``t`` (T,) [s] (None: ``fps``, default 30) as a
-    BVH file, atomically.  A non-uniform ``t`` (or an explicit ``fps`` with ``t``) is
-    resampled onto a uniform clock."""
+    """Write (T, 38) configurations as a BVH file at exactly ``fps`` frames per second
+    (default 30), atomically.  ``t`` (T,) [s] times them; None plays one configuration per
+    frame.  A timed motion not on the clock ``t[0] + k / fps`` is resampled onto it, the
+    last frame holding the last configuration."""
     Q = np.asarray(Q, dtype=float)
-    times = timeline(len(Q), t, fps if t is None else None)
-    clock, step = uniform_clock(times, fps if t is not None else None)
+    rate = frame_rate(fps)
+    times = timeline(len(Q), t, rate)
+    clock, step = uniform_clock(times, rate)
     resampled = not (len(clock) == len(times) and np.allclose(clock, times, rtol=0, atol=1e-9))
     Qu = resample(Q, times, clock) if resampled else Q
     if resampled:
-        log.info("BVH: resampled %d frames onto %d at %.4f s", len(Q), len(Qu), step)
+        log.info("BVH: resampled %d frames over %.4f s onto %d at %g fps", len(Q), times[-1] - times[0],
+                 len(Qu), rate)
     path = write_atomic(path, bvh_text(model, Qu, step, unit).encode())
-    return BvhInfo(path, len(Qu), step, resampled)
+    return BvhInfo(path, len(Qu), step, resampled, rate, len(Q))
 
 
 # ------------------------------------------------------------------------------------------

@@ -1,6 +1,6 @@
 """Timing of exported motions: the artifact's ``t`` when it has one, a documented default
-when it has none (an HMP is a path, not a motion), and resampling onto a uniform clock for
-formats that need one (BVH, GIF).
+when it has none (a path, not a motion), and resampling onto a uniform clock for formats that
+need one (BVH at exactly ``fps``, GIF).  glTF needs none: it stores each key's time.
 
 Shapes: ``Q`` (T, 38) configurations, ``t`` (T,) seconds, strictly increasing.
 """
@@ -16,14 +16,19 @@ from humo.errors import ArtifactError
 DEFAULT_FPS = 30.0
 
 
+def frame_rate(fps: float | None = None) -> float:
+    """``fps`` as a checked positive rate [1/s]; None gives :data:`DEFAULT_FPS`."""
+    rate = DEFAULT_FPS if fps is None else float(fps)
+    if not (np.isfinite(rate) and rate > 0):
+        raise ArtifactError(f"fps must be a positive number, got {fps}")
+    return rate
+
+
 def timeline(n: int, t: np.ndarray | None, fps: float | None = None) -> np.ndarray:
     """Seconds (n,) of each frame: ``t`` itself, or ``arange(n) / fps`` (default 30 fps)
     when ``t`` is None.  Raises ArtifactError when ``t`` is not strictly increasing."""
     if t is None:
-        rate = DEFAULT_FPS if fps is None else float(fps)
-        if not (np.isfinite(rate) and rate > 0):
-            raise ArtifactError(f"fps must be a positive number, got {fps}")
-        return np.arange(n, dtype=float) / rate
+        return np.arange(n, dtype=float) / frame_rate(fps)
     t = np.asarray(t, dtype=float)
     if t.shape != (n,):
         raise ArtifactError(f"timing has shape {t.shape}, expected ({n},)")
@@ -32,28 +37,27 @@ def timeline(n: int, t: np.ndarray | None, fps: float | None = None) -> np.ndarr
     return t
 
 
-def is_uniform(t: np.ndarray, rtol: float = 1e-6) -> bool:
-    """True when the steps of ``t`` (T,) are equal within ``rtol`` of the mean step."""
-    if len(t) < 3:
-        return True
-    dt = np.diff(t)
-    return bool(np.max(np.abs(dt - dt.mean())) <= rtol * dt.mean())
+#: A frame time closer than this fraction of a frame to ``t[-1]`` counts as reaching it, so
+#: float noise in a timing does not add a frame.
+_END_TOLERANCE = 1e-6
 
 
 def uniform_clock(t: np.ndarray, fps: float | None = None) -> tuple[np.ndarray, float]:
-    """A uniform clock over ``t``'s span: (times (K,), step [s]).
+    """The frame clock of a fixed-rate format over ``t`` (T,) [s]: (times (K,), step [s]).
 
-    ``t`` already uniform and ``fps`` None: ``t`` itself.  Otherwise the step is ``1 / fps``,
-    or (``fps`` None) the median step of ``t``, so a time warp keeps its overall frame rate.
+    ``times[k] = t[0] + k / fps`` (default 30 fps) and ``step = 1 / fps`` exactly, whatever
+    ``t`` is.  The clock covers the whole motion: ``K = ceil((t[-1] - t[0]) * fps) + 1``, so
+    its last frame lies at or just past (less than one step) ``t[-1]``, where
+    :func:`resample` holds the last configuration.  Holding, rather than stopping at the
+    last whole step before ``t[-1]``, keeps the goal posture as the last frame; a planned or
+    warped motion ends at rest, so the held fraction of a frame does not show.
     """
     t = np.asarray(t, dtype=float)
+    rate = frame_rate(fps)
     if len(t) < 2:
-        return t.copy(), 1.0 / (DEFAULT_FPS if fps is None else float(fps))
-    if fps is None and is_uniform(t):
-        return t.copy(), float((t[-1] - t[0]) / (len(t) - 1))
-    step = 1.0 / float(fps) if fps is not None else float(np.median(np.diff(t)))
-    k = int(np.floor((t[-1] - t[0]) / step + 1e-9)) + 1
-    return t[0] + step * np.arange(k), step
+        return t.copy(), 1.0 / rate
+    k = int(np.ceil((t[-1] - t[0]) * rate - _END_TOLERANCE)) + 1
+    return t[0] + np.arange(k) / rate, 1.0 / rate
 
 
 def resample(Q: np.ndarray, t: np.ndarray, times: np.ndarray) -> np.ndarray:

@@ -89,18 +89,64 @@ def test_cmu_style_layout(model, tmp_path):
     assert b.joint_offset("lfemur")[0] > 0  # the left hip lies on +x (CMU: x to the subject's left)
 
 
-def test_non_uniform_timing_is_resampled(model, rng, tmp_path):
-    Q = np.linspace(model.posture("stand"), model.posture("crouch"), 11)
-    t = np.cumsum(np.r_[0.0, rng.uniform(0.05, 0.15, 10)])
+def _timed(model, rng, n=11):
+    """(n, 38) stand to crouch on a non-uniform clock (a time warp), about 0.1 s a step."""
+    Q = np.linspace(model.posture("stand"), model.posture("crouch"), n)
+    return Q, np.cumsum(np.r_[0.0, rng.uniform(0.05, 0.15, n - 1)])
+
+
+def _frame_time_line(path) -> str:
+    return next(s for s in path.read_text().splitlines() if s.startswith("Frame Time:"))
+
+
+@pytest.mark.parametrize("fps", [None, 24.0, 30.0, 60.0, 29.97])
+def test_timed_motion_is_written_at_exactly_fps(model, rng, tmp_path, fps):
+    """The `bvh` package reads Frame Time == 1/fps to the last bit, and ceil(T fps) + 1 frames:
+    the clock covers the whole motion."""
+    Q, t = _timed(model, rng)
+    path = tmp_path / "w.bvh"
+    info = write_bvh(path, model, Q, t, fps=fps)
+    rate = 30.0 if fps is None else fps
+    b = bvh_pkg.Bvh(path.read_text())
+    assert b.frame_time == 1.0 / rate and info.frame_time == 1.0 / rate and info.fps == rate
+    assert b.nframes == info.frames == int(np.ceil(t[-1] * rate)) + 1
+    assert info.resampled and info.source_frames == len(Q)
+
+
+def test_default_frame_time_reads_as_thirty_fps(model, crouch, tmp_path):
+    write_bvh(tmp_path / "m.bvh", model, crouch)
+    line = _frame_time_line(tmp_path / "m.bvh")
+    assert float(line.split(":")[1]) == 1 / 30 and 1 / float(line.split(":")[1]) == 30.0, line
+
+
+def test_resampled_frames_interpolate_and_hold_the_end(model, rng, tmp_path):
+    Q, t = _timed(model, rng)
     info = write_bvh(tmp_path / "w.bvh", model, Q, t)
-    assert info.resampled
     Q2, t2 = read_humo_bvh(tmp_path / "w.bvh", model)
-    step = np.median(np.diff(t))
-    assert info.frame_time == pytest.approx(step, rel=1e-8)
-    assert len(Q2) == int(np.floor((t[-1] - t[0]) / step + 1e-9)) + 1
-    k = len(Q2) // 2  # a resampled frame is the linear interpolation at its time
-    expect = np.array([np.interp(t2[k], t - t[0], Q[:, j]) for j in range(38)])
-    assert np.max(np.abs(Q2[k] - expect)) < 1e-6
+    np.testing.assert_allclose(t2, np.arange(info.frames) / 30, atol=1e-12)
+    assert t2[-2] < t[-1] <= t2[-1] < t[-1] + 1 / 30  # the last frame is the first at or past the end
+    expect = np.stack([np.interp(t2, t, Q[:, j]) for j in range(38)], axis=1)  # clamps: holds Q[-1]
+    assert np.max(np.abs(Q2 - expect)) < 1e-6
+    assert np.max(np.abs(Q2[-1] - Q[-1])) < 1e-6 and np.max(np.abs(Q2[0] - Q[0])) < 1e-6
+
+
+def test_a_motion_on_the_clock_is_written_frame_for_frame(model, crouch, tmp_path):
+    """t already at k/fps (float noise included): no resampling, no extra frame."""
+    t = np.arange(len(crouch)) * (1 / 30) * (1 + 1e-12)
+    info = write_bvh(tmp_path / "m.bvh", model, crouch, t)
+    assert not info.resampled and info.frames == len(crouch)
+    Q2, _ = read_humo_bvh(tmp_path / "m.bvh", model)
+    assert np.max(np.abs(Q2 - crouch)) < 1e-6
+
+
+def test_a_uniform_motion_at_another_rate_is_resampled_to_fps(model, crouch, tmp_path):
+    """A 24 fps timing is still written at the requested 30 fps (BVH users set their scene
+    from it); --fps 24 keeps its frames."""
+    t = np.arange(len(crouch)) / 24
+    info = write_bvh(tmp_path / "a.bvh", model, crouch, t)
+    assert info.resampled and info.frame_time == 1 / 30 and info.frames == int(np.ceil(t[-1] * 30)) + 1
+    info = write_bvh(tmp_path / "b.bvh", model, crouch, t, fps=24)
+    assert not info.resampled and info.frames == len(crouch)
 
 
 @settings(max_examples=25, deadline=None)

@@ -42,6 +42,21 @@ def test_export_bvh_and_glb(capsys, model, hmp, crouch, tmp_path):
     assert tmp_path.joinpath("m.bin").read_bytes()[:4] == b"glTF" and "gltf" in err
 
 
+@pytest.mark.parametrize("extra,fps", [([], 30), (["--fps", "24"], 24)])
+def test_export_bvh_of_a_timed_motion_is_at_exactly_fps(capsys, model, crouch, tmp_path, extra, fps):
+    """A time-warped motion (steps of 1/30.17 s and so on) is written at exactly --fps,
+    30 by default: the summary and the file say so."""
+    t = np.cumsum(np.r_[0.0, np.linspace(0.8, 1.2, len(crouch) - 1) / 30.17])
+    art = save(tmp_path / "timed.npz", Artifact("HMT-I", crouch, t, {}))
+    out = tmp_path / "t.bvh"
+    err = _ok(capsys, ["export", str(art), "-o", str(out), *extra], out)
+    n = int(np.ceil(t[-1] * fps)) + 1
+    assert f"BVH, {n} frames at {fps} fps, resampled from {len(crouch)} timed frames" in err, err
+    assert f"Frame Time: {1 / fps!r}\n" in out.read_text()
+    Q, t2 = read_humo_bvh(out, model)
+    assert len(Q) == n and np.max(np.abs(Q[-1] - crouch[-1])) < 1e-6
+
+
 def test_render_sheet_and_gif(capsys, hmp, criteria, tmp_path):
     _ok(capsys, ["render", str(hmp), "-o", str(tmp_path / "s.png"), "--frames", "3", "--size", "80x60"],
         tmp_path / "s.png")
