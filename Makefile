@@ -7,7 +7,7 @@ STAMP  := $(VENV)/.installed-stamp
 OUT    := out/demo
 JOBS   ?= 2
 
-.PHONY: install test demo bench bench-ompl clean
+.PHONY: install test test-blender demo bench bench-ompl clean
 
 install: $(STAMP)
 
@@ -20,6 +20,35 @@ $(STAMP): pyproject.toml
 
 test: install
 	$(BIN)/python -m pytest -q -n $(JOBS) tests
+
+# Blender's own importers on humo's BVH and glTF (tests/export/test_blender.py).  The
+# `blender` extra (bpy, ~800 MB) goes into .venv on first use, with --no-deps (see
+# pyproject.toml).  An install that fails, or takes more than BLENDER_TIMEOUT seconds, is one
+# note and exit 0: CI is not held hostage by a download.  Once bpy imports, the test must pass.
+BLENDER_TIMEOUT ?= 1200
+
+test-blender: install
+	@if ! $(BIN)/python -c "import bpy" >/dev/null 2>&1; then \
+	  log=$$(mktemp); req=$$(mktemp); start=$$(date +%s); \
+	  echo "installing the blender extra into $(VENV) (bpy, ~800 MB; at most $(BLENDER_TIMEOUT) s) ..."; \
+	  $(BIN)/python -c "import tomllib; print(*tomllib.load(open('pyproject.toml', 'rb'))['project']['optional-dependencies']['blender'], sep='\n')" >$$req; \
+	  timeout $(BLENDER_TIMEOUT) $(BIN)/python -m pip install --quiet --no-deps --force-reinstall -r $$req >$$log 2>&1; \
+	  rc=$$?; \
+	  if [ $$rc -ne 0 ]; then \
+	    if [ $$rc -eq 124 ]; then why="timed out after $(BLENDER_TIMEOUT) s"; \
+	    else why=$$(grep -E '^(ERROR|error):' $$log | grep -v 'dependency resolver' | tail -n 1 | cut -c1-200); \
+	      why=$${why:-pip exit $$rc}; fi; \
+	    rm -f $$log $$req; echo "note: bpy could not be installed ($$why); the Blender test is skipped"; exit 0; \
+	  fi; \
+	  rm -f $$log $$req; \
+	  if ! err=$$($(BIN)/python -c "import bpy" 2>&1); then \
+	    echo "note: bpy could not be installed (it does not import: $$(printf '%s\n' "$$err" | tail -n 1 | cut -c1-200)); the Blender test is skipped"; \
+	    exit 0; \
+	  fi; \
+	  echo "installed bpy $$($(BIN)/python -c 'import bpy; print(bpy.app.version_string)' 2>/dev/null | tail -n 1) in $$(( $$(date +%s) - start )) s"; \
+	fi; \
+	echo "HUMO_REQUIRE_BPY=1 $(BIN)/python -m pytest -q -n 0 tests/export/test_blender.py"; \
+	HUMO_REQUIRE_BPY=1 $(BIN)/python -m pytest -q -n 0 tests/export/test_blender.py
 
 demo: install
 	@mkdir -p $(OUT)
