@@ -1,7 +1,7 @@
 # humo replan (HMT-I -> HMT-II): its settings, with meaning, unit and default.
 # `humo replan|run --replan-config FILE` reads another file of this shape; a key left out
 # keeps the default written here (humo/plan/replan.py:ReplanConfig holds the same values).
-p_follow: 0.5        # share of the planner's samples that lie on HMT-I's path (the paper's p_follow)
+p_follow: 0.2        # share of the planner's samples that lie on HMT-I's path (the paper's p_follow)
 guide_noise: 0.02    # [rad] jitter of such a sample
 pad: 4               # frames added on each side of a run of failing frames before replanning it
 margin: 0.01         # [m] static CoM margin in the support polygon (the planner's)

@@ -44,7 +44,7 @@ from humo.motion import ik
 from humo.motion.metric import travel_weights
 from humo.motion.path import Path
 from humo.plan.decomposition import DecompositionConfig, plan_phase
-from humo.plan.spaces import StepContext, failing_frames
+from humo.plan.spaces import StepContext, check_configurations, failing_frames
 from humo.plan.timing import TimingConfig, balance_frames, certify, default_duration
 from humo.plan import walk as walk_mod
 
@@ -53,14 +53,18 @@ log = logging.getLogger(__name__)
 
 @dataclass(frozen=True)
 class ReplanConfig:
-    p_follow: float = 0.5            # share of samples on HMT-I's path (the paper's p_follow)
+    p_follow: float = 0.2            # share of samples on HMT-I's path (the paper's p_follow)
     guide_noise: float = 0.02        # [rad] jitter of a guided sample
     pad: int = 4                     # frames added on each side of a failing run
     margin: float = 0.01             # static CoM margin [m] (the planner's)
     resolution: float = 0.02         # body travel between checked configurations [m]
     fps: float = 30.0                # frame rate of HMT-II [Hz]
     walk_blend: float = 0.3          # [s] blend of the HMP's upper body into a colliding walk
-    decomposition: DecompositionConfig = field(default_factory=DecompositionConfig)
+    pull: float = 0.5                # step of each round of the pull towards HMT-I (0: none) ...
+    pull_rounds: int = 12            # ... at most two resolutions of body travel per node and round
+    # No shortcuts: a shortcut would cut straight past the samples that lie on HMT-I (the
+    # pull and the smoothing do the post-processing instead).
+    decomposition: DecompositionConfig = field(default_factory=lambda: DecompositionConfig(shortcut_attempts=8))
     timing: TimingConfig = field(default_factory=TimingConfig)
 
 
@@ -185,14 +189,14 @@ def _replan_act(ctx: StepContext, Q1: np.ndarray, t1: np.ndarray, Qh: np.ndarray
             res = plan_phase(gctx, Qp[a], Qp[b], cfg.decomposition, rng, deadline, progress)
         except PlanningFailed as exc:
             raise PlanningFailed(f"replanning frames {a}-{b} (t = {t1[a]:.2f}-{t1[b]:.2f} s): {exc}") from None
-        piece = res.path.resample(2.0 * ctx.resolution)
+        piece, pulled = pull_towards(gctx, _thin(res.path, 2.5 * ctx.resolution), cfg.pull, cfg.pull_rounds)
         speed = replace(cfg.timing, min_duration=0.0)  # the window's own time, unless too fast
         dur = max(t1[b] - t1[a], default_duration(piece, speed) if len(piece.q) > 1 else 0.0)
         tp = t1[a] + shift + piece.s * dur
         nodes.append(piece.q[1:])
         times.append(tp[1:])
         shift += dur - (t1[b] - t1[a])
-        st["planned"].append({"frames": [int(a), int(b)], "order": list(res.order), "nodes": int(len(piece.q)),
+        st["planned"].append({"frames": [int(a), int(b)], "order": list(res.order), "nodes": int(len(piece.q)), "pulled": pulled,
                               "seconds": time.perf_counter() - t_w, "duration": float(dur)})
         cur = b
     nodes.append(Qp[cur + 1:])
@@ -212,6 +216,58 @@ def _replan_act(ctx: StepContext, Q1: np.ndarray, t1: np.ndarray, Qh: np.ndarray
     Qf, sf, tf, added = certify(ctx, path, Qf, sf, tf, ctx.support)
     st.update({"zmp": zmp.as_dict(), "certify_added_frames": added, "duration": float(tf[-1])})
     return Qf, tf, st
+
+
+def _thin(path: Path, spacing: float) -> Path:
+    """The path's nodes about ``spacing`` of its parameter's travel apart (first and last
+    kept): a planned piece holds every checked point, far more nodes than it needs."""
+    if len(path.q) < 3 or path.length <= 0:
+        return path
+    n = int(np.clip(np.ceil(path.length / spacing) + 1, 2, len(path.q)))
+    idx = np.unique(np.searchsorted(path.s, np.linspace(0.0, 1.0, n)).clip(0, len(path.q) - 1))
+    idx = np.unique(np.concatenate([[0], idx, [len(path.q) - 1]]))
+    return Path(path.q[idx], path.s[idx], path.length)
+
+
+def pull_towards(ctx: StepContext, path: Path, step: float, rounds: int) -> tuple[Path, int]:
+    """The paper's post-processing "perturbation", towards HMT-I: each round moves every
+    interior node of ``path`` a fraction ``step`` towards the guide (HMT-I) at the node's
+    progress, puts the feet and the CoM back by IK, and keeps the moves that pass every check
+    (node and the pieces to both neighbours, red-black so neighbours stay put).  Returns the
+    pulled path and the number of moves kept."""
+    if ctx.guide is None or step <= 0 or len(path.q) < 3:
+        return path, 0
+    Q = path.q.copy()
+    G = ctx.guide(path.s)
+    kept = 0
+    for _ in range(rounds):
+        moved = 0
+        for parity in (1, 0):
+            idx = np.arange(1, len(Q) - 1)
+            idx = idx[idx % 2 == parity]
+            move = step * (G[idx] - Q[idx])
+            # at most two resolutions of body travel per round: the pieces stay cheap to check
+            far = np.abs(move) @ ctx.weights
+            move *= np.minimum(1.0, 2.0 * ctx.resolution / np.maximum(far, 1e-12))[:, None]
+            target = Q[idx] + move
+            if ctx.support:
+                target = ik.solve(ctx.model, target, hold=ctx.support, anchors=np.broadcast_to(ctx.anchor, target.shape),
+                                  support=ctx.support, margin=ctx.margin, iterations=10).q
+            ok = np.ones(len(idx), bool)
+            for nb in (idx - 1, idx + 1):  # each new piece checked at the resolution
+                d = np.abs(target - Q[nb]) @ ctx.weights
+                k = int(max(np.ceil(d.max() / ctx.resolution), 1))
+                f = np.arange(0, k + 1)[1:] / k
+                P = target[None] + f[:, None, None] * (Q[nb] - target)[None]
+                ok &= check_configurations(ctx, P.reshape(-1, DOF), None).reshape(len(f), -1).all(axis=0)
+            ok &= check_configurations(ctx, target, None)
+            Q[idx[ok]] = target[ok]
+            moved += int(ok.sum())
+        kept += moved
+        if moved == 0:
+            break
+    new = Path.from_nodes(Q, ctx.weights)
+    return (new, kept) if len(new.q) == len(Q) else (path, 0)
 
 
 def _with_guide(ctx: StepContext, guide_q: np.ndarray, u_g: np.ndarray) -> StepContext:
