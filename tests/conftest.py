@@ -36,3 +36,20 @@ def shared_dir():
     if not SHARED.exists():
         pytest.skip("../shared (the CMU clips) is not present")
     return SHARED
+
+
+_PIPE: dict = {}
+
+
+@pytest.fixture(scope="session")
+def picking_hmt1(tmp_path_factory, shared_dir):
+    """(HMT-I, HMP) of scenes/picking.yaml with the CMU clips, made once per session."""
+    if "picking" not in _PIPE:
+        from humo.cli.main import main
+        from humo.io import artifacts
+
+        d = tmp_path_factory.mktemp("pick")
+        assert main(["-q", "plan", str(REPO / "scenes" / "picking.yaml"), "-o", str(d / "hmp.npz")]) == 0
+        assert main(["-q", "blend", str(d / "hmp.npz"), "--mocap", str(shared_dir / "cmu"), "-o", str(d / "hmt1.npz")]) == 0
+        _PIPE["picking"] = (artifacts.load(d / "hmt1.npz"), artifacts.load(d / "hmp.npz"))
+    return _PIPE["picking"]

@@ -7,7 +7,8 @@ stride of the clip and the speed of the path do not agree frame by frame.  Here:
    mapped timing, resampled every 1 / fps s at the end (:func:`humo.plan.timing.certify`
    puts the walk's own points where a chord between two frames would cut a corner).
 2. **Stances** come from the mapped mocap q_m: a foot is in stance while its lowest sole point
-   is within ``STANCE_HEIGHT`` of the floor and it does not swing forward relative to the
+   is within ``log = logging.getLogger(__name__)
+STANCE_HEIGHT`` of the floor and it does not swing forward relative to the
    pelvis (:func:`stances`); runs shorter than ``MIN_STANCE`` frames are dropped.
 3. **Ends.**  The first and last ``walk_blend`` seconds blend into the HMP's first and last
    walk frames (the task's start and the act's stance), so the walk joins the act exactly.
@@ -24,10 +25,14 @@ The walk is first stretched in time where the mapped segment is faster than a pe
 (``TURN_RATE``) or walks (``WALK_SPEED``): Placing's 180° turn on the spot maps onto a
 half-second segment.
 
-A walk is not statically balanced (single support moves the CoM off the stance foot's
-polygon): its balance is the actor's.  The ZMP margin is reported, not enforced.
+The pinning IK also keeps the CoM ``margin`` inside the polygon of each frame's stance feet,
+so the walk is statically balanced frame by frame (a careful, quasi-static walk: in single
+support the pelvis shifts over the stance foot).  The ZMP margin is reported, not enforced:
+at the clip's pace a quasi-static walk is not dynamically balanced.
 """
 from __future__ import annotations
+
+import logging
 
 import numpy as np
 
@@ -40,9 +45,11 @@ from humo.plan.spaces import StepContext, check_configurations, failing_frames
 from humo.plan.timing import certify
 
 WALK_TRAVEL = 0.5      # [m] a walk this long or longer takes the clip's gait
+log = logging.getLogger(__name__)
 STANCE_HEIGHT = 0.04   # [m] sole above the floor that still counts as stance
 SWING_SPEED = 0.15     # [m/s] forward sole speed relative to the pelvis above which a foot swings
 MIN_STANCE = 3         # frames
+MIN_STANCE_TIME = 0.1  # [s] shortest stance of a clip's gait
 TURN_RATE = 1.5        # [rad/s] fastest heading change of a walk (a brisk turn on the spot)
 WALK_SPEED = 1.4       # [m/s] fastest root speed of a walk
 
@@ -122,14 +129,15 @@ def gait_frames(model, clip_q: np.ndarray, fps: float, a: int, b: int, Q1: np.nd
 
 
 def stances_world(model, C: np.ndarray, t: np.ndarray, foot: str, height: float = STANCE_HEIGHT,
-                  speed: float = 0.35, min_len: int = MIN_STANCE) -> list[tuple[int, int]]:
+                  speed: float = 0.35, min_time: float = MIN_STANCE_TIME) -> list[tuple[int, int]]:
     """Stance intervals of ``foot`` in clip frames C (k, 38) in the clip's own world at times t:
-    the sole within ``height`` of the clip's floor (its lowest sole point) and slower than
-    ``speed`` [m/s]."""
+    the sole within ``height`` of the clip's floor (its lowest sole point), slower than
+    ``speed`` [m/s], for ``min_time`` [s] or longer."""
     h = sole_heights(model, C, foot)
     x = kin.frame_points(model, C, foot)[:, :2]
     v = np.linalg.norm(np.gradient(x, t, axis=0), axis=1) if len(C) > 2 else np.zeros(len(C))
-    return _runs((h <= h.min() + height) & (v <= speed), min_len)
+    runs = _runs((h <= h.min() + height) & (v <= speed), 1)
+    return [(a, b) for a, b in runs if t[b] - t[a] >= min_time]
 
 
 def _runs(flag: np.ndarray, min_len: int) -> list[tuple[int, int]]:
@@ -201,12 +209,20 @@ def replan_walk(ctx: StepContext, Q1: np.ndarray, t1: np.ndarray, Qh: np.ndarray
                 pins.setdefault(i, []).append((f, kin.frame_points(m, src, f) + np.array([0.0, 0.0, lift]), R))
     skate_before = _skate(m, Q, pins)
     legs = np.setdiff1d(np.asarray(m.components["A1"]), [2, 4, 5])   # root x, y, yaw and the legs
-    Q = _pin(m, Q, pins, np.asarray(m.components["A1"]))
+    for _ in range(2):  # the second pass measures the polygon where the first put the feet
+        Q = _pin(m, Q, pins, np.asarray(m.components["A1"]), margin=cfg.margin)
     # 5. collision: the HMP's upper body where the walk collides; then its trunk's placement
     # (root height, pitch, roll) too, the legs re-pinned; then the HMP's whole frame.
     upper = np.concatenate([np.asarray(m.components[c]) for c in ("A2", "A3", "A4", "A5")])
     levels = [upper, np.concatenate([upper, [2, 4, 5]])] + [np.arange(DOF)] * 8   # the last repeats
     bad = failing_frames(ctx, Q)
+    if log.isEnabledFor(logging.DEBUG):
+        import collections
+
+        why = collections.Counter(h[:2] for i in np.flatnonzero(bad)
+                                  for h in ctx.checker.explain(Q[i], support=tuple(support))[:2])
+        log.debug("walk: %d of %d frames fail after pinning; limits fail in %d; pairs %s", int(bad.sum()), n,
+                  int((~m.within_limits(Q)).sum()), why.most_common(6))
     replaced = {}
     for level, dofs in enumerate(levels):
         if not bad.any():
@@ -214,7 +230,7 @@ def replan_walk(ctx: StepContext, Q1: np.ndarray, t1: np.ndarray, Qh: np.ndarray
         w = _dilate(bad, t, cfg.walk_blend)
         Q[:, dofs] = (1 - w[:, None]) * Q[:, dofs] + w[:, None] * H[:, dofs]
         if level == 1:
-            Q = _pin(m, Q, pins, legs, only=np.flatnonzero(w > 0))
+            Q = _pin(m, Q, pins, legs, only=np.flatnonzero(w > 0), margin=cfg.margin)
         name = ["upper body", "trunk"][level] if level < 2 else "whole frame"
         replaced[name] = replaced.get(name, 0) + int((w > 0).sum())
         bad = failing_frames(ctx, Q)
@@ -238,9 +254,12 @@ def replan_walk(ctx: StepContext, Q1: np.ndarray, t1: np.ndarray, Qh: np.ndarray
     return Q, t - t[0], stats
 
 
-def _pin(m, Q: np.ndarray, pins: dict, movable_dofs: np.ndarray, only: np.ndarray | None = None) -> np.ndarray:
+def _pin(m, Q: np.ndarray, pins: dict, movable_dofs: np.ndarray, only: np.ndarray | None = None,
+         margin: float | None = None) -> np.ndarray:
     """Frames with every stance foot at its pin, by IK on ``movable_dofs`` (the ends of the
-    walk are not moved); frames grouped by which feet stand."""
+    walk are not moved); frames grouped by which feet stand.  With ``margin`` [m] the CoM is
+    also brought that far inside the polygon of the frame's stance feet (a quasi-static walk:
+    the check holds every frame to static balance)."""
     movable = np.zeros(DOF, bool)
     movable[movable_dofs] = True
     n = len(Q)
@@ -254,7 +273,8 @@ def _pin(m, Q: np.ndarray, pins: dict, movable_dofs: np.ndarray, only: np.ndarra
         idx = np.array(idx)
         targets = [ik.FrameTarget(f, np.stack([pins[i][k][1] for i in idx]), np.stack([pins[i][k][2] for i in idx]))
                    for k, f in enumerate(names)]
-        Q[idx] = ik.solve(m, Q[idx], targets=targets, movable=movable, iterations=40, target_tol=2e-3).q
+        Q[idx] = ik.solve(m, Q[idx], targets=targets, movable=movable, iterations=40, target_tol=2e-3,
+                          support=names if margin is not None else None, margin=margin).q
     return Q
 
 

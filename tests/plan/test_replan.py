@@ -1,0 +1,86 @@
+"""Replanning: windows, the biased sampling, HMT-II on Picking with the real clips (checked by
+the independent validator), determinism, and the walk's stances on a real walking clip."""
+import numpy as np
+import pytest
+
+from humo import scene as scene_mod
+from humo.plan.replan import load_config, replan, windows
+from humo.plan.spaces import StepContext, _follow
+from humo.plan import walk as walk_mod
+
+REPO = __import__("pathlib").Path(__file__).resolve().parents[2]
+
+
+def test_windows_widen_merge_and_end_on_passing_frames():
+    bad = np.zeros(30, bool)
+    bad[[5, 6, 12, 25]] = True
+    assert windows(bad, 2) == [(3, 9), (10, 15), (23, 28)]     # frame i failing: i or the piece i -> i+1
+    assert windows(bad, 3) == [(2, 16), (22, 29)]
+    assert windows(np.zeros(5, bool), 2) == []
+    for a, b in windows(bad, 1):
+        assert not bad[a] and not bad[b]
+
+
+def test_p_follow_puts_that_share_of_samples_on_the_guide(model):
+    guide_q = np.stack([model.postures["stand"], model.postures["crouch"]])
+    guide = lambda u: guide_q[0] + np.asarray(u)[:, None] * (guide_q[1] - guide_q[0])  # noqa: E731
+    dofs = np.asarray(model.components["A4"])
+    rng = np.random.default_rng(0)
+    X = rng.uniform(-2, 2, (4000, len(dofs)))
+    u = rng.random(4000)
+    for p in (0.0, 0.3, 1.0):
+        ctx = StepContext(model, None, (), model.postures["stand"], 0.01, 0.02, np.ones(38), balance=False,
+                          guide=guide, p_follow=p, guide_noise=0.01)
+        Y = _follow(ctx, np.random.default_rng(1), X, u, dofs)
+        on = np.abs(Y - guide(u)[:, dofs]).max(axis=1) < 0.06
+        assert abs(on.mean() - p) < 0.03
+    # no guide: the samples are untouched and no random number is drawn (planner bytes stay)
+    ctx = StepContext(model, None, (), model.postures["stand"], 0.01, 0.02, np.ones(38), balance=False)
+    r = np.random.default_rng(5)
+    assert _follow(ctx, r, X, u, dofs) is X and r.random() == np.random.default_rng(5).random()
+
+
+def test_config_file_matches_the_defaults():
+    from humo.plan.replan import ReplanConfig
+
+    assert load_config() == ReplanConfig()
+
+
+@pytest.mark.realdata
+def test_hmt2_on_picking_passes_the_independent_check(model, picking_hmt1):
+    from humo.check.validate import check_motion
+    from humo.collision import Checker
+
+    sc = scene_mod.load(REPO / "scenes" / "picking.yaml")
+    m = sc.model(model)
+    ch = Checker(sc, m)
+    a, hmp = picking_hmt1
+    r = replan(sc, model, a.q, a.t, a.arrays["phase"], a.arrays["hmp"], a.arrays["qm"], seed=3, checker=ch)
+    assert np.array_equal(r.q[0], hmp.q[0]) and np.allclose(r.q[-1], hmp.q[-1])   # the task's start and goal
+    dt = np.diff(r.t)
+    assert np.all(dt > 0) and np.median(dt) == pytest.approx(1 / 30, rel=0.05)
+    rep = check_motion(m, sc, ch, r.q, r.t, "HMT-II", {"phase": r.phase})
+    assert rep.ok, rep.violations
+    assert rep.collision.worst.value > 0 and rep.com.worst.value > 0
+    again = replan(sc, model, a.q, a.t, a.arrays["phase"], a.arrays["hmp"], a.arrays["qm"], seed=3, checker=ch)
+    assert again.q.tobytes() == r.q.tobytes()
+
+
+@pytest.mark.realdata
+def test_walk_stances_of_a_real_walk_alternate(model, shared_dir):
+    from humo.mocap import load_database
+
+    db = load_database(shared_dir / "cmu", model)
+    c = db.clips[db.clip_index("16_15")]
+    C = c.q[::2]
+    t = np.arange(len(C)) * 2 / c.fps
+    st = {f: walk_mod.stances_world(model, C, t, f) for f in ("lfoot", "rfoot")}
+    assert len(st["lfoot"]) >= 2 and len(st["rfoot"]) >= 2
+    events = sorted([(a, f) for f in st for a, _ in st[f]])
+    feet = [f for _, f in events]
+    assert sum(x != y for x, y in zip(feet, feet[1:])) >= len(feet) - 2   # left, right, left, ...
+    for f in st:
+        for a, b in st[f]:
+            assert 0.15 < (b - a) * 2 / c.fps < 1.5                          # a stance lasts a step
+            x = walk_mod.kin.frame_points(model, C[a:b + 1], f)
+            assert np.linalg.norm(x[:, :2] - x[:1, :2], axis=1).max() < 0.08  # the foot stands
