@@ -5,6 +5,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 OUT    := out/demo
+MOCAP  ?= deepmimic
 JOBS   ?= 2
 
 .PHONY: install test test-blender demo bench bench-ompl clean
@@ -51,22 +52,9 @@ test-blender: install
 	HUMO_REQUIRE_BPY=1 $(BIN)/python -m pytest -q -n 0 tests/export/test_blender.py
 
 demo: install
-	@mkdir -p $(OUT)
 	$(BIN)/humo model info
 	$(BIN)/humo scene check scenes/picking.yaml
-	$(BIN)/humo mocap index deepmimic -o $(OUT)/mocap-db.npz
-	$(BIN)/humo mocap info $(OUT)/mocap-db.npz
-	$(BIN)/humo plan scenes/picking.yaml -o $(OUT)/hmp.npz
-	$(BIN)/humo map $(OUT)/hmp.npz --mocap $(OUT)/mocap-db.npz -o $(OUT)/map.npz
-	$(BIN)/humo criteria $(OUT)/map.npz -o $(OUT)/criteria-hmp.npz
-	$(BIN)/humo blend $(OUT)/hmp.npz --mocap $(OUT)/mocap-db.npz --map $(OUT)/map.npz --criteria $(OUT)/criteria-hmp.npz -o $(OUT)/hmt1.npz
-	$(BIN)/humo criteria $(OUT)/hmt1.npz -o $(OUT)/criteria-hmt1.npz
-	$(BIN)/humo plot $(OUT)/criteria-hmp.npz --compare $(OUT)/criteria-hmt1.npz -o $(OUT)/fig7.png
-	$(BIN)/humo render $(OUT)/hmt1.npz --color-by rule -o $(OUT)/hmt1-rules.png
-	$(BIN)/humo export $(OUT)/hmp.npz -o $(OUT)/hmp.glb
-	$(BIN)/humo export $(OUT)/hmp.npz -o $(OUT)/hmp.bvh
-	$(BIN)/humo render $(OUT)/hmp.npz -o $(OUT)/sheet.png
-	$(BIN)/humo render $(OUT)/hmp.npz -o $(OUT)/anim.gif
+	$(BIN)/humo run scenes/picking.yaml --mocap $(MOCAP) -o $(OUT)
 
 bench-ompl: install
 	$(BIN)/python benchmarks/bench_ompl.py --seeds 5 --time-limit 60 --jobs $(JOBS)
