@@ -17,9 +17,10 @@ STANCE_HEIGHT`` of the floor and it does not swing forward relative to the
    the walk stays where the HMP's end frame puts the foot), by IK on the root and the legs,
    with every stance foot of the frame held at once.
 5. **Collision.**  Frames that collide take the HMP's upper body (A2..A5), blended in over
-   ``walk_blend`` seconds; where that is not enough, also the HMP's trunk placement (root
-   height, pitch, roll: the legs are pinned again), and last the HMP's whole frame (its feet
-   glide there: the skate is reported); a frame that still collides fails the replan.
+   ``walk_blend`` seconds; where that is not enough (ducking under a sign takes the HMP's
+   lowered pelvis), the HMP's whole frame, blended in the same way (its feet glide there:
+   the skate is reported); a frame that still collides fails the replan.  (Re-pinning the
+   legs under the HMP's pelvis was tried: it crossed the legs.)
 
 The walk is first stretched in time where the mapped segment is faster than a person turns
 (``TURN_RATE``) or walks (``WALK_SPEED``): Placing's 180° turn on the spot maps onto a
@@ -208,13 +209,12 @@ def replan_walk(ctx: StepContext, Q1: np.ndarray, t1: np.ndarray, Qh: np.ndarray
             for i in range(a, b + 1):
                 pins.setdefault(i, []).append((f, kin.frame_points(m, src, f) + np.array([0.0, 0.0, lift]), R))
     skate_before = _skate(m, Q, pins)
-    legs = np.setdiff1d(np.asarray(m.components["A1"]), [2, 4, 5])   # root x, y, yaw and the legs
     for _ in range(2):  # the second pass measures the polygon where the first put the feet
         Q = _pin(m, Q, pins, np.asarray(m.components["A1"]), margin=cfg.margin)
     # 5. collision: the HMP's upper body where the walk collides; then its trunk's placement
     # (root height, pitch, roll) too, the legs re-pinned; then the HMP's whole frame.
     upper = np.concatenate([np.asarray(m.components[c]) for c in ("A2", "A3", "A4", "A5")])
-    levels = [upper, np.concatenate([upper, [2, 4, 5]])] + [np.arange(DOF)] * 8   # the last repeats
+    levels = [upper] + [np.arange(DOF)] * 8   # the last repeats, wider each time
     bad = failing_frames(ctx, Q)
     if log.isEnabledFor(logging.DEBUG):
         import collections
@@ -229,11 +229,15 @@ def replan_walk(ctx: StepContext, Q1: np.ndarray, t1: np.ndarray, Qh: np.ndarray
             break
         w = _dilate(bad, t, cfg.walk_blend)
         Q[:, dofs] = (1 - w[:, None]) * Q[:, dofs] + w[:, None] * H[:, dofs]
-        if level == 1:
-            Q = _pin(m, Q, pins, legs, only=np.flatnonzero(w > 0), margin=cfg.margin)
-        name = ["upper body", "trunk"][level] if level < 2 else "whole frame"
+        name = "upper body" if level == 0 else "whole frame"
         replaced[name] = replaced.get(name, 0) + int((w > 0).sum())
         bad = failing_frames(ctx, Q)
+        if log.isEnabledFor(logging.DEBUG) and level < 2:
+            import collections
+
+            why = collections.Counter(h[:2] for i in np.flatnonzero(bad)
+                                      for h in ctx.checker.explain(Q[i], support=tuple(support))[:2])
+            log.debug("walk: after %s, %d frames fail; pairs %s", name, int(bad.sum()), why.most_common(6))
     skate_after = _skate(m, Q, pins)
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
@@ -286,10 +290,12 @@ def _ramp(t: np.ndarray, width: float) -> np.ndarray:
 
 
 def _dilate(bad: np.ndarray, t: np.ndarray, width: float) -> np.ndarray:
-    """(n,) weight 1 at failing frames, falling smoothly to 0 within ``width`` seconds."""
+    """(n,) weight 1 within ``width`` / 2 seconds of a failing frame, falling smoothly to 0
+    over the next ``width`` seconds (a partial blend right next to a collision would often
+    collide itself)."""
     tb = t[bad]
     d = np.abs(t[:, None] - tb[None, :]).min(axis=1)
-    x = np.clip(1.0 - d / max(width, 1e-9), 0.0, 1.0)
+    x = np.clip(1.0 - (d - 0.5 * width) / max(width, 1e-9), 0.0, 1.0)
     return 0.5 - 0.5 * np.cos(np.pi * x)
 
 
