@@ -26,8 +26,10 @@ foot is pinned where it lands by IK on the root and legs (no skate); the upper b
 HMT-I's.  Frames whose upper body collides take the HMP's upper body there, blended in over
 ``walk_blend`` seconds.  What a walk cannot meet (a frame still colliding) fails the replan.
 
-Nothing invalid is returned: :class:`PlanningFailed` (exit 1) when a window cannot be planned
-in the time limit or a frame cannot be certified.
+Nothing invalid is returned.  Each window gets an equal share of the time left (10 s at
+least); when one cannot be planned in it, the phase falls back to the HMP's path with the
+mapped timing (valid by construction; ``stats["phases"][i]["fallback_to_hmp"]`` says which
+window failed).  :class:`PlanningFailed` (exit 1) when a frame cannot be certified.
 """
 from __future__ import annotations
 
@@ -177,7 +179,8 @@ def _replan_act(ctx: StepContext, Q1: np.ndarray, t1: np.ndarray, Qh: np.ndarray
     nodes, times = [Qp[:1]], [t1[:1]]
     cur = 0
     shift = 0.0
-    for a, b in wins:
+    fallback = None
+    for w, (a, b) in enumerate(wins):
         # frames before the window, unchanged
         nodes.append(Qp[cur + 1:a + 1])
         times.append(t1[cur + 1:a + 1] + shift)
@@ -185,10 +188,16 @@ def _replan_act(ctx: StepContext, Q1: np.ndarray, t1: np.ndarray, Qh: np.ndarray
         u_g = (t1[a:b + 1] - t1[a]) / max(t1[b] - t1[a], 1e-9)
         gctx = _with_guide(ctx, guide_q, u_g)
         t_w = time.perf_counter()
+        # Each window gets an equal share of the time left (10 s at least, within the limit).
+        budget = min(deadline, t_w + max((deadline - t_w) / (len(wins) - w), 10.0))
         try:
-            res = plan_phase(gctx, Qp[a], Qp[b], cfg.decomposition, rng, deadline, progress)
+            res = plan_phase(gctx, Qp[a], Qp[b], cfg.decomposition, rng, budget, progress)
         except PlanningFailed as exc:
-            raise PlanningFailed(f"replanning frames {a}-{b} (t = {t1[a]:.2f}-{t1[b]:.2f} s): {exc}") from None
+            # HMT-II must be valid: the phase falls back to the HMP (valid, with the mapped
+            # timing), and says so.
+            fallback = f"frames {a}-{b} (t = {t1[a]:.2f}-{t1[b]:.2f} s): {exc}"
+            log.warning("replanning %s; the phase keeps the HMP's path", fallback)
+            break
         piece, pulled = pull_towards(gctx, _thin(res.path, 2.5 * ctx.resolution), cfg.pull, cfg.pull_rounds)
         speed = replace(cfg.timing, min_duration=0.0)  # the window's own time, unless too fast
         dur = max(t1[b] - t1[a], default_duration(piece, speed) if len(piece.q) > 1 else 0.0)
@@ -199,10 +208,14 @@ def _replan_act(ctx: StepContext, Q1: np.ndarray, t1: np.ndarray, Qh: np.ndarray
         st["planned"].append({"frames": [int(a), int(b)], "order": list(res.order), "nodes": int(len(piece.q)), "pulled": pulled,
                               "seconds": time.perf_counter() - t_w, "duration": float(dur)})
         cur = b
-    nodes.append(Qp[cur + 1:])
-    times.append(t1[cur + 1:] + shift)
-    Qn = np.concatenate(nodes)
-    tn = np.concatenate(times)
+    if fallback is None:
+        nodes.append(Qp[cur + 1:])
+        times.append(t1[cur + 1:] + shift)
+        Qn = np.concatenate(nodes)
+        tn = np.concatenate(times)
+    else:
+        Qn, tn = Qh.copy(), t1.copy()
+        st["fallback_to_hmp"] = fallback
     keep = np.concatenate([[True], np.diff(tn) > 1e-9])
     Qn, tn = Qn[keep], tn[keep]
     path = Path.from_nodes(Qn, ctx.weights)
