@@ -83,17 +83,30 @@ def paired_distance_slope(a: Centred, b: np.ndarray, db: np.ndarray) -> tuple[np
     squared point distance [m²] after the optimal planar alignment of b onto a, and
     ``dd`` (N,), its derivative along db (the alignment is optimal, so its own change drops
     out of the first-order term: envelope theorem)."""
-    K = b.shape[1]
     bh = b[..., :2] - b[..., :2].mean(axis=1, keepdims=True)
     dh = db[..., :2] - db[..., :2].mean(axis=1, keepdims=True)
-    ax, ay = a.h[..., 0], a.h[..., 1]
-    S1 = (ax * bh[..., 0] + ay * bh[..., 1]).sum(1)
-    S2 = (ay * bh[..., 0] - ax * bh[..., 1]).sum(1)
-    dS1 = (ax * dh[..., 0] + ay * dh[..., 1]).sum(1)
-    dS2 = (ay * dh[..., 0] - ax * dh[..., 1]).sum(1)
+    return centred_distance_slope(a, bh, b[..., 2], dh, db[..., 2])
+
+
+def centred_distance_slope(a: Centred, bh: np.ndarray, bz: np.ndarray, dh: np.ndarray | None = None,
+                           dz: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray | None]:
+    """:func:`paired_distance_slope` of clouds whose horizontal part is already centred:
+    bh (N, K, 2) centred horizontal coordinates and bz (N, K) heights, moving along
+    dh (N, K, 2) (centred) and dz (N, K).  Without a direction, ``dd`` is None.  (Centring
+    is linear, so a blend of centred clouds is the centred blend: the time warp centres its
+    clip frames once.)"""
+    K = bh.shape[1]
+    ah = a.h
+    ar = np.stack([ah[..., 1], -ah[..., 0]], -1)  # S2 = <(ay, -ax), b_h>
+    S1 = (ah * bh).sum((1, 2))
+    S2 = (ar * bh).sum((1, 2))
     rho = np.sqrt(S1 ** 2 + S2 ** 2)
-    bz, dz = b[..., 2], db[..., 2]
-    d = (a.h ** 2).sum((1, 2)) + (bh ** 2).sum((1, 2)) - 2.0 * rho + ((a.z - bz) ** 2).sum(1)
+    dzab = a.z - bz
+    d = (ah ** 2).sum((1, 2)) + (bh ** 2).sum((1, 2)) - 2.0 * rho + (dzab ** 2).sum(1)
+    if dh is None:
+        return np.maximum(d, 0.0) / K, None
+    dS1 = (ah * dh).sum((1, 2))
+    dS2 = (ar * dh).sum((1, 2))
     dd = 2.0 * (bh * dh).sum((1, 2)) - 2.0 * (S1 * dS1 + S2 * dS2) / np.maximum(rho, 1e-12) \
-        - 2.0 * ((a.z - bz) * dz).sum(1)
+        - 2.0 * (dzab * dz).sum(1)
     return np.maximum(d, 0.0) / K, dd / K

@@ -3,16 +3,27 @@
 Search compares every path node with every clip frame, so the clip frames' point clouds
 (:func:`humo.blend.alignment.point_clouds`) are computed once, at a search rate of about
 ``search_fps`` (CMU's 120 Hz subsampled to 30 Hz), and kept with the cumulative horizontal
-root travel of each clip at its full rate (segments are filtered by how far the actor walks).
+root travel of each clip at its full rate (segments are filtered by how far the actor walks)
+and the cumulative body motion along the search samples (the sum of the aligned distances
+between consecutive samples; an act's segments are filtered by it).
 
 A clip whose last frame follows on its first as closely as its frames follow each other
 (RMS point distance after planar alignment at most ``cyclic_steps`` median frame steps,
 e.g. DeepMimic's looping walk; a take that merely starts and ends standing is not) is *cyclic*: it is unrolled
 ``loops`` times, each copy moved by the planar transform that puts its first frame on the
-previous copy's last, so that a walk longer than one cycle can map onto it.
+previous copy's last, so that a walk longer than one cycle can map onto it.  The median
+frame step is taken over at most ``pairs`` pairs of consecutive full-rate frames spread
+evenly over the clip (all of them in a short clip): a median of a few dozen steps is as
+good a scale as one of thousands, at a fraction of the point clouds.
+
+Building the index is the costly part of a search (a few hundred thousand points), so
+:func:`build_index` keeps the last few indices it built, keyed by the database and model
+objects (alive, identical) and the settings: mapping the phases of one path, or several
+paths against one database in one process, builds it once.
 """
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass
 from typing import Protocol, Sequence
 
@@ -50,10 +61,16 @@ class ClipIndex:
     clips: tuple[IndexedClip, ...]
     clouds: Centred          # search samples of every clip, one after another
     offsets: np.ndarray      # (C + 1,) where each clip's samples start in ``clouds``
+    effort: np.ndarray       # (S_total,) cumulative body motion [m] along each clip's samples
 
     @property
     def n_samples(self) -> int:
         return int(self.offsets[-1])
+
+
+def rows(C: Centred, sl) -> Centred:
+    """The rows ``sl`` (a slice or an index array) of centred clouds."""
+    return Centred(C.h[sl], C.z[sl], C.centre[sl], C.sq[sl])
 
 
 def unroll(model: HumanModel, q: np.ndarray, loops: int) -> np.ndarray:
@@ -69,39 +86,90 @@ def unroll(model: HumanModel, q: np.ndarray, loops: int) -> np.ndarray:
     return np.concatenate(out)
 
 
-def is_cyclic(model: HumanModel, q: np.ndarray, steps: float = 3.0) -> bool:
+def _probe_frames(n: int, pairs: int) -> np.ndarray:
+    """Frames (2 + 2p,) of a clip of n frames: first, last, then p consecutive pairs."""
+    p = min(pairs, n - 1)
+    k = np.unique(np.linspace(0, n - 2, p).round().astype(int))
+    return np.concatenate([[0, n - 1], np.stack([k, k + 1], 1).ravel()])
+
+
+def cyclic_flags(model: HumanModel, clips: Sequence[np.ndarray], steps: float = 3.0,
+                 pairs: int = 64) -> np.ndarray:
+    """(C,) bool: whether each clip q (F_c, 38) loops (see the module docstring); one batch of
+    point clouds for all clips."""
+    if not clips:
+        return np.zeros(0, bool)
+    probes = [_probe_frames(len(q), pairs) for q in clips]
+    C = centre(point_clouds(model, np.concatenate([q[p] for q, p in zip(clips, probes)])))
+    out = np.zeros(len(clips), bool)
+    at = 0
+    for c, p in enumerate(probes):
+        sel = at + np.arange(len(p))
+        at += len(p)
+        head, tail = rows(C, sel[2::2]), rows(C, sel[3::2])
+        step = np.median(np.sqrt(paired_distance(head, tail)[0]))
+        ends = np.sqrt(paired_distance(rows(C, sel[:1]), rows(C, sel[1:2]))[0][0])
+        out[c] = ends <= steps * max(step, 1e-4)
+    return out
+
+
+def is_cyclic(model: HumanModel, q: np.ndarray, steps: float = 3.0, pairs: int = 64) -> bool:
     """Whether clip q (F, 38) loops: its last frame is within ``steps`` median frame steps
-    (RMS point distance, planar-aligned) of its first."""
-    C = centre(point_clouds(model, q))
-    head = Centred(C.h[:-1], C.z[:-1], C.centre[:-1], C.sq[:-1])
-    tail = Centred(C.h[1:], C.z[1:], C.centre[1:], C.sq[1:])
-    step = np.median(np.sqrt(paired_distance(head, tail)[0]))
-    first = Centred(C.h[:1], C.z[:1], C.centre[:1], C.sq[:1])
-    last = Centred(C.h[-1:], C.z[-1:], C.centre[-1:], C.sq[-1:])
-    return bool(np.sqrt(paired_distance(first, last)[0][0]) <= steps * max(step, 1e-4))
+    (RMS point distance, planar-aligned; the median over ``pairs`` spread pairs) of its first."""
+    return bool(cyclic_flags(model, [np.asarray(q, float)], steps, pairs)[0])
+
+
+_CACHE: list[tuple[weakref.ref, weakref.ref, tuple, ClipIndex]] = []
+_CACHE_SIZE = 4
 
 
 def build_index(model: HumanModel, db: ClipDatabase, *, search_fps: float = 30.0,
-                cyclic_steps: float = 3.0, loops: int = 4) -> ClipIndex:
-    """Point clouds of every clip at about ``search_fps``, cyclic clips unrolled."""
-    clips, clouds = [], []
-    for k, c in enumerate(db.clips):
-        q = np.asarray(c.q, float)
-        if len(q) < 3:
-            continue
-        n_loops = 1
-        if is_cyclic(model, q, cyclic_steps):
-            n_loops = loops
+                cyclic_steps: float = 3.0, loops: int = 4, cache: bool = True) -> ClipIndex:
+    """Point clouds of every clip at about ``search_fps``, cyclic clips unrolled (kept for
+    the same live ``db`` and ``model`` objects and settings when ``cache``)."""
+    key = (float(search_fps), float(cyclic_steps), int(loops))
+    if cache:
+        for rdb, rmodel, k, index in _CACHE:
+            if rdb() is db and rmodel() is model and k == key:
+                return index
+    index = _build(model, db, search_fps, cyclic_steps, loops)
+    if cache:
+        try:
+            entry = (weakref.ref(db), weakref.ref(model), key, index)
+        except TypeError:  # an object without weak references is not cached
+            return index
+        _CACHE[:] = [e for e in _CACHE if e[0]() is not None and e[1]() is not None][-(_CACHE_SIZE - 1):]
+        _CACHE.append(entry)
+    return index
+
+
+def _build(model: HumanModel, db: ClipDatabase, search_fps: float, cyclic_steps: float,
+           loops: int) -> ClipIndex:
+    raw = [(k, c, np.asarray(c.q, float)) for k, c in enumerate(db.clips)]
+    raw = [(k, c, q) for k, c, q in raw if len(q) >= 3]
+    flags = cyclic_flags(model, [q for _, _, q in raw], cyclic_steps)
+    clips, picked = [], []
+    for (k, c, q), cyc in zip(raw, flags):
+        n_loops = loops if cyc else 1
+        if cyc:
             q = unroll(model, q, loops)
         step = max(int(round(c.fps / search_fps)), 1)
         frames = np.arange(0, len(q), step)
         dxy = np.linalg.norm(np.diff(q[:, :2], axis=0), axis=1)
         travel = np.concatenate([[0.0], np.cumsum(dxy)])
         clips.append(IndexedClip(c.name, float(c.fps), q, travel, frames, n_loops, k))
-        clouds.append(point_clouds(model, q[frames]))
+        picked.append(q[frames])
     if not clips:
         P = np.zeros((0, len(model.body_names) + len(model.frames), 3))
     else:
-        P = np.concatenate(clouds)
+        P = point_clouds(model, np.concatenate(picked))
     offsets = np.concatenate([[0], np.cumsum([len(c.frames) for c in clips])]).astype(np.int64)
-    return ClipIndex(tuple(clips), centre(P), offsets)
+    C = centre(P)
+    # Body motion between consecutive samples, cumulated per clip (0 at each clip's start).
+    steps = np.sqrt(paired_distance(rows(C, slice(1, None)), rows(C, slice(None, -1)))[0]) if len(P) > 1 \
+        else np.zeros(0)
+    steps = np.concatenate([[0.0], steps])
+    steps[offsets[:-1][offsets[:-1] < len(steps)]] = 0.0
+    effort = np.cumsum(steps)
+    effort -= np.repeat(effort[offsets[:-1]], np.diff(offsets)) if len(P) else 0.0
+    return ClipIndex(tuple(clips), C, offsets, effort)

@@ -34,7 +34,7 @@ import numpy as np
 
 from humo.blend.alignment import Centred, apply_planar, centre, distance_matrix, paired_distance, point_clouds
 from humo.blend.clipindex import ClipIndex, IndexedClip
-from humo.blend.warp import fit_warp
+from humo.blend.warp import energy_lower_bound, fit_warp
 from humo.errors import HumoError
 from humo.model.skeleton import HumanModel
 from humo.motion.path import Path
@@ -165,9 +165,7 @@ def map_phase(model: HumanModel, q: np.ndarray, s: np.ndarray, index: ClipIndex,
     for ci in cands:
         c = index.clips[ci]
         lo, hi = index.offsets[ci], index.offsets[ci + 1]
-        C = _rows(index.clouds, slice(lo, hi))
-        steps = np.sqrt(paired_distance(_rows(C, slice(1, None)), _rows(C, slice(None, -1)))[0])
-        effort = np.concatenate([[0.0], np.cumsum(steps)])  # (S,) body motion [m] along the clip
+        effort = index.effort[lo:hi]  # (S,) body motion [m] along the clip
         starts = _best_minima(D[0, lo:hi], cfg.match_threshold, cfg.ends_per_clip)
         ends = _best_minima(D[-1, lo:hi], cfg.match_threshold, cfg.ends_per_clip)
         for i in starts:
@@ -194,13 +192,30 @@ def map_phase(model: HumanModel, q: np.ndarray, s: np.ndarray, index: ClipIndex,
                 segs.append((float(D[0, lo + i] + D[-1, lo + j]), ci, fa, fb))
     if not segs:
         raise MappingFailed(_closest(D, index, cfg, walk, path_travel, pid, len(cands), rejected))
-    segs.sort(key=lambda x: x[0])
+    # Every segment's lower bound on its energy, from the full-rate clouds of its clip's
+    # frames (one distance matrix per clip); warps are fitted in the order of the bound
+    # until the next bound is no better than the best energy found (that segment cannot win).
+    by_clip: dict[int, list[tuple[int, int]]] = {}
+    for _, ci, fa, fb in segs:
+        by_clip.setdefault(ci, []).append((fa, fb))
+    clouds: dict[int, tuple[int, np.ndarray]] = {}
+    bounded = []
+    for ci, spans in by_clip.items():
+        first = min(x for x, _ in spans)
+        last = max(y for _, y in spans)
+        P = point_clouds(model, index.clips[ci].q[first:last + 1])
+        clouds[ci] = (first, P)
+        Dc = distance_matrix(M, centre(P))  # (n, F) [m²]
+        for fa, fb in spans:
+            lb = energy_lower_bound(Dc[:, fa - first:fb - first + 1], fa, fa, fb, cfg.slope)
+            bounded.append((lb, ci, fa, fb))
+    bounded.sort()
     fits = []
     evaluations = 0
-    cache: dict[int, tuple[int, np.ndarray]] = {}
-    for _, ci, fa, fb in segs[: cfg.max_segments]:
-        c = index.clips[ci]
-        first, P = _clouds(model, c, fa, fb, cache, ci)
+    for lb, ci, fa, fb in bounded[: cfg.max_segments]:
+        if fits and lb >= min(f[0] for f in fits):
+            break
+        first, P = clouds[ci]
         w = fit_warp(M, P, first, float(fa), float(fb), cfg.slope)
         evaluations += w.evaluations
         fits.append((w.energy, ci, fa, fb, w))

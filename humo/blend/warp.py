@@ -32,7 +32,7 @@ import numpy as np
 from scipy.optimize import least_squares
 from scipy.special import expit
 
-from humo.blend.alignment import Centred, paired_distance_slope
+from humo.blend.alignment import Centred, centred_distance_slope
 
 
 class Warp(NamedTuple):
@@ -54,77 +54,123 @@ def warp_of(u: np.ndarray, a: float, b: float, lo: float, hi: float,
     u = np.asarray(u, float)
     n = len(u) + 2
     sig = expit(u)
-    steps = np.empty(n - 1)
-    alpha = np.empty(n - 2)
-    beta = np.empty(n - 2)
-    R = b - a
-    for i in range(n - 2):  # sequential by construction; n is the node count (tens)
-        m = n - 1 - i
-        r_lo, r_hi = R - (m - 1) * hi, R - (m - 1) * lo
-        L, U = max(lo, r_lo), min(hi, r_hi)
-        U = max(U, L)  # rounding can cross them by an ulp at a tight budget
-        steps[i] = L + (U - L) * sig[i]
-        alpha[i] = (r_lo > lo) * (1.0 - sig[i]) + (r_hi < hi) * sig[i]
-        beta[i] = (U - L) * sig[i] * (1.0 - sig[i])
-        R -= steps[i]
+    # Sequential by construction; n is the node count (tens), so the loop runs on Python
+    # floats (a numpy scalar operation costs ten times as much).
+    lo, hi = float(lo), float(hi)
+    steps = [0.0] * (n - 1)
+    alpha = [0.0] * (n - 2)
+    width = [0.0] * (n - 2)
+    R = float(b) - float(a)
+    for i, s in enumerate(sig.tolist()):
+        m1 = n - 2 - i                      # steps left after this one
+        r_lo, r_hi = R - m1 * hi, R - m1 * lo
+        L = lo if lo >= r_lo else r_lo
+        U = hi if hi <= r_hi else r_hi
+        if U < L:                           # rounding can cross them by an ulp at a tight budget
+            U = L
+        st = L + (U - L) * s
+        steps[i] = st
+        alpha[i] = (1.0 - s if r_lo > lo else 0.0) + (s if r_hi < hi else 0.0)
+        width[i] = U - L
+        R -= st
     steps[-1] = R
-    f = a + np.concatenate([[0.0], np.cumsum(steps)])
+    f = np.empty(n)
+    f[0] = 0.0
+    np.cumsum(steps, out=f[1:])
+    f += a
     f[-1] = b
     if not jacobian:
         return f, None
-    # G[k, j] = prod_(k < j' <= j) (1 - alpha_j'), by one cumulative product per row.
-    gamma = np.where(np.arange(n - 2)[None, :] > np.arange(n - 2)[:, None], 1.0 - alpha[None, :], 1.0)
-    G = np.cumprod(gamma, axis=1)  # (n-2 rows k, n-2 columns j)
-    t = np.arange(n)[:, None]
-    k = np.arange(n - 2)[None, :]
-    # f_t depends on u_k for k < t <= n-2 (f_(n-1) = b is fixed).
-    prod = np.ones((n, n - 2))
-    inner = (t >= k + 2) & (t <= n - 2)
-    rows, cols = np.nonzero(inner)
-    prod[rows, cols] = G[cols, rows - 1]
-    J = np.where((t > k) & (t <= n - 2), beta[None, :] * prod, 0.0)
+    beta = np.asarray(width) * sig * (1.0 - sig)
+    # G[k, j] = prod_(k < j' <= j) (1 - alpha_j') for j >= k, by one cumulative product per row;
+    # d f_t / d u_k = beta_k G[k, t - 1] for k < t <= n-2 (f_(n-1) = b is fixed).
+    m = n - 2
+    upper = np.arange(m)[None, :] > np.arange(m)[:, None]
+    G = np.cumprod(np.where(upper, 1.0 - np.asarray(alpha)[None, :], 1.0), axis=1)
+    J = np.zeros((n, m))
+    J[1:n - 1] = np.tril(G.T) * beta[None, :]
     return f, J
 
 
 def fit_warp(M: Centred, P: np.ndarray, first: int, a: float, b: float,
-             slope: tuple[float, float] = (0.8, 1.2), max_evaluations: int | None = None) -> Warp:
+             slope: tuple[float, float] = (0.8, 1.2), max_evaluations: int | None = None,
+             u0: np.ndarray | None = None) -> Warp:
     """Fit the warp of n nodes M (centred clouds, n rows) onto clip frames [a, b].
 
     P (F, K, 3): the clip's point clouds of frames first..first+F-1 (full rate); a, b are
-    clip frame numbers inside that range.  Returns the warp that minimises the sum of the
-    aligned distances (the paper's energy E), met exactly at the ends.
+    clip frame numbers inside that range.  ``u0`` (n-2,): the solver's start (default 0,
+    the uniform warp).  Returns the warp that minimises the sum of the aligned distances
+    (the paper's energy E), met exactly at the ends.
     """
     n = M.h.shape[0]
     lo, hi = slope_bounds(a, b, n, slope)
     last = len(P) - 1
+    Ph = P[..., :2] - P[..., :2].mean(axis=1, keepdims=True)   # centred once (centring is linear)
+    Pz = P[..., 2]
+    memo: dict = {}  # minpack asks for the Jacobian at the point it just evaluated
 
-    def clouds(f):
-        x = np.clip(f - first, 0.0, last)
-        i0 = np.minimum(np.floor(x).astype(int), max(last - 1, 0))
-        i1 = np.minimum(i0 + 1, last)
-        w = (x - i0)[:, None, None]
-        return (1.0 - w) * P[i0] + w * P[i1], P[i1] - P[i0]
+    def evaluate(u):
+        key = u.tobytes()
+        if key not in memo:
+            f, _ = warp_of(u, a, b, lo, hi)
+            x = np.clip(f - first, 0.0, last)
+            i0 = np.minimum(np.floor(x).astype(int), max(last - 1, 0))
+            i1 = np.minimum(i0 + 1, last)
+            w = x - i0
+            h0, z0 = Ph[i0], Pz[i0]
+            dh, dz = Ph[i1] - h0, Pz[i1] - z0
+            bh = h0 + w[:, None, None] * dh
+            bz = z0 + w[:, None] * dz
+            d, dd = centred_distance_slope(M, bh, bz, dh, dz)
+            memo.clear()
+            memo[key] = (d, dd)
+        return memo[key]
 
     def residuals(u):
-        f, _ = warp_of(u, a, b, lo, hi)
-        C, _ = clouds(f)
-        d, _ = paired_distance_slope(M, C, np.zeros_like(C))
-        return np.sqrt(d[1:-1])
+        return np.sqrt(evaluate(u)[0][1:-1])
 
     def jac(u):
-        f, J = warp_of(u, a, b, lo, hi, jacobian=True)
-        C, dC = clouds(f)
-        d, dd = paired_distance_slope(M, C, dC)
+        d, dd = evaluate(u)
+        _, J = warp_of(u, a, b, lo, hi, jacobian=True)
         r = np.sqrt(np.maximum(d, 1e-18))
         return (dd / (2.0 * r))[1:-1, None] * J[1:-1]
 
+    evaluations = 0
     if n <= 2:
         f = np.array([a, b], float)[:n]
     else:
-        sol = least_squares(residuals, np.zeros(n - 2), jac=jac, method="lm",
+        start = np.zeros(n - 2) if u0 is None else np.asarray(u0, float)
+        sol = least_squares(residuals, start, jac=jac, method="lm",
                             max_nfev=max_evaluations or 30 * n)
         f, _ = warp_of(sol.x, a, b, lo, hi)
         evaluations = int(sol.nfev)
-    C, _ = clouds(f)
-    d, _ = paired_distance_slope(M, C, np.zeros_like(C))
-    return Warp(f, float(d.sum()), np.sqrt(d), evaluations if n > 2 else 0)
+    x = np.clip(f - first, 0.0, last)
+    i0 = np.minimum(np.floor(x).astype(int), max(last - 1, 0))
+    i1 = np.minimum(i0 + 1, last)
+    w = x - i0
+    d, _ = centred_distance_slope(M, (1 - w)[:, None, None] * Ph[i0] + w[:, None, None] * Ph[i1],
+                                  (1 - w)[:, None] * Pz[i0] + w[:, None] * Pz[i1])
+    return Warp(f, float(d.sum()), np.sqrt(d), evaluations)
+
+
+def node_bands(a: float, b: float, n: int, slope: tuple[float, float] = (0.8, 1.2)) -> tuple[np.ndarray, np.ndarray]:
+    """(lo, hi) each (n,): the clip frames node t can reach under the three constraints,
+    max(a + t lo, b - (n-1-t) hi) <= f(t) <= min(a + t hi, b - (n-1-t) lo)."""
+    s_lo, s_hi = slope_bounds(a, b, n, slope)
+    t = np.arange(n)
+    return np.maximum(a + t * s_lo, b - (n - 1 - t) * s_hi), np.minimum(a + t * s_hi, b - (n - 1 - t) * s_lo)
+
+
+def energy_lower_bound(D: np.ndarray, first: int, a: float, b: float,
+                       slope: tuple[float, float] = (0.8, 1.2)) -> float:
+    """A lower bound [m²] on the energy of every warp of n nodes onto frames [a, b]: the sum
+    over nodes of the least distance to any frame of the node's band (:func:`node_bands`,
+    widened to whole frames).  D (n, F): mean squared aligned distance of each node to the
+    clip frames first..first+F-1 (full rate).  It ignores the coupling of the nodes, so it
+    is cheap and near the fitted energy for short segments; it is a bound up to the
+    interpolation between two frames 1/120 s apart (a warp may sit between them)."""
+    n, F = D.shape
+    lo, hi = node_bands(a, b, n, slope)
+    cols = np.arange(F)[None, :] + first
+    inside = (cols >= np.floor(lo)[:, None]) & (cols <= np.ceil(hi)[:, None])
+    return float(np.where(inside, D, np.inf).min(axis=1).sum())
