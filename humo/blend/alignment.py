@@ -42,13 +42,28 @@ def centre(points: np.ndarray) -> Centred:
     return Centred(h, z, c, (h ** 2).sum((1, 2)) + (z ** 2).sum(1))
 
 
-def distance_matrix(a: Centred, b: Centred) -> np.ndarray:
-    """(Na, Nb) mean squared point distance [m²] after optimal planar alignment of b onto a."""
-    ax, ay, bx, by = a.h[..., 0], a.h[..., 1], b.h[..., 0], b.h[..., 1]
-    S1 = ax @ bx.T + ay @ by.T
-    S2 = ay @ bx.T - ax @ by.T
-    d = a.sq[:, None] + b.sq[None, :] - 2.0 * np.sqrt(S1 ** 2 + S2 ** 2) - 2.0 * (a.z @ b.z.T)
-    return np.maximum(d, 0.0) / a.h.shape[1]
+def distance_matrix(a: Centred, b: Centred | "Flat") -> np.ndarray:
+    """(Na, Nb) mean squared point distance [m²] after optimal planar alignment of b onto a
+    (b: centred clouds, or their :func:`flat` layout, which a search index keeps)."""
+    fb = b if isinstance(b, Flat) else flat(b)
+    n, K = a.h.shape[:2]
+    S1 = a.h.reshape(n, 2 * K) @ fb.hT
+    S2 = np.stack([a.h[..., 1], -a.h[..., 0]], -1).reshape(n, 2 * K) @ fb.hT
+    d = a.sq[:, None] + fb.sq[None, :] - 2.0 * np.sqrt(S1 * S1 + S2 * S2) - 2.0 * (a.z @ fb.zT)
+    return np.maximum(d, 0.0) / K
+
+
+class Flat(NamedTuple):
+    """Centred clouds laid out for :func:`distance_matrix`: contiguous columns per cloud."""
+
+    hT: np.ndarray       # (2K, N) horizontal coordinates, x and y of each point in turn
+    zT: np.ndarray       # (K, N) heights
+    sq: np.ndarray       # (N,) as in Centred
+
+
+def flat(b: Centred) -> Flat:
+    N = len(b.sq)
+    return Flat(np.ascontiguousarray(b.h.reshape(N, -1).T), np.ascontiguousarray(b.z.T), b.sq)
 
 
 def paired_distance(a: Centred, b: Centred) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

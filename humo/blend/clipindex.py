@@ -12,9 +12,9 @@ A clip whose last frame follows on its first as closely as its frames follow eac
 e.g. DeepMimic's looping walk; a take that merely starts and ends standing is not) is *cyclic*: it is unrolled
 ``loops`` times, each copy moved by the planar transform that puts its first frame on the
 previous copy's last, so that a walk longer than one cycle can map onto it.  The median
-frame step is taken over at most ``pairs`` pairs of consecutive full-rate frames spread
-evenly over the clip (all of them in a short clip): a median of a few dozen steps is as
-good a scale as one of thousands, at a fraction of the point clouds.
+frame step is taken over at most ``pairs`` (64) pairs of consecutive full-rate frames spread
+evenly over the clip (in the index: search samples and the frame after each): a median of a
+few dozen steps is as good a scale as one of thousands, at a fraction of the point clouds.
 
 Building the index is the costly part of a search (a few hundred thousand points), so
 :func:`build_index` keeps the last few indices it built, keyed by the database and model
@@ -29,7 +29,7 @@ from typing import Protocol, Sequence
 
 import numpy as np
 
-from humo.blend.alignment import Centred, apply_planar, centre, paired_distance, point_clouds
+from humo.blend.alignment import Centred, Flat, apply_planar, centre, flat, paired_distance, point_clouds
 from humo.model.skeleton import HumanModel
 
 
@@ -62,6 +62,7 @@ class ClipIndex:
     clouds: Centred          # search samples of every clip, one after another
     offsets: np.ndarray      # (C + 1,) where each clip's samples start in ``clouds``
     effort: np.ndarray       # (S_total,) cumulative body motion [m] along each clip's samples
+    flat: Flat               # ``clouds`` laid out for distance matrices
 
     @property
     def n_samples(self) -> int:
@@ -86,39 +87,33 @@ def unroll(model: HumanModel, q: np.ndarray, loops: int) -> np.ndarray:
     return np.concatenate(out)
 
 
-def _probe_frames(n: int, pairs: int) -> np.ndarray:
-    """Frames (2 + 2p,) of a clip of n frames: first, last, then p consecutive pairs."""
-    p = min(pairs, n - 1)
-    k = np.unique(np.linspace(0, n - 2, p).round().astype(int))
-    return np.concatenate([[0, n - 1], np.stack([k, k + 1], 1).ravel()])
+def _heads(frames: np.ndarray, n: int, pairs: int) -> np.ndarray:
+    """Up to ``pairs`` of ``frames`` (sorted), spread evenly, each with a next frame in a clip of n."""
+    heads = frames[frames < n - 1]
+    return heads[np.unique(np.linspace(0, len(heads) - 1, min(pairs, len(heads))).round().astype(int))]
 
 
-def cyclic_flags(model: HumanModel, clips: Sequence[np.ndarray], steps: float = 3.0,
-                 pairs: int = 64) -> np.ndarray:
-    """(C,) bool: whether each clip q (F_c, 38) loops (see the module docstring); one batch of
-    point clouds for all clips."""
-    if not clips:
-        return np.zeros(0, bool)
-    probes = [_probe_frames(len(q), pairs) for q in clips]
-    C = centre(point_clouds(model, np.concatenate([q[p] for q, p in zip(clips, probes)])))
-    out = np.zeros(len(clips), bool)
-    at = 0
-    for c, p in enumerate(probes):
-        sel = at + np.arange(len(p))
-        at += len(p)
-        head, tail = rows(C, sel[2::2]), rows(C, sel[3::2])
-        step = np.median(np.sqrt(paired_distance(head, tail)[0]))
-        ends = np.sqrt(paired_distance(rows(C, sel[:1]), rows(C, sel[1:2]))[0][0])
-        out[c] = ends <= steps * max(step, 1e-4)
-    return out
+def _loops(first: Centred, last: Centred, heads: Centred, nexts: Centred, steps: float) -> bool:
+    """Whether the clip whose first and last frames, frames ``heads`` and the frames after
+    them are given (centred clouds) loops (see the module docstring)."""
+    step = np.median(np.sqrt(paired_distance(heads, nexts)[0]))
+    ends = np.sqrt(paired_distance(first, last)[0][0])
+    return bool(ends <= steps * max(step, 1e-4))
 
 
 def is_cyclic(model: HumanModel, q: np.ndarray, steps: float = 3.0, pairs: int = 64) -> bool:
     """Whether clip q (F, 38) loops: its last frame is within ``steps`` median frame steps
     (RMS point distance, planar-aligned; the median over ``pairs`` spread pairs) of its first."""
-    return bool(cyclic_flags(model, [np.asarray(q, float)], steps, pairs)[0])
+    q = np.asarray(q, float)
+    n = len(q)
+    heads = _heads(np.arange(n), n, pairs)
+    C = centre(point_clouds(model, q[np.concatenate([[0, n - 1], heads, heads + 1])]))
+    m = len(heads)
+    return _loops(rows(C, slice(0, 1)), rows(C, slice(1, 2)), rows(C, slice(2, 2 + m)), rows(C, slice(2 + m, None)),
+                  steps)
 
 
+_PAIRS = 64
 _CACHE: list[tuple[weakref.ref, weakref.ref, tuple, ClipIndex]] = []
 _CACHE_SIZE = 4
 
@@ -147,29 +142,46 @@ def _build(model: HumanModel, db: ClipDatabase, search_fps: float, cyclic_steps:
            loops: int) -> ClipIndex:
     raw = [(k, c, np.asarray(c.q, float)) for k, c in enumerate(db.clips)]
     raw = [(k, c, q) for k, c, q in raw if len(q) >= 3]
-    flags = cyclic_flags(model, [q for _, _, q in raw], cyclic_steps)
-    clips, picked = [], []
-    for (k, c, q), cyc in zip(raw, flags):
-        n_loops = loops if cyc else 1
-        if cyc:
+    sample = [np.arange(0, len(q), max(int(round(c.fps / search_fps)), 1)) for _, c, q in raw]
+    # One batch of point clouds: every clip's search samples, then the frames the cyclic test
+    # needs besides them (its last frame, and the frame after each of up to 64 samples).
+    extra = []
+    for (_, _, q), fr in zip(raw, sample):
+        heads = _heads(fr, len(q), _PAIRS)
+        extra.append((heads, np.concatenate([[len(q) - 1], heads + 1])))
+    Q = [q[fr] for (_, _, q), fr in zip(raw, sample)] + [q[e] for (_, _, q), (_, e) in zip(raw, extra)]
+    P = point_clouds(model, np.concatenate(Q)) if raw else np.zeros((0, len(model.body_names) + len(model.frames), 3))
+    C = centre(P)
+    offsets = np.concatenate([[0], np.cumsum([len(fr) for fr in sample])]).astype(np.int64)
+    at = int(offsets[-1])
+    clips, clouds = [], []
+    for c_i, ((k, c, q), fr, (heads, e)) in enumerate(zip(raw, sample, extra)):
+        here = rows(C, slice(offsets[c_i], offsets[c_i + 1]))
+        more = rows(C, slice(at, at + len(e)))
+        at += len(e)
+        cyclic = _loops(rows(here, slice(0, 1)), rows(more, slice(0, 1)), rows(here, np.searchsorted(fr, heads)),
+                        rows(more, slice(1, None)), cyclic_steps)
+        n_loops = 1
+        if cyclic:
+            n_loops = loops
             q = unroll(model, q, loops)
-        step = max(int(round(c.fps / search_fps)), 1)
-        frames = np.arange(0, len(q), step)
+            fr = np.arange(0, len(q), fr[1] - fr[0] if len(fr) > 1 else 1)
+            here = centre(point_clouds(model, q[fr]))
         dxy = np.linalg.norm(np.diff(q[:, :2], axis=0), axis=1)
         travel = np.concatenate([[0.0], np.cumsum(dxy)])
-        clips.append(IndexedClip(c.name, float(c.fps), q, travel, frames, n_loops, k))
-        picked.append(q[frames])
-    if not clips:
-        P = np.zeros((0, len(model.body_names) + len(model.frames), 3))
+        clips.append(IndexedClip(c.name, float(c.fps), q, travel, fr, n_loops, k))
+        clouds.append(here)
+    if clips and any(c.loops > 1 for c in clips):
+        C = Centred(*(np.concatenate([getattr(x, f) for x in clouds]) for f in Centred._fields))
+        offsets = np.concatenate([[0], np.cumsum([len(c.frames) for c in clips])]).astype(np.int64)
     else:
-        P = point_clouds(model, np.concatenate(picked))
-    offsets = np.concatenate([[0], np.cumsum([len(c.frames) for c in clips])]).astype(np.int64)
-    C = centre(P)
+        C = rows(C, slice(0, int(offsets[-1])))
     # Body motion between consecutive samples, cumulated per clip (0 at each clip's start).
-    steps = np.sqrt(paired_distance(rows(C, slice(1, None)), rows(C, slice(None, -1)))[0]) if len(P) > 1 \
+    steps = np.sqrt(paired_distance(rows(C, slice(1, None)), rows(C, slice(None, -1)))[0]) if len(C.sq) > 1 \
         else np.zeros(0)
-    steps = np.concatenate([[0.0], steps])
+    steps = np.concatenate([[0.0], steps])[:len(C.sq)]
     steps[offsets[:-1][offsets[:-1] < len(steps)]] = 0.0
     effort = np.cumsum(steps)
-    effort -= np.repeat(effort[offsets[:-1]], np.diff(offsets)) if len(P) else 0.0
-    return ClipIndex(tuple(clips), C, offsets, effort)
+    if len(effort):
+        effort -= np.repeat(effort[offsets[:-1]], np.diff(offsets))
+    return ClipIndex(tuple(clips), C, offsets, effort, flat(C))

@@ -28,13 +28,14 @@ closest.
 """
 from __future__ import annotations
 
+import heapq
 from dataclasses import dataclass
 
 import numpy as np
 
 from humo.blend.alignment import Centred, apply_planar, centre, distance_matrix, paired_distance, point_clouds
 from humo.blend.clipindex import ClipIndex, IndexedClip
-from humo.blend.warp import energy_lower_bound, fit_warp
+from humo.blend.warp import energy_lower_bound, fit_warp, node_bands
 from humo.errors import HumoError
 from humo.model.skeleton import HumanModel
 from humo.motion.path import Path
@@ -156,7 +157,7 @@ def map_phase(model: HumanModel, q: np.ndarray, s: np.ndarray, index: ClipIndex,
     effort_path = float(np.sqrt(paired_distance(_rows(M, slice(1, None)), _rows(M, slice(None, -1)))[0]).sum())
     if index.n_samples == 0:
         raise MappingFailed("the posture database holds no clip of 3 frames or more")
-    D = np.sqrt(distance_matrix(M, index.clouds))  # (n, S) RMS [m]
+    D = np.sqrt(distance_matrix(M, index.flat))  # (n, S) RMS [m]
     hits = (D.min(axis=0) < cfg.match_threshold).astype(np.int64)
     per_clip = np.add.reduceat(hits, index.offsets[:-1]) if len(hits) else np.zeros(0, int)
     cands = [i for i in range(len(index.clips)) if per_clip[i] >= cfg.min_matches]
@@ -192,33 +193,7 @@ def map_phase(model: HumanModel, q: np.ndarray, s: np.ndarray, index: ClipIndex,
                 segs.append((float(D[0, lo + i] + D[-1, lo + j]), ci, fa, fb))
     if not segs:
         raise MappingFailed(_closest(D, index, cfg, walk, path_travel, pid, len(cands), rejected))
-    # Every segment's lower bound on its energy, from the full-rate clouds of its clip's
-    # frames (one distance matrix per clip); warps are fitted in the order of the bound
-    # until the next bound is no better than the best energy found (that segment cannot win).
-    by_clip: dict[int, list[tuple[int, int]]] = {}
-    for _, ci, fa, fb in segs:
-        by_clip.setdefault(ci, []).append((fa, fb))
-    clouds: dict[int, tuple[int, np.ndarray]] = {}
-    bounded = []
-    for ci, spans in by_clip.items():
-        first = min(x for x, _ in spans)
-        last = max(y for _, y in spans)
-        P = point_clouds(model, index.clips[ci].q[first:last + 1])
-        clouds[ci] = (first, P)
-        Dc = distance_matrix(M, centre(P))  # (n, F) [m²]
-        for fa, fb in spans:
-            lb = energy_lower_bound(Dc[:, fa - first:fb - first + 1], fa, fa, fb, cfg.slope)
-            bounded.append((lb, ci, fa, fb))
-    bounded.sort()
-    fits = []
-    evaluations = 0
-    for lb, ci, fa, fb in bounded[: cfg.max_segments]:
-        if fits and lb >= min(f[0] for f in fits):
-            break
-        first, P = clouds[ci]
-        w = fit_warp(M, P, first, float(fa), float(fb), cfg.slope)
-        evaluations += w.evaluations
-        fits.append((w.energy, ci, fa, fb, w))
+    fits = _fit_best(model, M, index, D, segs, cfg)
     fits.sort(key=lambda x: x[0])
     energy, ci, fa, fb, w = fits[0]
     c = index.clips[ci]
@@ -228,7 +203,85 @@ def map_phase(model: HumanModel, q: np.ndarray, s: np.ndarray, index: ClipIndex,
 
     runners = tuple(seg(e, i, x, y) for e, i, x, y, _ in fits[1:1 + cfg.runners_up])
     return PhaseMapping(pid, seg(energy, ci, fa, fb), c, node_s, w.f, w.rms, runners,
-                        len(cands), len(segs), len(fits), evaluations)
+                        len(cands), len(segs), len(fits), sum(f[4].evaluations for f in fits))
+
+
+def _fit_best(model: HumanModel, M: Centred, index: ClipIndex, D: np.ndarray, segs: list,
+              cfg: MappingConfig) -> list:
+    """Fit warps best-first until no remaining segment can beat the best energy found.
+
+    Segments ``segs`` (end score, clip, first frame, last frame) get two lower bounds on
+    their energy: a coarse one from the search samples (``D`` (n, S) RMS [m]: each sample's
+    distance less the body motion to its neighbour samples, the most a frame in between can
+    gain), and, when the coarse one is still below the best energy, the band bound of
+    :func:`energy_lower_bound` on the full-rate frames.  The segment of least bound is fitted
+    next; the search stops when the least bound is no better than the best energy (at most
+    ``max_segments`` fits).  Returns (energy, clip, a, b, Warp) of the fitted segments."""
+    n = M.h.shape[0]
+    coarse = []
+    by_clip: dict[int, np.ndarray] = {}
+    for _, ci, fa, fb in segs:
+        c = index.clips[ci]
+        lo, hi = index.offsets[ci], index.offsets[ci + 1]
+        if ci not in by_clip:
+            step = np.diff(index.effort[lo:hi])
+            slack = np.maximum(np.concatenate([[0.0], step]), np.concatenate([step, [0.0]]))
+            by_clip[ci] = np.maximum(D[:, lo:hi] - slack[None, :], 0.0) ** 2
+        rate = max(int(c.frames[1] - c.frames[0]), 1) if len(c.frames) > 1 else 1
+        b_lo, b_hi = node_bands(fa, fb, n, cfg.slope)
+        g = np.arange(hi - lo)[None, :]
+        inside = (g >= np.floor(b_lo / rate)[:, None]) & (g <= np.ceil(b_hi / rate)[:, None])
+        coarse.append((float(np.where(inside, by_clip[ci], np.inf).min(axis=1).sum()), ci, fa, fb))
+    coarse.sort()
+    frames: dict[int, _ClipFrames] = {}
+    fine: list = []          # heap of (bound, clip, a, b)
+    fits: list = []
+    best, k = np.inf, 0
+    while len(fits) < cfg.max_segments:
+        next_coarse = coarse[k][0] if k < len(coarse) else np.inf
+        if fine and fine[0][0] <= next_coarse:
+            lb, ci, fa, fb = heapq.heappop(fine)
+            if lb >= best:
+                break
+            cf = frames[ci]
+            w = fit_warp(M, cf.P, cf.first, float(fa), float(fb), cfg.slope)
+            fits.append((w.energy, ci, fa, fb, w))
+            best = min(best, w.energy)
+        elif next_coarse < best:
+            _, ci, fa, fb = coarse[k]
+            k += 1
+            cf = frames.setdefault(ci, _ClipFrames(model, M, index.clips[ci].q))
+            cf.cover(fa, fb)
+            lb = energy_lower_bound(cf.D[:, fa - cf.first:fb - cf.first + 1], fa, fa, fb, cfg.slope)
+            heapq.heappush(fine, (lb, ci, fa, fb))
+        else:
+            break
+    return fits
+
+
+class _ClipFrames:
+    """Full-rate point clouds P (F, K, 3) of one clip's frames first..first+F-1 and their
+    distances D (n, F) [m²] to the nodes M, grown on demand."""
+
+    def __init__(self, model: HumanModel, M: Centred, q: np.ndarray):
+        self.model, self.M, self.q = model, M, q
+        self.first, self.P, self.D = 0, None, None
+
+    def cover(self, fa: int, fb: int) -> None:
+        if self.P is None:
+            self.first, self.P = fa, point_clouds(self.model, self.q[fa:fb + 1])
+            self.D = distance_matrix(self.M, centre(self.P))
+            return
+        last = self.first + len(self.P) - 1
+        if fa < self.first:
+            P = point_clouds(self.model, self.q[fa:self.first])
+            self.P = np.concatenate([P, self.P])
+            self.D = np.concatenate([distance_matrix(self.M, centre(P)), self.D], axis=1)
+            self.first = fa
+        if fb > last:
+            P = point_clouds(self.model, self.q[last + 1:fb + 1])
+            self.P = np.concatenate([self.P, P])
+            self.D = np.concatenate([self.D, distance_matrix(self.M, centre(P))], axis=1)
 
 
 def mapped_postures(model: HumanModel, pm: PhaseMapping, q: np.ndarray, s: np.ndarray) -> np.ndarray:
@@ -263,18 +316,6 @@ def _best_minima(row: np.ndarray, threshold: float, k: int) -> np.ndarray:
     right = np.concatenate([row[1:], [np.inf]])
     idx = np.flatnonzero((row <= left) & (row <= right) & (row < threshold))
     return idx[np.argsort(row[idx])[:k]]
-
-
-def _clouds(model, c: IndexedClip, fa: int, fb: int, cache, ci) -> tuple[int, np.ndarray]:
-    """Full-rate point clouds of clip frames covering [fa, fb] (cached per clip)."""
-    have = cache.get(ci)
-    if have is not None and have[0] <= fa and have[0] + len(have[1]) - 1 >= fb:
-        return have
-    lo = fa if have is None else min(fa, have[0])
-    hi = fb if have is None else max(fb, have[0] + len(have[1]) - 1)
-    out = (lo, point_clouds(model, c.q[lo:hi + 1]))
-    cache[ci] = out
-    return out
 
 
 def _closest(D: np.ndarray, index: ClipIndex, cfg: MappingConfig, walk: bool, travel: float, pid: int,
