@@ -3,7 +3,8 @@
 Search compares every path node with every clip frame, so the clip frames' point clouds
 (:func:`humo.blend.alignment.point_clouds`) are computed once, at a search rate of about
 ``search_fps`` (CMU's 120 Hz subsampled to 30 Hz), and kept with the cumulative horizontal
-root travel of each clip at its full rate (segments are filtered by how far the actor walks)
+root travel and heading of each clip at its full rate (segments are filtered by how far the
+actor walks and turns)
 and the cumulative body motion along the search samples (the sum of the aligned distances
 between consecutive samples; an act's segments are filtered by it).
 
@@ -51,6 +52,7 @@ class IndexedClip:
     fps: float               # full rate [Hz]
     q: np.ndarray            # (F, 38) full rate (unrolled when cyclic)
     travel: np.ndarray       # (F,) cumulative horizontal root travel [m]
+    heading: np.ndarray      # (F,) root heading (yaw) unwrapped along the clip [rad]
     frames: np.ndarray       # (S,) full-rate frame numbers of the search samples
     loops: int               # 1, or the copies of a cyclic clip
     source: int              # index of the clip in the database
@@ -169,7 +171,7 @@ def _build(model: HumanModel, db: ClipDatabase, search_fps: float, cyclic_steps:
             here = centre(point_clouds(model, q[fr]))
         dxy = np.linalg.norm(np.diff(q[:, :2], axis=0), axis=1)
         travel = np.concatenate([[0.0], np.cumsum(dxy)])
-        clips.append(IndexedClip(c.name, float(c.fps), q, travel, fr, n_loops, k))
+        clips.append(IndexedClip(c.name, float(c.fps), q, travel, np.unwrap(q[:, 3]), fr, n_loops, k))
         clouds.append(here)
     if clips and any(c.loops > 1 for c in clips):
         C = Centred(*(np.concatenate([getattr(x, f) for x in clouds]) for f in Centred._fields))

@@ -29,6 +29,7 @@ closest.
 from __future__ import annotations
 
 import heapq
+import logging
 from dataclasses import dataclass
 
 import numpy as np
@@ -39,6 +40,8 @@ from humo.blend.warp import energy_lower_bound, fit_warp, node_bands
 from humo.errors import HumoError
 from humo.model.skeleton import HumanModel
 from humo.motion.path import Path
+
+log = logging.getLogger(__name__)
 
 
 class MappingFailed(HumoError):
@@ -53,7 +56,7 @@ class MappingConfig:
     search_fps: float = 30.0         # clip frames are searched at about this rate [Hz]
     match_threshold: float = 0.35    # [m] RMS point distance of a matching frame
     min_matches: int = 3             # matching frames that make a clip a candidate
-    ends_per_clip: int = 3           # start and end frames tried per candidate clip
+    ends_per_clip: int = 5           # start and end frames tried per candidate clip
     max_segments: int = 12           # segments given to the time-warp fit
     min_seconds: float = 0.5         # segment duration bounds [s]
     max_seconds: float = 15.0
@@ -64,6 +67,8 @@ class MappingConfig:
     act_travel: float = 1.0          # [m] an act's segment travels at most this more than the path
     effort_ratio: float = 1.5        # a segment moves the body within this factor of the path
     effort_slack: float = 0.05       # [m] ... give or take this much
+    heading_tolerance: float = 0.79  # [rad] a walk's segment turns like the path, give or take this much
+    heading_acts: bool = False       # ... and so does an act's
     runners_up: int = 4
 
 
@@ -95,6 +100,7 @@ class PhaseMapping:
     segments: int            # segments that passed the filters
     fitted: int              # segments whose warp was fitted
     evaluations: int         # LM residual evaluations, all fits
+    heading_relaxed: bool = False  # no segment turned like the path; ones that turn otherwise were used
 
     def times(self, s: np.ndarray) -> np.ndarray:
         """Seconds since the phase began, at path parameters s (m,)."""
@@ -163,6 +169,11 @@ def map_phase(model: HumanModel, q: np.ndarray, s: np.ndarray, index: ClipIndex,
     cands = [i for i in range(len(index.clips)) if per_clip[i] >= cfg.min_matches]
     segs = []
     rejected = {"duration": 0, "travel": 0, "effort": 0}
+    turned_off: list = []  # segments that pass every filter but turn unlike the path
+    yaw = np.unwrap(q[:, 3])
+    path_turn = float(yaw[-1] - yaw[0])  # the path's heading change [rad]; the metric cannot see it
+    check_turn = walk or cfg.heading_acts
+    walking = walk and path_travel >= cfg.walk_travel  # a short walk is held to the act's rules
     for ci in cands:
         c = index.clips[ci]
         lo, hi = index.offsets[ci], index.offsets[ci + 1]
@@ -177,7 +188,7 @@ def map_phase(model: HumanModel, q: np.ndarray, s: np.ndarray, index: ClipIndex,
                     rejected["duration"] += 1
                     continue
                 moved = float(c.travel[fb] - c.travel[fa])
-                if walk and path_travel >= cfg.walk_travel:
+                if walking:
                     ok = path_travel / cfg.travel_ratio - cfg.travel_slack <= moved <= \
                         path_travel * cfg.travel_ratio + cfg.travel_slack
                 else:
@@ -190,7 +201,17 @@ def map_phase(model: HumanModel, q: np.ndarray, s: np.ndarray, index: ClipIndex,
                         effort_path * cfg.effort_ratio + cfg.effort_slack:
                     rejected["effort"] += 1
                     continue
-                segs.append((float(D[0, lo + i] + D[-1, lo + j]), ci, fa, fb))
+                seg = (float(D[0, lo + i] + D[-1, lo + j]), ci, fa, fb)
+                if check_turn and abs(c.heading[fb] - c.heading[fa] - path_turn) > cfg.heading_tolerance:
+                    turned_off.append(seg)
+                else:
+                    segs.append(seg)
+    relaxed = not segs and bool(turned_off)
+    if relaxed:
+        # No clip turns like the path: the heading is a preference, not a reason for no answer.
+        log.warning("phase %d: no segment turns like the path (%.0f deg +- %.0f deg); %d segments that turn "
+                    "otherwise are used", pid, np.degrees(path_turn), np.degrees(cfg.heading_tolerance), len(turned_off))
+        segs = turned_off
     if not segs:
         raise MappingFailed(_closest(D, index, cfg, walk, path_travel, pid, len(cands), rejected))
     fits = _fit_best(model, M, index, D, segs, cfg)
@@ -203,7 +224,7 @@ def map_phase(model: HumanModel, q: np.ndarray, s: np.ndarray, index: ClipIndex,
 
     runners = tuple(seg(e, i, x, y) for e, i, x, y, _ in fits[1:1 + cfg.runners_up])
     return PhaseMapping(pid, seg(energy, ci, fa, fb), c, node_s, w.f, w.rms, runners,
-                        len(cands), len(segs), len(fits), sum(f[4].evaluations for f in fits))
+                        len(cands), len(segs), len(fits), sum(f[4].evaluations for f in fits), relaxed)
 
 
 def _fit_best(model: HumanModel, M: Centred, index: ClipIndex, D: np.ndarray, segs: list,
