@@ -62,3 +62,38 @@ def test_looping_clips_are_unrolled_and_takes_are_not(model, cmu_db):
     u = unroll(model, loop, 3)
     assert len(u) == 3 * (len(loop) - 1) + 1
     assert np.allclose(u[len(loop) - 1], loop[-1])
+
+
+def test_the_index_is_built_once_per_database_and_model(model, cmu_db):
+    a = build_index(model, cmu_db)
+    assert build_index(model, cmu_db) is a
+    b = build_index(model, cmu_db, cache=False)
+    assert b is not a and np.array_equal(a.offsets, b.offsets) and np.allclose(a.clouds.h, b.clouds.h)
+    # the body motion per sample is the clip's own: consecutive aligned distances, cumulated
+    lo, hi = a.offsets[3], a.offsets[4]
+    assert a.effort[lo] == 0.0 and np.all(np.diff(a.effort[lo:hi]) >= 0)
+
+
+def test_a_walk_maps_onto_a_segment_that_turns_like_it(model, cmu_db):
+    # 16_17 "walk, 90-degree left turn": the path turns about 90 deg; its segment must too.
+    clip = cmu_db.clips[cmu_db.clip_index("16_17")]
+    q = clip.q[100:480:4]
+    s = np.linspace(0, 1, len(q))
+    turn = np.unwrap(q[:, 3])[-1] - np.unwrap(q[:, 3])[0]
+    assert turn > 1.0
+    index = build_index(model, cmu_db)
+    ph = map_path(model, q, s, np.zeros(len(q), int), index, walking=np.array([True])).phases[0]
+    c = next(c for c in index.clips if c.name == ph.best.clip)
+    assert abs(c.heading[int(ph.best.end)] - c.heading[int(ph.best.start)] - turn) <= MappingConfig().heading_tolerance
+    assert not ph.heading_relaxed
+
+
+def test_a_turn_no_clip_makes_is_mapped_without_the_heading_preference(model, cmu_db, caplog):
+    # Standing still while the root yaws 180 deg: no CMU segment turns so, on the spot.
+    clip = cmu_db.clips[cmu_db.clip_index("16_33")]
+    q = np.repeat(clip.q[-1:], 30, axis=0)
+    q[:, 3] += np.linspace(0, np.pi, 30)
+    index = build_index(model, cmu_db)
+    ph = map_path(model, q, np.linspace(0, 1, 30), np.zeros(30, int), index, walking=np.array([True])).phases[0]
+    assert ph.heading_relaxed
+    assert "turns like the path" in caplog.text

@@ -65,3 +65,32 @@ def test_a_known_warp_of_a_real_clip_is_recovered(model, cmu_db):
     assert fit.rms.max() < 0.01                          # [m]
     steps_fit = np.diff(fit.f)
     assert steps_fit.min() >= lo - 1e-9 and steps_fit.max() <= hi + 1e-9 and fit.f[0] == a and fit.f[-1] == b
+
+
+@pytest.mark.realdata
+def test_the_band_bound_is_below_every_warp_and_near_the_fit(model, cmu_db):
+    # Nodes from one stretch of 02_06, the segment another: the band bound must lie under the
+    # energy of any valid warp (the fitted one and random ones), since the search prunes by it.
+    from humo.blend.alignment import distance_matrix, paired_distance_slope
+    from humo.blend.warp import energy_lower_bound, node_bands
+
+    clip = cmu_db.clips[cmu_db.clip_index("02_06")]
+    n = 25
+    M = centre(point_clouds(model, clip.q[np.linspace(600, 900, n).round().astype(int)]))
+    a, b = 620, 980
+    P = point_clouds(model, clip.q[a:b + 1])
+    D = distance_matrix(M, centre(P))
+    lb = energy_lower_bound(D, a, a, b)
+    fit = fit_warp(M, P, a, a, b)
+    assert lb <= fit.energy + 1e-9
+    lo, hi = slope_bounds(a, b, n)
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        f, _ = warp_of(rng.normal(size=n - 2) * 3, a, b, lo, hi)
+        i0 = np.minimum(np.floor(f - a).astype(int), len(P) - 2)
+        w = (f - a - i0)[:, None, None]
+        d, _ = paired_distance_slope(M, (1 - w) * P[i0] + w * P[i0 + 1], np.zeros((n,) + P.shape[1:]))
+        assert d.sum() >= lb - 1e-9                                         # any valid warp is above it
+        band_lo, band_hi = node_bands(a, b, n)
+        assert np.all(f >= band_lo - 1e-6) and np.all(f <= band_hi + 1e-6)   # warps stay in their bands
+    assert lb > 0.5 * fit.energy                                            # and it is not vacuous
