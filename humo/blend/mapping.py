@@ -15,10 +15,23 @@ Per phase of the path (Walk & Bend: the walk, then the act):
    walk of ``walk_travel`` [m] or more; at most ``act_travel`` [m] more than the path for an act: an actor who walks off is
    no model for a reach); and for an act, move the body about as much as the path does (the sum of the
    aligned distances between consecutive samples, within a factor ``effort_ratio``, give or
-   take ``effort_slack`` [m]), so that the clip's timing fits the path's motion.
-3. The best ``max_segments`` segments by end match get a time warp fitted by
-   Levenberg-Marquardt (:mod:`humo.blend.warp`); the one of least energy
-   E = Σ_t d(M(t), C(f(t))) wins, the next ``runners_up`` are kept.
+   take ``effort_slack`` [m]), so that the clip's timing fits the path's motion.  A walk's
+   segment should also change the root's heading as the path does (within
+   ``heading_tolerance`` [rad]; ``heading_acts`` asks it of acts too): each node is aligned
+   on its own, so the metric cannot tell a 90-degree turn from a straight walk, and the
+   clip's timing of a turn is no model for a straight walk.  It is a preference: when no
+   segment turns like the path (the CMU set has no 180-degree turn on the spot, Placing's
+   walk), the segments that turn otherwise are used, with a warning and
+   ``heading_relaxed`` on the phase.
+3. Warps are fitted best-first (:func:`_fit_best`): every segment gets a coarse lower bound on
+   its energy from the search samples, the most promising ones a tighter band bound on their
+   full-rate frames (:func:`humo.blend.warp.energy_lower_bound`), and the segment of least
+   bound is fitted next by Levenberg-Marquardt (:mod:`humo.blend.warp`), until no bound is
+   below the best energy E = Σ_t d(M(t), C(f(t))) found (at most ``max_segments`` fits).
+   The least energy wins; the next ``runners_up`` fitted ones are kept (a segment the bound
+   ruled out is not fitted, so there may be fewer).  On the four benchmark scenes this fits
+   1-7 warps per phase instead of 12, and finds the same or better segments than fitting the
+   12 best end matches did, which lets the search try ``ends_per_clip`` = 5 ends a clip.
 4. The path gets the clip's timing, t = (f - a) / fps, phases one after another, and the
    mapped mocap postures q_m(t) = C(f(t)), moved onto each path frame by their optimal
    planar alignment.

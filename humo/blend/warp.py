@@ -22,7 +22,12 @@ which bound binds) and beta_i = (U_i - L_i) sigma_i (1 - sigma_i):
     d f_t / d u_k = beta_k * prod_(k < j < t) (1 - alpha_j)   for k < t, else 0,
 
 and the residuals' Jacobian is that times the slope of each node's aligned distance along the
-clip (:func:`humo.blend.alignment.paired_distance_slope`).
+clip (:func:`humo.blend.alignment.centred_distance_slope`).
+
+Cost: the stick-breaking recursion runs on Python floats (tens of steps), the clip frames are
+centred once per fit, and the residuals and the Jacobian at one point share one evaluation
+(minpack asks for both).  :func:`energy_lower_bound` bounds the energy of every warp onto a
+segment from below without a fit, so a search can skip the segments that cannot win.
 """
 from __future__ import annotations
 
