@@ -62,7 +62,8 @@ def run(name: str, mocap: str, seed: int) -> dict:
         "ps": (crit.arrays["ps"].mean(0), crit1.arrays["ps"].mean(0)),
         "tv": ({k: crit.arrays["tv_joint"][:, j[k]].mean() for k in tv_joints},
                {k: crit1.arrays["tv_joint"][:, j[k]].mean() for k in tv_joints}),
-        "mapping": [(p["clip"], p["seconds"], p["rms_mean"]) for p in mapped.meta["mapping"]],
+        "mapping": [(p["clip"], p["start"], p["end"], p["seconds"], p["energy"], p["rms_mean"], p["fitted"],
+                     p["segments"]) for p in mapped.meta["mapping"]],
         "collisions": hmt1.meta["hmt1"]["collision_frames"], "frames": len(hmt1.q),
     }
 
@@ -104,7 +105,8 @@ def main() -> None:
         print(f"| {n} | " + " | ".join(f"{a[k]:.2f} / {b[k]:.2f}" for k in names) + " |")
     print("\n## mapping and HMT-I\n")
     for n, r in out.items():
-        m = "; ".join(f"{c} {s:.2f} s RMS {e:.3f} m" for c, s, e in r["mapping"])
+        m = "; ".join(f"{c} frames {a:.0f}-{b:.0f} {s:.2f} s energy {en:.3f} m² RMS {e:.3f} m "
+                      f"({fit} of {segs} segments fitted)" for c, a, b, s, en, e, fit, segs in r["mapping"])
         print(f"- {n}: {m}; HMT-I collides in {r['collisions']} of {r['frames']} frames (replan fixes them)")
 
 

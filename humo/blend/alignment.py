@@ -19,13 +19,25 @@ from humo.model import kinematics as kin
 from humo.model.skeleton import HumanModel
 
 
+_CHUNK = 2048  # postures per kinematics batch: its (bodies, 3, 3, N) temporaries stay in cache
+
+
 def point_clouds(model: HumanModel, Q: np.ndarray) -> np.ndarray:
-    """(N, K, 3) points of postures Q (N, 38): body origins and named frames [m]."""
+    """(N, K, 3) points of postures Q (N, 38): body origins and named frames [m].
+
+    Computed in batches of a few thousand postures: one batch of all the frames of a posture
+    database is slower (its temporaries of tens of MB miss the caches and fault in fresh pages
+    on a first call)."""
     Q = np.atleast_2d(Q)
-    pose = kin.pose_soa(model, Q)
     frames = list(model.frames.values())
-    extra = kin.points_soa(pose, np.array([b for b, _ in frames]), np.stack([p for _, p in frames]))
-    return np.concatenate([pose.p, extra], axis=0).transpose(2, 0, 1)
+    body = np.array([b for b, _ in frames])
+    local = np.stack([p for _, p in frames])
+    out = np.empty((len(Q), model.n_bodies + len(frames), 3))
+    for i in range(0, len(Q), _CHUNK):
+        pose = kin.pose_soa(model, Q[i:i + _CHUNK])
+        extra = kin.points_soa(pose, body, local)
+        out[i:i + _CHUNK] = np.concatenate([pose.p, extra], axis=0).transpose(2, 0, 1)
+    return out
 
 
 class Centred(NamedTuple):

@@ -155,14 +155,21 @@ def _build(model: HumanModel, db: ClipDatabase, search_fps: float, cyclic_steps:
     P = point_clouds(model, np.concatenate(Q)) if raw else np.zeros((0, len(model.body_names) + len(model.frames), 3))
     C = centre(P)
     offsets = np.concatenate([[0], np.cumsum([len(fr) for fr in sample])]).astype(np.int64)
-    at = int(offsets[-1])
+    # The cyclic test of every clip in two paired distances (see _loops).
+    at = int(offsets[-1]) + np.concatenate([[0], np.cumsum([len(e) for _, e in extra])]).astype(np.int64)
+    heads = np.concatenate([offsets[i] + np.searchsorted(fr, h) for i, (fr, (h, _)) in enumerate(zip(sample, extra))]
+                           ).astype(np.int64) if raw else np.zeros(0, np.int64)
+    nexts = np.concatenate([at[i] + 1 + np.arange(len(h)) for i, (h, _) in enumerate(extra)]
+                           ).astype(np.int64) if raw else np.zeros(0, np.int64)
+    step = np.sqrt(paired_distance(rows(C, heads), rows(C, nexts))[0])
+    split = np.cumsum([len(h) for h, _ in extra])[:-1]
+    median = np.array([np.median(x) for x in np.split(step, split)]) if raw else np.zeros(0)
+    ends = np.sqrt(paired_distance(rows(C, offsets[:-1]), rows(C, at[:-1]))[0])
+    loops_of = ends <= cyclic_steps * np.maximum(median, 1e-4)
     clips, clouds = [], []
-    for c_i, ((k, c, q), fr, (heads, e)) in enumerate(zip(raw, sample, extra)):
+    for c_i, ((k, c, q), fr) in enumerate(zip(raw, sample)):
         here = rows(C, slice(offsets[c_i], offsets[c_i + 1]))
-        more = rows(C, slice(at, at + len(e)))
-        at += len(e)
-        cyclic = _loops(rows(here, slice(0, 1)), rows(more, slice(0, 1)), rows(here, np.searchsorted(fr, heads)),
-                        rows(more, slice(1, None)), cyclic_steps)
+        cyclic = bool(loops_of[c_i])
         n_loops = 1
         if cyclic:
             n_loops = loops
