@@ -6,7 +6,7 @@ mapping:
   search_fps: 30.0       # [Hz] clip frames are searched at about this rate (CMU is 120 Hz)
   match_threshold: 0.35  # [m] RMS point distance (invariant metric) of a matching frame
   min_matches: 3         # matching frames that make a clip a candidate
-  ends_per_clip: 5       # start and end frames tried per candidate clip (the best local minima)
+  ends_per_clip: 3       # start and end frames tried per candidate clip (the best local minima)
   max_segments: 12       # at most this many warps fitted per phase (best-first by a lower bound on the energy)
   min_seconds: 0.5       # [s] shortest segment
   max_seconds: 15.0      # [s] longest segment
@@ -17,10 +17,12 @@ mapping:
   act_travel: 1.0        # [m] an act's segment travels at most this much more than the path
   effort_ratio: 1.5      # an act's segment moves the body within this factor of the path ...
   effort_slack: 0.05     # [m] ... give or take this much
-  heading_tolerance: 0.79  # [rad] a walk's segment changes heading like the path, give or take this
-                         # much (45 deg); the invariant metric cannot see a turn.  A preference: when
-                         # no segment turns like the path, the others are used (warned, heading_relaxed)
+  heading_walks: false   # a walk's segment should change the root's heading like the path (the
+                         # invariant metric cannot see a turn); a preference, relaxed with a warning
+                         # when no segment turns so.  Off: not better on the benchmark scenes
+                         # (humo/blend/mapping.py says why)
   heading_acts: false    # ... and an act's segment too
+  heading_tolerance: 0.79  # [rad] ... give or take this much (45 deg)
   runners_up: 4          # segments kept beside the winner in the MAP artifact
 criteria:
   clr:

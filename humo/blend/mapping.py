@@ -15,14 +15,16 @@ Per phase of the path (Walk & Bend: the walk, then the act):
    walk of ``walk_travel`` [m] or more; at most ``act_travel`` [m] more than the path for an act: an actor who walks off is
    no model for a reach); and for an act, move the body about as much as the path does (the sum of the
    aligned distances between consecutive samples, within a factor ``effort_ratio``, give or
-   take ``effort_slack`` [m]), so that the clip's timing fits the path's motion.  A walk's
-   segment should also change the root's heading as the path does (within
-   ``heading_tolerance`` [rad]; ``heading_acts`` asks it of acts too): each node is aligned
-   on its own, so the metric cannot tell a 90-degree turn from a straight walk, and the
-   clip's timing of a turn is no model for a straight walk.  It is a preference: when no
-   segment turns like the path (the CMU set has no 180-degree turn on the spot, Placing's
-   walk), the segments that turn otherwise are used, with a warning and
-   ``heading_relaxed`` on the phase.
+   take ``effort_slack`` [m]), so that the clip's timing fits the path's motion.
+   Optionally (``heading_walks``, ``heading_acts``) a segment should also change the root's
+   heading as the path does, within ``heading_tolerance`` [rad]: each node is aligned on its
+   own, so the metric cannot tell a 90-degree turn from a straight walk.  It is a
+   preference: when no segment turns like the path, the others are used, with a warning and
+   ``heading_relaxed`` on the phase.  It is off by default because on the benchmark scenes
+   it is not better: the CMU set has no 180-degree turn on the spot for Placing's walk (the
+   preference is relaxed), and Walk & Bend's straight walk moves from 16_17 (a 90-degree
+   turn, 2.90 s, E 1.05 m²) to 16_22 (1.47 s for 3.5 m, E 1.39 m², and HMT-I collides in
+   234 frames instead of 96).
 3. Warps are fitted best-first (:func:`_fit_best`): every segment gets a coarse lower bound on
    its energy from the search samples, the most promising ones a tighter band bound on their
    full-rate frames (:func:`humo.blend.warp.energy_lower_bound`), and the segment of least
@@ -30,8 +32,10 @@ Per phase of the path (Walk & Bend: the walk, then the act):
    below the best energy E = Σ_t d(M(t), C(f(t))) found (at most ``max_segments`` fits).
    The least energy wins; the next ``runners_up`` fitted ones are kept (a segment the bound
    ruled out is not fitted, so there may be fewer).  On the four benchmark scenes this fits
-   1-7 warps per phase instead of 12, and finds the same or better segments than fitting the
-   12 best end matches did, which lets the search try ``ends_per_clip`` = 5 ends a clip.
+   1-3 warps per phase instead of up to 12 and finds the same segments as fitting the 12
+   best end matches did.  (``ends_per_clip`` = 5 finds segments of lower energy on all four
+   scenes at about the same cost, but HMT-I then collides in more frames on three of them,
+   so the default stays 3.)
 4. The path gets the clip's timing, t = (f - a) / fps, phases one after another, and the
    mapped mocap postures q_m(t) = C(f(t)), moved onto each path frame by their optimal
    planar alignment.
@@ -69,8 +73,8 @@ class MappingConfig:
     search_fps: float = 30.0         # clip frames are searched at about this rate [Hz]
     match_threshold: float = 0.35    # [m] RMS point distance of a matching frame
     min_matches: int = 3             # matching frames that make a clip a candidate
-    ends_per_clip: int = 5           # start and end frames tried per candidate clip
-    max_segments: int = 12           # segments given to the time-warp fit
+    ends_per_clip: int = 3           # start and end frames tried per candidate clip (best local minima)
+    max_segments: int = 12           # at most this many warps fitted per phase (best-first by a lower bound)
     min_seconds: float = 0.5         # segment duration bounds [s]
     max_seconds: float = 15.0
     slope: tuple[float, float] = (0.8, 1.2)  # the warp's step bounds, times the mean step
@@ -80,8 +84,9 @@ class MappingConfig:
     act_travel: float = 1.0          # [m] an act's segment travels at most this more than the path
     effort_ratio: float = 1.5        # a segment moves the body within this factor of the path
     effort_slack: float = 0.05       # [m] ... give or take this much
-    heading_tolerance: float = 0.79  # [rad] a walk's segment turns like the path, give or take this much
-    heading_acts: bool = False       # ... and so does an act's
+    heading_walks: bool = False      # a walk's segment should change heading like the path (off: see above)
+    heading_acts: bool = False       # ... and an act's
+    heading_tolerance: float = 0.79  # [rad] ... give or take this much
     runners_up: int = 4
 
 
@@ -185,7 +190,7 @@ def map_phase(model: HumanModel, q: np.ndarray, s: np.ndarray, index: ClipIndex,
     turned_off: list = []  # segments that pass every filter but turn unlike the path
     yaw = np.unwrap(q[:, 3])
     path_turn = float(yaw[-1] - yaw[0])  # the path's heading change [rad]; the metric cannot see it
-    check_turn = walk or cfg.heading_acts
+    check_turn = cfg.heading_walks if walk else cfg.heading_acts
     walking = walk and path_travel >= cfg.walk_travel  # a short walk is held to the act's rules
     for ci in cands:
         c = index.clips[ci]

@@ -74,7 +74,7 @@ def test_the_index_is_built_once_per_database_and_model(model, cmu_db):
     assert a.effort[lo] == 0.0 and np.all(np.diff(a.effort[lo:hi]) >= 0)
 
 
-def test_a_walk_maps_onto_a_segment_that_turns_like_it(model, cmu_db):
+def test_with_the_heading_preference_a_walk_maps_onto_a_segment_that_turns_like_it(model, cmu_db):
     # 16_17 "walk, 90-degree left turn": the path turns about 90 deg; its segment must too.
     clip = cmu_db.clips[cmu_db.clip_index("16_17")]
     q = clip.q[100:480:4]
@@ -82,7 +82,8 @@ def test_a_walk_maps_onto_a_segment_that_turns_like_it(model, cmu_db):
     turn = np.unwrap(q[:, 3])[-1] - np.unwrap(q[:, 3])[0]
     assert turn > 1.0
     index = build_index(model, cmu_db)
-    ph = map_path(model, q, s, np.zeros(len(q), int), index, walking=np.array([True])).phases[0]
+    cfg = MappingConfig(heading_walks=True)
+    ph = map_path(model, q, s, np.zeros(len(q), int), index, walking=np.array([True]), cfg=cfg).phases[0]
     c = next(c for c in index.clips if c.name == ph.best.clip)
     assert abs(c.heading[int(ph.best.end)] - c.heading[int(ph.best.start)] - turn) <= MappingConfig().heading_tolerance
     assert not ph.heading_relaxed
@@ -94,6 +95,7 @@ def test_a_turn_no_clip_makes_is_mapped_without_the_heading_preference(model, cm
     q = np.repeat(clip.q[-1:], 30, axis=0)
     q[:, 3] += np.linspace(0, np.pi, 30)
     index = build_index(model, cmu_db)
-    ph = map_path(model, q, np.linspace(0, 1, 30), np.zeros(30, int), index, walking=np.array([True])).phases[0]
+    ph = map_path(model, q, np.linspace(0, 1, 30), np.zeros(30, int), index, walking=np.array([True]),
+                  cfg=MappingConfig(heading_walks=True)).phases[0]
     assert ph.heading_relaxed
     assert "turns like the path" in caplog.text
