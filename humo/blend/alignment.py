@@ -48,10 +48,11 @@ class Centred(NamedTuple):
 
 
 def centre(points: np.ndarray) -> Centred:
-    c = points[..., :2].mean(axis=1)
+    """Centred clouds of points (N, K, 3) [m] (contiguous arrays: the search reads them often)."""
+    c = np.einsum("nkd->nd", points[..., :2]) / points.shape[1]
     h = points[..., :2] - c[:, None, :]
-    z = points[..., 2]
-    return Centred(h, z, c, (h ** 2).sum((1, 2)) + (z ** 2).sum(1))
+    z = np.ascontiguousarray(points[..., 2])
+    return Centred(h, z, c, np.einsum("nkd,nkd->n", h, h) + np.einsum("nk,nk->n", z, z))
 
 
 def distance_matrix(a: Centred, b: Centred | "Flat") -> np.ndarray:
@@ -78,14 +79,24 @@ def flat(b: Centred) -> Flat:
     return Flat(np.ascontiguousarray(b.h.reshape(N, -1).T), np.ascontiguousarray(b.z.T), b.sq)
 
 
+def paired_sq_distance(a: Centred, b: Centred) -> np.ndarray:
+    """Row-wise (N,) mean squared distances [m²] after the optimal planar alignment of each b
+    onto its a (:func:`paired_distance` without the transform)."""
+    return np.maximum(_paired(a, b)[0], 0.0) / a.h.shape[1]
+
+
+def _paired(a: Centred, b: Centred):
+    S1 = np.einsum("nkd,nkd->n", a.h, b.h)
+    S2 = np.einsum("nk,nk->n", a.h[..., 1], b.h[..., 0]) - np.einsum("nk,nk->n", a.h[..., 0], b.h[..., 1])
+    d = a.sq + b.sq - 2.0 * np.sqrt(S1 ** 2 + S2 ** 2) - 2.0 * np.einsum("nk,nk->n", a.z, b.z)
+    return d, S1, S2
+
+
 def paired_distance(a: Centred, b: Centred) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Row-wise: (N,) mean squared distances, (N,) angles [rad] and (N, 2) translations that
     map each b onto its a (``x_a = R(theta) x_b + t``)."""
-    ax, ay, bx, by = a.h[..., 0], a.h[..., 1], b.h[..., 0], b.h[..., 1]
-    S1 = (ax * bx + ay * by).sum(1)
-    S2 = (ay * bx - ax * by).sum(1)
+    d, S1, S2 = _paired(a, b)
     theta = np.arctan2(S2, S1)
-    d = a.sq + b.sq - 2.0 * np.sqrt(S1 ** 2 + S2 ** 2) - 2.0 * (a.z * b.z).sum(1)
     c, s = np.cos(theta), np.sin(theta)
     t = a.centre - np.stack([c * b.centre[:, 0] - s * b.centre[:, 1], s * b.centre[:, 0] + c * b.centre[:, 1]], -1)
     return np.maximum(d, 0.0) / a.h.shape[1], theta, t
@@ -125,15 +136,16 @@ def centred_distance_slope(a: Centred, bh: np.ndarray, bz: np.ndarray, dh: np.nd
     K = bh.shape[1]
     ah = a.h
     ar = np.stack([ah[..., 1], -ah[..., 0]], -1)  # S2 = <(ay, -ax), b_h>
-    S1 = (ah * bh).sum((1, 2))
-    S2 = (ar * bh).sum((1, 2))
+    S1 = np.einsum("nkd,nkd->n", ah, bh)
+    S2 = np.einsum("nkd,nkd->n", ar, bh)
     rho = np.sqrt(S1 ** 2 + S2 ** 2)
     dzab = a.z - bz
-    d = (ah ** 2).sum((1, 2)) + (bh ** 2).sum((1, 2)) - 2.0 * rho + (dzab ** 2).sum(1)
+    d = a.sq - np.einsum("nk,nk->n", a.z, a.z) + np.einsum("nkd,nkd->n", bh, bh) - 2.0 * rho \
+        + np.einsum("nk,nk->n", dzab, dzab)
     if dh is None:
         return np.maximum(d, 0.0) / K, None
-    dS1 = (ah * dh).sum((1, 2))
-    dS2 = (ar * dh).sum((1, 2))
-    dd = 2.0 * (bh * dh).sum((1, 2)) - 2.0 * (S1 * dS1 + S2 * dS2) / np.maximum(rho, 1e-12) \
-        - 2.0 * (dzab * dz).sum(1)
+    dS1 = np.einsum("nkd,nkd->n", ah, dh)
+    dS2 = np.einsum("nkd,nkd->n", ar, dh)
+    dd = 2.0 * np.einsum("nkd,nkd->n", bh, dh) - 2.0 * (S1 * dS1 + S2 * dS2) / np.maximum(rho, 1e-12) \
+        - 2.0 * np.einsum("nk,nk->n", dzab, dz)
     return np.maximum(d, 0.0) / K, dd / K

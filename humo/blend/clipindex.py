@@ -30,7 +30,8 @@ from typing import Protocol, Sequence
 
 import numpy as np
 
-from humo.blend.alignment import Centred, Flat, apply_planar, centre, flat, paired_distance, point_clouds
+from humo.blend.alignment import (Centred, Flat, apply_planar, centre, flat, paired_distance, paired_sq_distance,
+                                  point_clouds)
 from humo.model.skeleton import HumanModel
 
 
@@ -98,8 +99,8 @@ def _heads(frames: np.ndarray, n: int, pairs: int) -> np.ndarray:
 def _loops(first: Centred, last: Centred, heads: Centred, nexts: Centred, steps: float) -> bool:
     """Whether the clip whose first and last frames, frames ``heads`` and the frames after
     them are given (centred clouds) loops (see the module docstring)."""
-    step = np.median(np.sqrt(paired_distance(heads, nexts)[0]))
-    ends = np.sqrt(paired_distance(first, last)[0][0])
+    step = np.median(np.sqrt(paired_sq_distance(heads, nexts)))
+    ends = np.sqrt(paired_sq_distance(first, last)[0])
     return bool(ends <= steps * max(step, 1e-4))
 
 
@@ -161,10 +162,10 @@ def _build(model: HumanModel, db: ClipDatabase, search_fps: float, cyclic_steps:
                            ).astype(np.int64) if raw else np.zeros(0, np.int64)
     nexts = np.concatenate([at[i] + 1 + np.arange(len(h)) for i, (h, _) in enumerate(extra)]
                            ).astype(np.int64) if raw else np.zeros(0, np.int64)
-    step = np.sqrt(paired_distance(rows(C, heads), rows(C, nexts))[0])
+    step = np.sqrt(paired_sq_distance(rows(C, heads), rows(C, nexts)))
     split = np.cumsum([len(h) for h, _ in extra])[:-1]
     median = np.array([np.median(x) for x in np.split(step, split)]) if raw else np.zeros(0)
-    ends = np.sqrt(paired_distance(rows(C, offsets[:-1]), rows(C, at[:-1]))[0])
+    ends = np.sqrt(paired_sq_distance(rows(C, offsets[:-1]), rows(C, at[:-1])))
     loops_of = ends <= cyclic_steps * np.maximum(median, 1e-4)
     clips, clouds = [], []
     for c_i, ((k, c, q), fr) in enumerate(zip(raw, sample)):
@@ -186,7 +187,7 @@ def _build(model: HumanModel, db: ClipDatabase, search_fps: float, cyclic_steps:
     else:
         C = rows(C, slice(0, int(offsets[-1])))
     # Body motion between consecutive samples, cumulated per clip (0 at each clip's start).
-    steps = np.sqrt(paired_distance(rows(C, slice(1, None)), rows(C, slice(None, -1)))[0]) if len(C.sq) > 1 \
+    steps = np.sqrt(paired_sq_distance(rows(C, slice(1, None)), rows(C, slice(None, -1)))) if len(C.sq) > 1 \
         else np.zeros(0)
     steps = np.concatenate([[0.0], steps])[:len(C.sq)]
     steps[offsets[:-1][offsets[:-1] < len(steps)]] = 0.0
