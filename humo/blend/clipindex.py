@@ -90,33 +90,38 @@ def unroll(model: HumanModel, q: np.ndarray, loops: int) -> np.ndarray:
     return np.concatenate(out)
 
 
+_PAIRS = 64  # pairs of consecutive frames for a clip's median frame step
+
+
 def _heads(frames: np.ndarray, n: int, pairs: int) -> np.ndarray:
     """Up to ``pairs`` of ``frames`` (sorted), spread evenly, each with a next frame in a clip of n."""
     heads = frames[frames < n - 1]
     return heads[np.unique(np.linspace(0, len(heads) - 1, min(pairs, len(heads))).round().astype(int))]
 
 
-def _loops(first: Centred, last: Centred, heads: Centred, nexts: Centred, steps: float) -> bool:
-    """Whether the clip whose first and last frames, frames ``heads`` and the frames after
-    them are given (centred clouds) loops (see the module docstring)."""
-    step = np.median(np.sqrt(paired_sq_distance(heads, nexts)))
-    ends = np.sqrt(paired_sq_distance(first, last)[0])
-    return bool(ends <= steps * max(step, 1e-4))
+def _loops(C: Centred, firsts: np.ndarray, lasts: np.ndarray, heads: np.ndarray, nexts: np.ndarray,
+           counts: np.ndarray, steps: float) -> np.ndarray:
+    """(n_clips,) bool: whether each clip loops (see the module docstring), from rows of C: each
+    clip's first and last frame (firsts, lasts (n_clips,)) and ``counts`` of its pairs of
+    consecutive frames (heads, nexts (sum counts,), clip after clip)."""
+    step = np.sqrt(paired_sq_distance(rows(C, heads), rows(C, nexts)))
+    median = np.array([np.median(x) for x in np.split(step, np.cumsum(counts)[:-1])])
+    ends = np.sqrt(paired_sq_distance(rows(C, firsts), rows(C, lasts)))
+    return ends <= steps * np.maximum(median, 1e-4)
 
 
-def is_cyclic(model: HumanModel, q: np.ndarray, steps: float = 3.0, pairs: int = 64) -> bool:
+def is_cyclic(model: HumanModel, q: np.ndarray, steps: float = 3.0, pairs: int = _PAIRS) -> bool:
     """Whether clip q (F, 38) loops: its last frame is within ``steps`` median frame steps
     (RMS point distance, planar-aligned; the median over ``pairs`` spread pairs) of its first."""
     q = np.asarray(q, float)
     n = len(q)
     heads = _heads(np.arange(n), n, pairs)
-    C = centre(point_clouds(model, q[np.concatenate([[0, n - 1], heads, heads + 1])]))
     m = len(heads)
-    return _loops(rows(C, slice(0, 1)), rows(C, slice(1, 2)), rows(C, slice(2, 2 + m)), rows(C, slice(2 + m, None)),
-                  steps)
+    C = centre(point_clouds(model, q[np.concatenate([[0, n - 1], heads, heads + 1])]))
+    return bool(_loops(C, np.array([0]), np.array([1]), 2 + np.arange(m), 2 + m + np.arange(m), np.array([m]),
+                       steps)[0])
 
 
-_PAIRS = 64
 _CACHE: list[tuple[weakref.ref, weakref.ref, tuple, ClipIndex]] = []
 _CACHE_SIZE = 4
 
@@ -156,17 +161,13 @@ def _build(model: HumanModel, db: ClipDatabase, search_fps: float, cyclic_steps:
     P = point_clouds(model, np.concatenate(Q)) if raw else np.zeros((0, len(model.body_names) + len(model.frames), 3))
     C = centre(P)
     offsets = np.concatenate([[0], np.cumsum([len(fr) for fr in sample])]).astype(np.int64)
-    # The cyclic test of every clip in two paired distances (see _loops).
+    # The cyclic test of every clip at once.
     at = int(offsets[-1]) + np.concatenate([[0], np.cumsum([len(e) for _, e in extra])]).astype(np.int64)
-    heads = np.concatenate([offsets[i] + np.searchsorted(fr, h) for i, (fr, (h, _)) in enumerate(zip(sample, extra))]
-                           ).astype(np.int64) if raw else np.zeros(0, np.int64)
-    nexts = np.concatenate([at[i] + 1 + np.arange(len(h)) for i, (h, _) in enumerate(extra)]
-                           ).astype(np.int64) if raw else np.zeros(0, np.int64)
-    step = np.sqrt(paired_sq_distance(rows(C, heads), rows(C, nexts)))
-    split = np.cumsum([len(h) for h, _ in extra])[:-1]
-    median = np.array([np.median(x) for x in np.split(step, split)]) if raw else np.zeros(0)
-    ends = np.sqrt(paired_sq_distance(rows(C, offsets[:-1]), rows(C, at[:-1])))
-    loops_of = ends <= cyclic_steps * np.maximum(median, 1e-4)
+    heads = [offsets[i] + np.searchsorted(fr, h) for i, (fr, (h, _)) in enumerate(zip(sample, extra))]
+    nexts = [at[i] + 1 + np.arange(len(h)) for i, (h, _) in enumerate(extra)]
+    loops_of = _loops(C, offsets[:-1], at[:-1], np.concatenate(heads).astype(np.int64),
+                      np.concatenate(nexts).astype(np.int64), np.array([len(h) for h, _ in extra]),
+                      cyclic_steps) if raw else np.zeros(0, bool)
     clips, clouds = [], []
     for c_i, ((k, c, q), fr) in enumerate(zip(raw, sample)):
         here = rows(C, slice(offsets[c_i], offsets[c_i + 1]))
