@@ -126,6 +126,11 @@ _CACHE: list[tuple[weakref.ref, weakref.ref, tuple, ClipIndex]] = []
 _CACHE_SIZE = 4
 
 
+def clear_cache() -> None:
+    """Forget the indices :func:`build_index` keeps (a benchmark times a build from scratch)."""
+    _CACHE.clear()
+
+
 def build_index(model: HumanModel, db: ClipDatabase, *, search_fps: float = 30.0,
                 cyclic_steps: float = 3.0, loops: int = 4, cache: bool = True) -> ClipIndex:
     """Point clouds of every clip at about ``search_fps``, cyclic clips unrolled (kept for
