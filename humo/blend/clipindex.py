@@ -24,6 +24,7 @@ paths against one database in one process, builds it once.
 """
 from __future__ import annotations
 
+import functools
 import weakref
 from dataclasses import dataclass
 from typing import Protocol, Sequence
@@ -53,10 +54,15 @@ class IndexedClip:
     fps: float               # full rate [Hz]
     q: np.ndarray            # (F, 38) full rate (unrolled when cyclic)
     travel: np.ndarray       # (F,) cumulative horizontal root travel [m]
-    heading: np.ndarray      # (F,) root heading (yaw) unwrapped along the clip [rad]
     frames: np.ndarray       # (S,) full-rate frame numbers of the search samples
     loops: int               # 1, or the copies of a cyclic clip
     source: int              # index of the clip in the database
+
+    @functools.cached_property
+    def heading(self) -> np.ndarray:
+        """(F,) root heading (yaw) unwrapped along the clip [rad] (on first use: the heading
+        preference is optional)."""
+        return np.unwrap(self.q[:, 3])
 
 
 @dataclass(frozen=True, eq=False)
@@ -185,7 +191,7 @@ def _build(model: HumanModel, db: ClipDatabase, search_fps: float, cyclic_steps:
             here = centre(point_clouds(model, q[fr]))
         dxy = np.linalg.norm(np.diff(q[:, :2], axis=0), axis=1)
         travel = np.concatenate([[0.0], np.cumsum(dxy)])
-        clips.append(IndexedClip(c.name, float(c.fps), q, travel, np.unwrap(q[:, 3]), fr, n_loops, k))
+        clips.append(IndexedClip(c.name, float(c.fps), q, travel, fr, n_loops, k))
         clouds.append(here)
     if clips and any(c.loops > 1 for c in clips):
         C = Centred(*(np.concatenate([getattr(x, f) for x in clouds]) for f in Centred._fields))
