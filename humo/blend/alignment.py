@@ -60,10 +60,21 @@ def distance_matrix(a: Centred, b: Centred | "Flat") -> np.ndarray:
     (b: centred clouds, or their :func:`flat` layout, which a search index keeps)."""
     fb = b if isinstance(b, Flat) else flat(b)
     n, K = a.h.shape[:2]
-    S1 = a.h.reshape(n, 2 * K) @ fb.hT
-    S2 = np.stack([a.h[..., 1], -a.h[..., 0]], -1).reshape(n, 2 * K) @ fb.hT
-    d = a.sq[:, None] + fb.sq[None, :] - 2.0 * np.sqrt(S1 * S1 + S2 * S2) - 2.0 * (a.z @ fb.zT)
-    return np.maximum(d, 0.0) / K
+    A = np.concatenate([a.h.reshape(n, 2 * K), np.stack([a.h[..., 1], -a.h[..., 0]], -1).reshape(n, 2 * K)])
+    S = A @ fb.hT                       # S1 rows, then S2 rows
+    S1, S2 = S[:n], S[n:]
+    np.multiply(S1, S1, out=S1)         # in place: the (n, Nb) temporaries dominate, not the products
+    np.multiply(S2, S2, out=S2)
+    S1 += S2
+    np.sqrt(S1, out=S1)
+    d = a.z @ fb.zT
+    d += S1
+    d *= -2.0
+    d += a.sq[:, None]
+    d += fb.sq[None, :]
+    np.maximum(d, 0.0, out=d)
+    d /= K
+    return d
 
 
 class Flat(NamedTuple):
