@@ -19,13 +19,25 @@ from humo.model import kinematics as kin
 from humo.model.skeleton import HumanModel
 
 
+_CHUNK = 2048  # postures per kinematics batch: its (bodies, 3, 3, N) temporaries stay in cache
+
+
 def point_clouds(model: HumanModel, Q: np.ndarray) -> np.ndarray:
-    """(N, K, 3) points of postures Q (N, 38): body origins and named frames [m]."""
+    """(N, K, 3) points of postures Q (N, 38): body origins and named frames [m].
+
+    Computed in batches of a few thousand postures: one batch of all the frames of a posture
+    database is slower (its temporaries of tens of MB miss the caches and fault in fresh pages
+    on a first call)."""
     Q = np.atleast_2d(Q)
-    pose = kin.pose_soa(model, Q)
     frames = list(model.frames.values())
-    extra = kin.points_soa(pose, np.array([b for b, _ in frames]), np.stack([p for _, p in frames]))
-    return np.concatenate([pose.p, extra], axis=0).transpose(2, 0, 1)
+    body = np.array([b for b, _ in frames])
+    local = np.stack([p for _, p in frames])
+    out = np.empty((len(Q), model.n_bodies + len(frames), 3))
+    for i in range(0, len(Q), _CHUNK):
+        pose = kin.pose_soa(model, Q[i:i + _CHUNK])
+        extra = kin.points_soa(pose, body, local)
+        out[i:i + _CHUNK] = np.concatenate([pose.p, extra], axis=0).transpose(2, 0, 1)
+    return out
 
 
 class Centred(NamedTuple):
@@ -36,29 +48,66 @@ class Centred(NamedTuple):
 
 
 def centre(points: np.ndarray) -> Centred:
-    c = points[..., :2].mean(axis=1)
+    """Centred clouds of points (N, K, 3) [m] (contiguous arrays: the search reads them often)."""
+    c = np.einsum("nkd->nd", points[..., :2]) / points.shape[1]
     h = points[..., :2] - c[:, None, :]
-    z = points[..., 2]
-    return Centred(h, z, c, (h ** 2).sum((1, 2)) + (z ** 2).sum(1))
+    z = np.ascontiguousarray(points[..., 2])
+    return Centred(h, z, c, np.einsum("nkd,nkd->n", h, h) + np.einsum("nk,nk->n", z, z))
 
 
-def distance_matrix(a: Centred, b: Centred) -> np.ndarray:
-    """(Na, Nb) mean squared point distance [m²] after optimal planar alignment of b onto a."""
-    ax, ay, bx, by = a.h[..., 0], a.h[..., 1], b.h[..., 0], b.h[..., 1]
-    S1 = ax @ bx.T + ay @ by.T
-    S2 = ay @ bx.T - ax @ by.T
-    d = a.sq[:, None] + b.sq[None, :] - 2.0 * np.sqrt(S1 ** 2 + S2 ** 2) - 2.0 * (a.z @ b.z.T)
-    return np.maximum(d, 0.0) / a.h.shape[1]
+def distance_matrix(a: Centred, b: Centred | "Flat") -> np.ndarray:
+    """(Na, Nb) mean squared point distance [m²] after optimal planar alignment of b onto a
+    (b: centred clouds, or their :func:`flat` layout, which a search index keeps)."""
+    fb = b if isinstance(b, Flat) else flat(b)
+    n, K = a.h.shape[:2]
+    A = np.concatenate([a.h.reshape(n, 2 * K), np.stack([a.h[..., 1], -a.h[..., 0]], -1).reshape(n, 2 * K)])
+    S = A @ fb.hT                       # S1 rows, then S2 rows
+    S1, S2 = S[:n], S[n:]
+    np.multiply(S1, S1, out=S1)         # in place: the (n, Nb) temporaries dominate, not the products
+    np.multiply(S2, S2, out=S2)
+    S1 += S2
+    np.sqrt(S1, out=S1)
+    d = a.z @ fb.zT
+    d += S1
+    d *= -2.0
+    d += a.sq[:, None]
+    d += fb.sq[None, :]
+    np.maximum(d, 0.0, out=d)
+    d /= K
+    return d
+
+
+class Flat(NamedTuple):
+    """Centred clouds laid out for :func:`distance_matrix`: contiguous columns per cloud."""
+
+    hT: np.ndarray       # (2K, N) horizontal coordinates, x and y of each point in turn
+    zT: np.ndarray       # (K, N) heights
+    sq: np.ndarray       # (N,) as in Centred
+
+
+def flat(b: Centred) -> Flat:
+    N = len(b.sq)
+    return Flat(np.ascontiguousarray(b.h.reshape(N, -1).T), np.ascontiguousarray(b.z.T), b.sq)
+
+
+def paired_sq_distance(a: Centred, b: Centred) -> np.ndarray:
+    """Row-wise (N,) mean squared distances [m²] after the optimal planar alignment of each b
+    onto its a (:func:`paired_distance` without the transform)."""
+    return np.maximum(_paired(a, b)[0], 0.0) / a.h.shape[1]
+
+
+def _paired(a: Centred, b: Centred):
+    S1 = np.einsum("nkd,nkd->n", a.h, b.h)
+    S2 = np.einsum("nk,nk->n", a.h[..., 1], b.h[..., 0]) - np.einsum("nk,nk->n", a.h[..., 0], b.h[..., 1])
+    d = a.sq + b.sq - 2.0 * np.sqrt(S1 ** 2 + S2 ** 2) - 2.0 * np.einsum("nk,nk->n", a.z, b.z)
+    return d, S1, S2
 
 
 def paired_distance(a: Centred, b: Centred) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Row-wise: (N,) mean squared distances, (N,) angles [rad] and (N, 2) translations that
     map each b onto its a (``x_a = R(theta) x_b + t``)."""
-    ax, ay, bx, by = a.h[..., 0], a.h[..., 1], b.h[..., 0], b.h[..., 1]
-    S1 = (ax * bx + ay * by).sum(1)
-    S2 = (ay * bx - ax * by).sum(1)
+    d, S1, S2 = _paired(a, b)
     theta = np.arctan2(S2, S1)
-    d = a.sq + b.sq - 2.0 * np.sqrt(S1 ** 2 + S2 ** 2) - 2.0 * (a.z * b.z).sum(1)
     c, s = np.cos(theta), np.sin(theta)
     t = a.centre - np.stack([c * b.centre[:, 0] - s * b.centre[:, 1], s * b.centre[:, 0] + c * b.centre[:, 1]], -1)
     return np.maximum(d, 0.0) / a.h.shape[1], theta, t
@@ -83,17 +132,31 @@ def paired_distance_slope(a: Centred, b: np.ndarray, db: np.ndarray) -> tuple[np
     squared point distance [m²] after the optimal planar alignment of b onto a, and
     ``dd`` (N,), its derivative along db (the alignment is optimal, so its own change drops
     out of the first-order term: envelope theorem)."""
-    K = b.shape[1]
     bh = b[..., :2] - b[..., :2].mean(axis=1, keepdims=True)
     dh = db[..., :2] - db[..., :2].mean(axis=1, keepdims=True)
-    ax, ay = a.h[..., 0], a.h[..., 1]
-    S1 = (ax * bh[..., 0] + ay * bh[..., 1]).sum(1)
-    S2 = (ay * bh[..., 0] - ax * bh[..., 1]).sum(1)
-    dS1 = (ax * dh[..., 0] + ay * dh[..., 1]).sum(1)
-    dS2 = (ay * dh[..., 0] - ax * dh[..., 1]).sum(1)
+    return centred_distance_slope(a, bh, b[..., 2], dh, db[..., 2])
+
+
+def centred_distance_slope(a: Centred, bh: np.ndarray, bz: np.ndarray, dh: np.ndarray | None = None,
+                           dz: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray | None]:
+    """:func:`paired_distance_slope` of clouds whose horizontal part is already centred:
+    bh (N, K, 2) centred horizontal coordinates and bz (N, K) heights, moving along
+    dh (N, K, 2) (centred) and dz (N, K).  Without a direction, ``dd`` is None.  (Centring
+    is linear, so a blend of centred clouds is the centred blend: the time warp centres its
+    clip frames once.)"""
+    K = bh.shape[1]
+    ah = a.h
+    ar = np.stack([ah[..., 1], -ah[..., 0]], -1)  # S2 = <(ay, -ax), b_h>
+    S1 = np.einsum("nkd,nkd->n", ah, bh)
+    S2 = np.einsum("nkd,nkd->n", ar, bh)
     rho = np.sqrt(S1 ** 2 + S2 ** 2)
-    bz, dz = b[..., 2], db[..., 2]
-    d = (a.h ** 2).sum((1, 2)) + (bh ** 2).sum((1, 2)) - 2.0 * rho + ((a.z - bz) ** 2).sum(1)
-    dd = 2.0 * (bh * dh).sum((1, 2)) - 2.0 * (S1 * dS1 + S2 * dS2) / np.maximum(rho, 1e-12) \
-        - 2.0 * ((a.z - bz) * dz).sum(1)
+    dzab = a.z - bz
+    d = a.sq - np.einsum("nk,nk->n", a.z, a.z) + np.einsum("nkd,nkd->n", bh, bh) - 2.0 * rho \
+        + np.einsum("nk,nk->n", dzab, dzab)
+    if dh is None:
+        return np.maximum(d, 0.0) / K, None
+    dS1 = np.einsum("nkd,nkd->n", ah, dh)
+    dS2 = np.einsum("nkd,nkd->n", ar, dh)
+    dd = 2.0 * np.einsum("nkd,nkd->n", bh, dh) - 2.0 * (S1 * dS1 + S2 * dS2) / np.maximum(rho, 1e-12) \
+        - 2.0 * np.einsum("nk,nk->n", dzab, dz)
     return np.maximum(d, 0.0) / K, dd / K

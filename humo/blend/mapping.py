@@ -16,9 +16,26 @@ Per phase of the path (Walk & Bend: the walk, then the act):
    no model for a reach); and for an act, move the body about as much as the path does (the sum of the
    aligned distances between consecutive samples, within a factor ``effort_ratio``, give or
    take ``effort_slack`` [m]), so that the clip's timing fits the path's motion.
-3. The best ``max_segments`` segments by end match get a time warp fitted by
-   Levenberg-Marquardt (:mod:`humo.blend.warp`); the one of least energy
-   E = Σ_t d(M(t), C(f(t))) wins, the next ``runners_up`` are kept.
+   Optionally (``heading_walks``, ``heading_acts``) a segment should also change the root's
+   heading as the path does, within ``heading_tolerance`` [rad]: each node is aligned on its
+   own, so the metric cannot tell a 90-degree turn from a straight walk.  It is a
+   preference: when no segment turns like the path, the others are used, with a warning and
+   ``heading_relaxed`` on the phase.  It is off by default because on the benchmark scenes
+   it is not better: the CMU set has no 180-degree turn on the spot for Placing's walk (the
+   preference is relaxed), and Walk & Bend's straight walk moves from 16_17 (a 90-degree
+   turn, 2.90 s, E 1.05 m²) to 16_22 (1.47 s for 3.5 m, E 1.39 m², and HMT-I collides in
+   234 frames instead of 96).
+3. Warps are fitted best-first (:func:`_fit_best`): every segment gets a coarse lower bound on
+   its energy from the search samples, the most promising ones a tighter band bound on their
+   full-rate frames (:func:`humo.blend.warp.energy_lower_bound`), and the segment of least
+   bound is fitted next by Levenberg-Marquardt (:mod:`humo.blend.warp`), until no bound is
+   below the best energy E = Σ_t d(M(t), C(f(t))) found (at most ``max_segments`` fits).
+   The least energy wins; the next ``runners_up`` fitted ones are kept (a segment the bound
+   ruled out is not fitted, so there may be fewer).  On the four benchmark scenes this fits
+   1-3 warps per phase instead of up to 12 and finds the same segments as fitting the 12
+   best end matches did.  (``ends_per_clip`` = 5 finds segments of lower energy on all four
+   scenes at about the same cost, but HMT-I then collides in more frames on three of them,
+   so the default stays 3.)
 4. The path gets the clip's timing, t = (f - a) / fps, phases one after another, and the
    mapped mocap postures q_m(t) = C(f(t)), moved onto each path frame by their optimal
    planar alignment.
@@ -28,16 +45,20 @@ closest.
 """
 from __future__ import annotations
 
+import heapq
+import logging
 from dataclasses import dataclass
 
 import numpy as np
 
 from humo.blend.alignment import Centred, apply_planar, centre, distance_matrix, paired_distance, point_clouds
 from humo.blend.clipindex import ClipIndex, IndexedClip
-from humo.blend.warp import fit_warp
+from humo.blend.warp import energy_lower_bound, fit_warp, node_bands
 from humo.errors import HumoError
 from humo.model.skeleton import HumanModel
 from humo.motion.path import Path
+
+log = logging.getLogger(__name__)
 
 
 class MappingFailed(HumoError):
@@ -52,8 +73,8 @@ class MappingConfig:
     search_fps: float = 30.0         # clip frames are searched at about this rate [Hz]
     match_threshold: float = 0.35    # [m] RMS point distance of a matching frame
     min_matches: int = 3             # matching frames that make a clip a candidate
-    ends_per_clip: int = 3           # start and end frames tried per candidate clip
-    max_segments: int = 12           # segments given to the time-warp fit
+    ends_per_clip: int = 3           # start and end frames tried per candidate clip (best local minima)
+    max_segments: int = 12           # at most this many warps fitted per phase (best-first by a lower bound)
     min_seconds: float = 0.5         # segment duration bounds [s]
     max_seconds: float = 15.0
     slope: tuple[float, float] = (0.8, 1.2)  # the warp's step bounds, times the mean step
@@ -63,6 +84,9 @@ class MappingConfig:
     act_travel: float = 1.0          # [m] an act's segment travels at most this more than the path
     effort_ratio: float = 1.5        # a segment moves the body within this factor of the path
     effort_slack: float = 0.05       # [m] ... give or take this much
+    heading_walks: bool = False      # a walk's segment should change heading like the path (off: see above)
+    heading_acts: bool = False       # ... and an act's
+    heading_tolerance: float = 0.79  # [rad] ... give or take this much
     runners_up: int = 4
 
 
@@ -94,6 +118,7 @@ class PhaseMapping:
     segments: int            # segments that passed the filters
     fitted: int              # segments whose warp was fitted
     evaluations: int         # LM residual evaluations, all fits
+    heading_relaxed: bool = False  # no segment turned like the path; ones that turn otherwise were used
 
     def times(self, s: np.ndarray) -> np.ndarray:
         """Seconds since the phase began, at path parameters s (m,)."""
@@ -156,18 +181,21 @@ def map_phase(model: HumanModel, q: np.ndarray, s: np.ndarray, index: ClipIndex,
     effort_path = float(np.sqrt(paired_distance(_rows(M, slice(1, None)), _rows(M, slice(None, -1)))[0]).sum())
     if index.n_samples == 0:
         raise MappingFailed("the posture database holds no clip of 3 frames or more")
-    D = np.sqrt(distance_matrix(M, index.clouds))  # (n, S) RMS [m]
+    D = np.sqrt(distance_matrix(M, index.flat))  # (n, S) RMS [m]
     hits = (D.min(axis=0) < cfg.match_threshold).astype(np.int64)
     per_clip = np.add.reduceat(hits, index.offsets[:-1]) if len(hits) else np.zeros(0, int)
     cands = [i for i in range(len(index.clips)) if per_clip[i] >= cfg.min_matches]
     segs = []
     rejected = {"duration": 0, "travel": 0, "effort": 0}
+    turned_off: list = []  # segments that pass every filter but turn unlike the path
+    yaw = np.unwrap(q[:, 3])
+    path_turn = float(yaw[-1] - yaw[0])  # the path's heading change [rad]; the metric cannot see it
+    check_turn = cfg.heading_walks if walk else cfg.heading_acts
+    walking = walk and path_travel >= cfg.walk_travel  # a short walk is held to the act's rules
     for ci in cands:
         c = index.clips[ci]
         lo, hi = index.offsets[ci], index.offsets[ci + 1]
-        C = _rows(index.clouds, slice(lo, hi))
-        steps = np.sqrt(paired_distance(_rows(C, slice(1, None)), _rows(C, slice(None, -1)))[0])
-        effort = np.concatenate([[0.0], np.cumsum(steps)])  # (S,) body motion [m] along the clip
+        effort = index.effort[lo:hi]  # (S,) body motion [m] along the clip
         starts = _best_minima(D[0, lo:hi], cfg.match_threshold, cfg.ends_per_clip)
         ends = _best_minima(D[-1, lo:hi], cfg.match_threshold, cfg.ends_per_clip)
         for i in starts:
@@ -178,7 +206,7 @@ def map_phase(model: HumanModel, q: np.ndarray, s: np.ndarray, index: ClipIndex,
                     rejected["duration"] += 1
                     continue
                 moved = float(c.travel[fb] - c.travel[fa])
-                if walk and path_travel >= cfg.walk_travel:
+                if walking:
                     ok = path_travel / cfg.travel_ratio - cfg.travel_slack <= moved <= \
                         path_travel * cfg.travel_ratio + cfg.travel_slack
                 else:
@@ -191,19 +219,20 @@ def map_phase(model: HumanModel, q: np.ndarray, s: np.ndarray, index: ClipIndex,
                         effort_path * cfg.effort_ratio + cfg.effort_slack:
                     rejected["effort"] += 1
                     continue
-                segs.append((float(D[0, lo + i] + D[-1, lo + j]), ci, fa, fb))
+                seg = (float(D[0, lo + i] + D[-1, lo + j]), ci, fa, fb)
+                if check_turn and abs(c.heading[fb] - c.heading[fa] - path_turn) > cfg.heading_tolerance:
+                    turned_off.append(seg)
+                else:
+                    segs.append(seg)
+    relaxed = not segs and bool(turned_off)
+    if relaxed:
+        # No clip turns like the path: the heading is a preference, not a reason for no answer.
+        log.warning("phase %d: no segment turns like the path (%.0f deg +- %.0f deg); %d segments that turn "
+                    "otherwise are used", pid, np.degrees(path_turn), np.degrees(cfg.heading_tolerance), len(turned_off))
+        segs = turned_off
     if not segs:
         raise MappingFailed(_closest(D, index, cfg, walk, path_travel, pid, len(cands), rejected))
-    segs.sort(key=lambda x: x[0])
-    fits = []
-    evaluations = 0
-    cache: dict[int, tuple[int, np.ndarray]] = {}
-    for _, ci, fa, fb in segs[: cfg.max_segments]:
-        c = index.clips[ci]
-        first, P = _clouds(model, c, fa, fb, cache, ci)
-        w = fit_warp(M, P, first, float(fa), float(fb), cfg.slope)
-        evaluations += w.evaluations
-        fits.append((w.energy, ci, fa, fb, w))
+    fits = _fit_best(model, M, index, D, segs, cfg)
     fits.sort(key=lambda x: x[0])
     energy, ci, fa, fb, w = fits[0]
     c = index.clips[ci]
@@ -213,7 +242,85 @@ def map_phase(model: HumanModel, q: np.ndarray, s: np.ndarray, index: ClipIndex,
 
     runners = tuple(seg(e, i, x, y) for e, i, x, y, _ in fits[1:1 + cfg.runners_up])
     return PhaseMapping(pid, seg(energy, ci, fa, fb), c, node_s, w.f, w.rms, runners,
-                        len(cands), len(segs), len(fits), evaluations)
+                        len(cands), len(segs), len(fits), sum(f[4].evaluations for f in fits), relaxed)
+
+
+def _fit_best(model: HumanModel, M: Centred, index: ClipIndex, D: np.ndarray, segs: list,
+              cfg: MappingConfig) -> list:
+    """Fit warps best-first until no remaining segment can beat the best energy found.
+
+    Segments ``segs`` (end score, clip, first frame, last frame) get two lower bounds on
+    their energy: a coarse one from the search samples (``D`` (n, S) RMS [m]: each sample's
+    distance less the body motion to its neighbour samples, the most a frame in between can
+    gain), and, when the coarse one is still below the best energy, the band bound of
+    :func:`energy_lower_bound` on the full-rate frames.  The segment of least bound is fitted
+    next; the search stops when the least bound is no better than the best energy (at most
+    ``max_segments`` fits).  Returns (energy, clip, a, b, Warp) of the fitted segments."""
+    n = M.h.shape[0]
+    coarse = []
+    by_clip: dict[int, np.ndarray] = {}
+    for _, ci, fa, fb in segs:
+        c = index.clips[ci]
+        lo, hi = index.offsets[ci], index.offsets[ci + 1]
+        if ci not in by_clip:
+            step = np.diff(index.effort[lo:hi])
+            slack = np.maximum(np.concatenate([[0.0], step]), np.concatenate([step, [0.0]]))
+            by_clip[ci] = np.maximum(D[:, lo:hi] - slack[None, :], 0.0) ** 2
+        rate = max(int(c.frames[1] - c.frames[0]), 1) if len(c.frames) > 1 else 1
+        b_lo, b_hi = node_bands(fa, fb, n, cfg.slope)
+        g = np.arange(hi - lo)[None, :]
+        inside = (g >= np.floor(b_lo / rate)[:, None]) & (g <= np.ceil(b_hi / rate)[:, None])
+        coarse.append((float(np.where(inside, by_clip[ci], np.inf).min(axis=1).sum()), ci, fa, fb))
+    coarse.sort()
+    frames: dict[int, _ClipFrames] = {}
+    fine: list = []          # heap of (bound, clip, a, b)
+    fits: list = []
+    best, k = np.inf, 0
+    while len(fits) < cfg.max_segments:
+        next_coarse = coarse[k][0] if k < len(coarse) else np.inf
+        if fine and fine[0][0] <= next_coarse:
+            lb, ci, fa, fb = heapq.heappop(fine)
+            if lb >= best:
+                break
+            cf = frames[ci]
+            w = fit_warp(M, cf.P, cf.first, float(fa), float(fb), cfg.slope)
+            fits.append((w.energy, ci, fa, fb, w))
+            best = min(best, w.energy)
+        elif next_coarse < best:
+            _, ci, fa, fb = coarse[k]
+            k += 1
+            cf = frames.setdefault(ci, _ClipFrames(model, M, index.clips[ci].q))
+            cf.cover(fa, fb)
+            lb = energy_lower_bound(cf.D[:, fa - cf.first:fb - cf.first + 1], fa, fa, fb, cfg.slope)
+            heapq.heappush(fine, (lb, ci, fa, fb))
+        else:
+            break
+    return fits
+
+
+class _ClipFrames:
+    """Full-rate point clouds P (F, K, 3) of one clip's frames first..first+F-1 and their
+    distances D (n, F) [m²] to the nodes M, grown on demand."""
+
+    def __init__(self, model: HumanModel, M: Centred, q: np.ndarray):
+        self.model, self.M, self.q = model, M, q
+        self.first, self.P, self.D = 0, None, None
+
+    def cover(self, fa: int, fb: int) -> None:
+        if self.P is None:
+            self.first, self.P = fa, point_clouds(self.model, self.q[fa:fb + 1])
+            self.D = distance_matrix(self.M, centre(self.P))
+            return
+        last = self.first + len(self.P) - 1
+        if fa < self.first:
+            P = point_clouds(self.model, self.q[fa:self.first])
+            self.P = np.concatenate([P, self.P])
+            self.D = np.concatenate([distance_matrix(self.M, centre(P)), self.D], axis=1)
+            self.first = fa
+        if fb > last:
+            P = point_clouds(self.model, self.q[last + 1:fb + 1])
+            self.P = np.concatenate([self.P, P])
+            self.D = np.concatenate([self.D, distance_matrix(self.M, centre(P))], axis=1)
 
 
 def mapped_postures(model: HumanModel, pm: PhaseMapping, q: np.ndarray, s: np.ndarray) -> np.ndarray:
@@ -248,18 +355,6 @@ def _best_minima(row: np.ndarray, threshold: float, k: int) -> np.ndarray:
     right = np.concatenate([row[1:], [np.inf]])
     idx = np.flatnonzero((row <= left) & (row <= right) & (row < threshold))
     return idx[np.argsort(row[idx])[:k]]
-
-
-def _clouds(model, c: IndexedClip, fa: int, fb: int, cache, ci) -> tuple[int, np.ndarray]:
-    """Full-rate point clouds of clip frames covering [fa, fb] (cached per clip)."""
-    have = cache.get(ci)
-    if have is not None and have[0] <= fa and have[0] + len(have[1]) - 1 >= fb:
-        return have
-    lo = fa if have is None else min(fa, have[0])
-    hi = fb if have is None else max(fb, have[0] + len(have[1]) - 1)
-    out = (lo, point_clouds(model, c.q[lo:hi + 1]))
-    cache[ci] = out
-    return out
 
 
 def _closest(D: np.ndarray, index: ClipIndex, cfg: MappingConfig, walk: bool, travel: float, pid: int,
