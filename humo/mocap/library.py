@@ -61,12 +61,21 @@ def read_motion(path: str | Path) -> Motion:
 
 
 def discover(root: str | Path) -> list[Path]:
-    """Motion files under ``root`` (sorted): AMC, BVH, and DeepMimic JSON motions."""
+    """Motion files under ``root`` (sorted): AMC, BVH, and DeepMimic JSON motions.  Symlinked
+    folders are followed (a library assembled from links to subjects), each real folder once."""
     root = Path(root)
     if root.is_file():
         return [root]
+    found, seen = [], set()
+    for d, dirs, files in os.walk(root, followlinks=True):
+        real = os.path.realpath(d)
+        if real in seen:  # a link loop, or the same folder linked twice
+            dirs[:] = []
+            continue
+        seen.add(real)
+        found += [Path(d) / f for f in files]
     out = []
-    for p in sorted(root.rglob("*")):
+    for p in sorted(found):
         if not p.is_file() or p.suffix.lower() not in MOTION_SUFFIXES or p.name.startswith("."):
             continue
         if p.suffix.lower() in (".txt", ".json") and not deepmimic.looks_like_deepmimic(p):

@@ -73,3 +73,17 @@ def test_accuracy_and_compare(small_tree, cmu, cmu_bvh, capsys, tmp_path):
     assert main(["mocap", "compare", str(cmu / "02" / "02_02.amc"), str(cmu_bvh / "02_02.bvh"), "--skip", "3"]) == 0
     out = capsys.readouterr().out
     assert "295 frames" in out and "lfemur" in out
+
+
+def test_discover_follows_symlinked_subject_folders(tmp_path, shared_dir):
+    import os
+
+    from humo.mocap.library import discover
+
+    lib = tmp_path / "lib"
+    lib.mkdir()
+    os.symlink((shared_dir / "cmu" / "16").resolve(), lib / "16")
+    os.symlink((shared_dir / "cmu" / "16").resolve(), lib / "again")   # the same folder twice: once
+    found = discover(lib)
+    assert len(found) == len(list((shared_dir / "cmu" / "16").glob("*.amc")))
+    assert all(p.suffix == ".amc" for p in found)

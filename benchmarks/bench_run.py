@@ -1,0 +1,181 @@
+"""`humo run` on the benchmark scenes over seeds: HMT-II against the HMP, and the time per
+module beside the paper's Table 2.
+
+    python benchmarks/bench_run.py [--seeds 3] [--jobs 2] [SCENE ...]
+
+The posture database is built from ../shared/cmu *without subject 14* (everyday behaviours),
+which is held out: "closer to real people" is the per-component RMS joint-angle distance of
+each motion's frames to the nearest frame of subject 14's clips (which the pipeline never
+saw).  Per scene it prints: HMT-II's pass rate of `humo check`; mean PS per component (HMP /
+HMT-II); mean TV per elbow and knee; the held-out distance per component; the dimensionless
+squared jerk after a 6 Hz low-pass (the biomechanics convention, Hogan & Sternad 2009), HMP /
+HMT-II; and the seconds per Table 2 column, median over the seeds, with the paper's.
+"""
+from __future__ import annotations
+
+import argparse
+import concurrent.futures
+import json
+import os
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+import common  # noqa: F401
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+SCENES = ("picking", "placing", "walk_bend", "more_bending")
+PAPER_SUM = {"picking": 35.32, "placing": 43.83, "walk_bend": 79.46}
+PAPER = {"picking": (0.339, 0.188, 0.516, 4.235, 26.79, 2.844, 0.412),
+         "placing": (2.402, 0.188, 0.625, 3.157, 28.95, 3.578, 4.930),
+         "walk_bend": (9.765, 6.419, 0.779, 6.784, 30.67, 10.52, 14.53)}
+COLS = ("planning", "search_mapping", "ps", "tv", "clr", "blend", "replanning")
+HELD_OUT = "14"
+
+
+def mocap_split(shared: Path, work: Path) -> tuple[Path, list[Path]]:
+    """A folder of symlinks to every CMU subject but the held-out one, and the held-out AMCs."""
+    train = work / "cmu-train"
+    train.mkdir(exist_ok=True)
+    for sub in sorted((shared / "cmu").iterdir()):
+        if sub.is_dir() and sub.name != HELD_OUT and not (train / sub.name).exists():
+            os.symlink(sub.resolve(), train / sub.name)
+    return train, sorted((shared / "cmu" / HELD_OUT).glob("*.amc"))
+
+
+def one(scene: str, seed: int, mocap: Path, out: Path) -> dict:
+    d = out / f"{scene}-{seed}"
+    r = subprocess.run([sys.executable, "-m", "humo.cli.main", "-q", "run", str(ROOT / "scenes" / f"{scene}.yaml"),
+                        "--mocap", str(mocap), "--seed", str(seed), "-o", str(d), "--no-pictures"],
+                       cwd=ROOT, capture_output=True, text=True)
+    summary = json.loads((d / "summary.json").read_text()) if (d / "summary.json").exists() else None
+    return {"scene": scene, "seed": seed, "rc": r.returncode, "dir": str(d), "summary": summary,
+            "error": r.stderr.strip().splitlines()[-1] if r.returncode and r.stderr.strip() else ""}
+
+
+def jerk_cost(Q: np.ndarray, t: np.ndarray, cutoff: float = 6.0) -> float:
+    """Dimensionless squared jerk of the joint angles (32 DOFs) after a 6 Hz low-pass:
+    (T^5 / A^2) ∫ |q'''|^2 dt with A the path's joint-space amplitude (max - min per DOF)."""
+    from scipy.signal import butter, filtfilt
+
+    fs = 120.0
+    tu = np.arange(t[0], t[-1], 1.0 / fs)
+    if len(tu) < 20:
+        return float("nan")
+    X = np.stack([np.interp(tu, t, Q[:, j]) for j in range(6, Q.shape[1])], axis=1)
+    b, a = butter(2, cutoff / (fs / 2))
+    X = filtfilt(b, a, X, axis=0)
+    J = np.gradient(np.gradient(np.gradient(X, tu, axis=0), tu, axis=0), tu, axis=0)
+    T = tu[-1] - tu[0]
+    A2 = np.maximum((X.max(0) - X.min(0)) ** 2, 1e-6)
+    return float(np.median(T ** 5 / A2 * (J ** 2).sum(0) / fs))
+
+
+def held_out_distance(model, Q: np.ndarray, ref: np.ndarray) -> np.ndarray:
+    """(5,) mean over frames of the RMS joint-angle distance [rad] to the nearest held-out frame,
+    per component (its own DOFs, root x, y and yaw left out)."""
+    from humo.mocap.database import component_key
+    from scipy.spatial import cKDTree
+
+    out = []
+    for c in model.components:
+        k = component_key(model, c)
+        d, _ = cKDTree(ref[:, k]).query(Q[:, k])
+        out.append(float((d / np.sqrt(len(k))).mean()))
+    return np.array(out)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("scenes", nargs="*", default=SCENES)
+    ap.add_argument("--seeds", type=int, default=3)
+    ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--shared", default=str(ROOT.parent / "shared"))
+    ap.add_argument("--out", default=None, help="keep the runs here (default: a temporary folder)")
+    args = ap.parse_args()
+    shared = Path(args.shared)
+    if not (shared / "cmu").exists():
+        print("bench_run: ../shared/cmu not found; skipped")
+        return
+    from humo import model as model_mod
+    from humo.io import artifacts
+    from humo.mocap import read_motion, retarget
+
+    model = model_mod.load()
+    work = Path(args.out or tempfile.mkdtemp(prefix="humo-bench-run-"))
+    work.mkdir(parents=True, exist_ok=True)
+    train, held = mocap_split(shared, work)
+    ref = np.concatenate([retarget(read_motion(p), model).q[::4] for p in held])
+    # index the training database once, before the parallel runs share its cache
+    subprocess.run([sys.executable, "-m", "humo.cli.main", "-q", "mocap", "index", str(train), "-o",
+                    str(work / "db.npz")], cwd=ROOT, check=True)
+    jobs = [(s, k) for s in args.scenes for k in range(args.seeds)]
+    with concurrent.futures.ThreadPoolExecutor(max_workers=args.jobs) as ex:
+        results = list(ex.map(lambda j: one(j[0], j[1], work / "db.npz", work), jobs))
+    print(f"\n## humo run over {args.seeds} seeds per scene (database: ../shared/cmu without subject {HELD_OUT})")
+    print(f"machine: {common.machine()}, {args.jobs} runs at a time\n")
+    rows = {}
+    for s in args.scenes:
+        rs = [r for r in results if r["scene"] == s]
+        ok = [r for r in rs if r["summary"] and r["summary"]["check"]["hmt2"]["ok"]]
+        done = [r for r in rs if r["summary"]]
+        q = {"HMP": [], "HMT-II": []}
+        for r in done:
+            for kind, f in (("HMP", "hmp.npz"), ("HMT-II", "hmt2.npz")):
+                a = artifacts.load(Path(r["dir"]) / f)
+                c = artifacts.load(Path(r["dir"]) / ("criteria-hmp.npz" if kind == "HMP" else "criteria-hmt2.npz"))
+                j = {n: i for i, n in enumerate(model.joint_names)}
+                tvj = [float(c.arrays["tv_joint"][:, j[n]].mean()) for n in ("lradius_rx", "rradius_rx", "ltibia_rx",
+                                                                            "rtibia_rx")]
+                q[kind].append((c.arrays["ps"].mean(0), np.array(tvj), held_out_distance(model, a.q, ref),
+                                jerk_cost(a.q, a.t)))
+        rows[s] = (rs, ok, done, q)
+        print(f"- {s}: HMT-II passes humo check in {len(ok)}/{len(rs)} runs"
+              + "".join(f"; seed {r['seed']}: {r['error'] or 'HMT-II check ' + ', '.join(r['summary']['check']['hmt2']['violations'])}"
+                        for r in rs if r not in ok))
+    print("\n| scene | " + " | ".join(f"PS A{k + 1} HMP / HMT-II" for k in range(5)) + " |")
+    print("|---" * 6 + "|")
+    for s, (_, _, done, q) in rows.items():
+        if done:
+            a, b = (np.mean([x[0] for x in q[k]], axis=0) for k in ("HMP", "HMT-II"))
+            print(f"| {s} | " + " | ".join(f"{x:.3f} / {y:.3f}" for x, y in zip(a, b)) + " |")
+    print("\n| scene | TV lradius_rx | TV rradius_rx | TV ltibia_rx | TV rtibia_rx | (HMP / HMT-II) |")
+    print("|---|---|---|---|---|---|")
+    for s, (_, _, done, q) in rows.items():
+        if done:
+            a, b = (np.mean([x[1] for x in q[k]], axis=0) for k in ("HMP", "HMT-II"))
+            print(f"| {s} | " + " | ".join(f"{x:.2f} / {y:.2f}" for x, y in zip(a, b)) + " | |")
+    print(f"\n| scene | " + " | ".join(f"held-out dist. A{k + 1} HMP / HMT-II [rad]" for k in range(5))
+          + " | jerk cost HMP / HMT-II |")
+    print("|---" * 7 + "|")
+    for s, (_, _, done, q) in rows.items():
+        if done:
+            a, b = (np.mean([x[2] for x in q[k]], axis=0) for k in ("HMP", "HMT-II"))
+            ja, jb = (np.median([x[3] for x in q[k]]) for k in ("HMP", "HMT-II"))
+            print(f"| {s} | " + " | ".join(f"{x:.3f} / {y:.3f}" for x, y in zip(a, b)) + f" | {ja:.3g} / {jb:.3g} |")
+    print("\n| scene | " + " | ".join(f"{c} humo / paper" for c in COLS) + " | sum humo / paper | paper / humo |")
+    print("|---" * (len(COLS) + 3) + "|")
+    for s, (_, _, done, _) in rows.items():
+        if not done:
+            continue
+        med = {c: float(np.median([r["summary"]["seconds"][c] for r in done])) for c in COLS}
+        tot = float(np.median([r["summary"]["seconds"]["sum"] for r in done]))
+        p = PAPER.get(s)
+        cells = [f"{med[c]:.3f} / {p[i]:.3f}" if p else f"{med[c]:.3f} / -" for i, c in enumerate(COLS)]
+        ps = PAPER_SUM.get(s)
+        print(f"| {s} | " + " | ".join(cells) + (f" | {tot:.2f} / {ps:.2f} | {ps / tot:.1f}x |" if ps else
+                                                   f" | {tot:.2f} / - | - |"))
+    print("\ntargets: HMT-II passes humo check in >= 95 % of runs; PS higher, TV lower, held-out distance lower,"
+          " jerk cost no higher than the HMP's; sum at most a tenth of the paper's")
+    (work / "bench_run.json").write_text(json.dumps([{k: v for k, v in r.items() if k != "summary"} |
+                                                     {"seconds": r["summary"]["seconds"] if r["summary"] else None}
+                                                     for r in results], indent=1))
+    print(f"\nruns kept in {work}")
+
+
+if __name__ == "__main__":
+    main()
