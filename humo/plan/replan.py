@@ -198,7 +198,8 @@ def _replan_act(ctx: StepContext, Q1: np.ndarray, t1: np.ndarray, Qh: np.ndarray
             fallback = f"frames {a}-{b} (t = {t1[a]:.2f}-{t1[b]:.2f} s): {exc}"
             log.warning("replanning %s; the phase keeps the HMP's path", fallback)
             break
-        piece, pulled = pull_towards(gctx, _thin(res.path, 2.5 * ctx.resolution), cfg.pull, cfg.pull_rounds)
+        piece, pulled = pull_towards(gctx, _thin(res.path, 2.5 * ctx.resolution), cfg.pull, cfg.pull_rounds,
+                                     deadline)
         speed = replace(cfg.timing, min_duration=0.0)  # the window's own time, unless too fast
         dur = max(t1[b] - t1[a], default_duration(piece, speed) if len(piece.q) > 1 else 0.0)
         tp = t1[a] + shift + piece.s * dur
@@ -242,18 +243,21 @@ def _thin(path: Path, spacing: float) -> Path:
     return Path(path.q[idx], path.s[idx], path.length)
 
 
-def pull_towards(ctx: StepContext, path: Path, step: float, rounds: int) -> tuple[Path, int]:
+def pull_towards(ctx: StepContext, path: Path, step: float, rounds: int,
+                 deadline: float = float("inf")) -> tuple[Path, int]:
     """The paper's post-processing "perturbation", towards HMT-I: each round moves every
     interior node of ``path`` a fraction ``step`` towards the guide (HMT-I) at the node's
     progress, puts the feet and the CoM back by IK, and keeps the moves that pass every check
     (node and the pieces to both neighbours, red-black so neighbours stay put).  Returns the
-    pulled path and the number of moves kept."""
+    pulled path and the number of moves kept; stops between rounds at ``deadline``."""
     if ctx.guide is None or step <= 0 or len(path.q) < 3:
         return path, 0
     Q = path.q.copy()
     G = ctx.guide(path.s)
     kept = 0
     for _ in range(rounds):
+        if time.perf_counter() > deadline:  # the pull is an improvement, never worth the limit
+            break
         moved = 0
         for parity in (1, 0):
             idx = np.arange(1, len(Q) - 1)
