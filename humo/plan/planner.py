@@ -31,7 +31,7 @@ from humo.motion.metric import travel_weights
 from humo.motion.path import Path
 from humo.plan.smoothing import smooth_path
 from humo.plan.spaces import StepContext, WalkSpace, gait_envelope
-from humo.plan.timing import TimingConfig, certify, default_duration, dynamic_balance, retime
+from humo.plan.timing import TimingConfig, certify, default_duration, dynamic_balance, retime, zmp_margins
 
 log = logging.getLogger(__name__)
 
@@ -126,8 +126,15 @@ def plan(scene, base_model: HumanModel, *, seed: int = 0, time_limit: float = 60
     t5 = time.perf_counter()
     Qa, sa, ta, added = certify(ctx, act_path, Qa, sa, ta, scene.goal_support)
     seconds["certify"] = time.perf_counter() - t5
+    # The balance report of the frames as written (certify may have put frames back or
+    # inserted the path's own points after the ZMP pass).
+    zf, _ = zmp_margins(ctx, Qa, ta)
+    cf = com_margin(model, Qa, tuple(scene.goal_support))
     phases.append((Qa, ta, 1))
     stats["phases"].append({"name": "act", **result.stats(), "duration": float(ta[-1]), "zmp": zmp.as_dict(),
+                            "final": {"frames": len(Qa), "zmp_margin_min": float(zf.min()),
+                                      "zmp_violations": int((zf < cfg.timing.zmp_margin).sum()),
+                                      "com_margin_min": float(cf.min())},
                             "smoothing_moves": kept, "certify_added_frames": added,
                             "checked": ctx.counters.checked, "projected": ctx.counters.projected})
 
