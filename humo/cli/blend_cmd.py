@@ -48,6 +48,20 @@ def _mocap_of(art, mocap):
     return rec
 
 
+def _criteria(art, ctx, db, spec, cfg, seed, timings):
+    """The criteria stage with its progress bar; the seed defaults to the artifact's."""
+    from humo.blend.stages import criteria_stage
+
+    with timings("collision"):
+        ctx.checker
+    seed = art.meta.get("seed") if seed is None else seed
+    bar = Progress("criteria")
+    try:
+        return criteria_stage(art, ctx, db, spec, cfg, np.random.default_rng(seed), progress=bar)
+    finally:
+        bar.close()
+
+
 def _database(ctx, spec, timings):
     bar = Progress(f"mocap {spec}")
     try:
@@ -97,7 +111,7 @@ def map_cmd(hmp_path, mocap, output, config_path, scene):
 def criteria_cmd(path, mocap, output, seed, config_path, scene):
     """Score a timed motion (MAP, HMT-I or HMT-II) per frame and component: space clearance
     CLR, posture similarity PS and torque variation TV (CRITERIA)."""
-    from humo.blend.stages import MOTION_WITH_TIME, criteria_stage
+    from humo.blend.stages import MOTION_WITH_TIME
 
     timings = Timings()
     cfg = _settings(config_path)
@@ -105,14 +119,7 @@ def criteria_cmd(path, mocap, output, seed, config_path, scene):
     spec = _mocap_of(art, mocap)
     ctx = _context(path, art, scene, timings)
     db = _database(ctx, spec, timings)
-    with timings("collision"):
-        ctx.checker
-    seed = art.meta.get("seed") if seed is None else seed
-    bar = Progress("criteria")
-    try:
-        out = criteria_stage(art, ctx, db, spec, cfg, np.random.default_rng(seed), progress=bar)
-    finally:
-        bar.close()
+    out = _criteria(art, ctx, db, spec, cfg, seed, timings)
     timings.seconds.update(out.meta["seconds"])
     with timings("write"):
         artifacts.save(output, out)
@@ -139,7 +146,7 @@ def blend_cmd(hmp_path, mocap, output, map_path, criteria_path, seed, config_pat
     Runs map and criteria itself unless --map and --criteria are given.  HMT-I may collide;
     'humo replan' makes it collision-free.
     """
-    from humo.blend.stages import blend_stage, criteria_stage, map_stage
+    from humo.blend.stages import blend_stage, map_stage
 
     timings = Timings()
     cfg = _settings(config_path)
@@ -154,14 +161,7 @@ def blend_cmd(hmp_path, mocap, output, map_path, criteria_path, seed, config_pat
         with timings("search_mapping"):
             mapped = map_stage(hmp, ctx, db, mocap, cfg)
     if crit is None:
-        with timings("collision"):
-            ctx.checker
-        seed = hmp.meta.get("seed") if seed is None else seed
-        bar = Progress("criteria")
-        try:
-            crit = criteria_stage(mapped, ctx, db, mocap, cfg, np.random.default_rng(seed), progress=bar)
-        finally:
-            bar.close()
+        crit = _criteria(mapped, ctx, db, mocap, cfg, hmp.meta.get("seed") if seed is None else seed, timings)
         timings.seconds.update({k: v for k, v in crit.meta["seconds"].items() if k in ("clr", "ps", "tv")})
     out = blend_stage(hmp, mapped, crit, ctx, db, mocap, cfg)
     timings.seconds["blend"] = out.meta["seconds"]["blend"]

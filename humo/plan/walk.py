@@ -80,16 +80,7 @@ def stances(model, Qm: np.ndarray, t: np.ndarray, foot: str, floor: float, heigh
     c, s = np.cos(Qm[:, 3]), np.sin(Qm[:, 3])
     forward = c * x[:, 0] + s * x[:, 1]          # along the pelvis' heading [m]
     vf = np.gradient(forward, t) if len(Qm) > 2 else np.zeros(len(Qm))
-    low = (sole_heights(model, Qm, foot) <= floor + height) & (vf <= swing)
-    out, start = [], None
-    for i, v in enumerate(np.append(low, False)):  # a scan over frames of one walk (tens)
-        if v and start is None:
-            start = i
-        elif not v and start is not None:
-            if i - start >= min_len:
-                out.append((start, i - 1))
-            start = None
-    return out
+    return _runs((sole_heights(model, Qm, foot) <= floor + height) & (vf <= swing), min_len)
 
 
 def progress(Q: np.ndarray) -> np.ndarray:
@@ -142,6 +133,7 @@ def stances_world(model, C: np.ndarray, t: np.ndarray, foot: str, height: float 
 
 
 def _runs(flag: np.ndarray, min_len: int) -> list[tuple[int, int]]:
+    """(first, last) of every run of True in ``flag`` (n,) at least ``min_len`` long."""
     out, start = [], None
     for i, v in enumerate(np.append(flag, False)):  # a scan over frames of one walk (a few hundred)
         if v and start is None:
