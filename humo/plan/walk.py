@@ -230,6 +230,7 @@ def replan_walk(ctx: StepContext, Q1: np.ndarray, t1: np.ndarray, Qh: np.ndarray
             why = collections.Counter(h[:2] for i in np.flatnonzero(bad)
                                       for h in ctx.checker.explain(Q[i], support=tuple(support))[:2])
             log.debug("walk: after %s, %d frames fail; pairs %s", name, int(bad.sum()), why.most_common(6))
+    Q, rebalanced = _balance_on_contacts(ctx, Q, support, floor, cfg.margin)
     skate_after = _skate(m, Q, pins)
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
@@ -240,14 +241,57 @@ def replan_walk(ctx: StepContext, Q1: np.ndarray, t1: np.ndarray, Qh: np.ndarray
     s_of_t = path.s if len(path.s) == len(t) else np.linspace(0.0, 1.0, len(t))
     tf = np.linspace(t[0], t[-1], max(int(np.ceil((t[-1] - t[0]) * cfg.fps)) + 1, 2))
     sf = np.interp(tf, t, s_of_t)
+    # the frames as written are balanced on the feet they stand on (interpolation between
+    # two balanced frames need not be)
+    Qf, again = _balance_on_contacts(ctx, path.at(sf), support, floor, cfg.margin)
+    rebalanced += again
+    path = Path.from_nodes(Qf, ctx.weights)
+    sf = path.s if len(path.s) == len(Qf) else sf
     try:
-        Q, sf, t, added = certify(ctx, path, path.at(sf), sf, tf, tuple(support))
+        Q, sf, t, added = certify(ctx, path, Qf, sf, tf, tuple(support))
     except PlanningFailed as exc:
         raise PlanningFailed(f"walk: {exc}") from None
     stats = {"frames_in": len(Q1), "frames": len(Q), "stances": counts,
              "foot_skate_before": skate_before, "foot_skate": skate_after, "from_hmp_frames": replaced,
-             "mode": mode, "time_stretch": stretch, "certify_added_frames": added, "duration": float(t[-1] - t[0])}
+             "mode": mode, "time_stretch": stretch, "rebalanced_frames": rebalanced, "certify_added_frames": added, "duration": float(t[-1] - t[0])}
     return Q, t - t[0], stats
+
+
+def _balance_on_contacts(ctx, Q: np.ndarray, support, floor: float, margin: float,
+                         contact: float = 0.01) -> tuple[np.ndarray, int]:
+    """Frames whose CoM is short of ``margin`` inside the polygon of the feet on the floor
+    (lowest sole point within ``contact`` [m], the rule ``humo check`` uses) are balanced by IK
+    on the lower body with those feet held; a frame is kept only when it and its pieces still
+    pass.  Returns the frames and how many were changed."""
+    from humo.motion.balance import com_margin
+
+    m = ctx.model
+    feet = [f for f in support if f in m.frames]
+    on = np.stack([sole_heights(m, Q, f) <= floor + contact for f in feet], axis=1)  # (n, feet)
+    out = Q.copy()
+    movable = np.zeros(DOF, bool)
+    movable[np.asarray(m.components["A1"])] = True
+    changed = np.zeros(len(Q), bool)
+    for key in {tuple(r) for r in on}:
+        names = tuple(f for f, v in zip(feet, key) if v)
+        if not names:
+            continue
+        idx = np.flatnonzero((on == np.array(key)).all(axis=1))
+        idx = idx[(idx > 0) & (idx < len(Q) - 1)]
+        if not len(idx):
+            continue
+        short = idx[com_margin(m, Q[idx], names) < margin]
+        if not len(short):
+            continue
+        r = ik.solve(m, Q[short], hold=names, support=names, margin=margin + 0.002, movable=movable, iterations=30)
+        out[short] = r.q
+        changed[short] = True
+    if not changed.any():
+        return Q, 0
+    bad = failing_frames(ctx, out)
+    revert = changed & (bad | np.concatenate([[False], bad[:-1]]))
+    out[revert] = Q[revert]
+    return out, int((changed & ~revert).sum())
 
 
 def _pin(m, Q: np.ndarray, pins: dict, movable_dofs: np.ndarray, only: np.ndarray | None = None,
