@@ -57,9 +57,20 @@ def one(scene: str, seed: int, mocap: Path, out: Path) -> dict:
             "error": r.stderr.strip().splitlines()[-1] if r.returncode and r.stderr.strip() else ""}
 
 
+def _read(work: Path, scene: str, seed: int) -> dict:
+    d = work / f"{scene}-{seed}"
+    f = d / "summary.json"
+    summary = json.loads(f.read_text()) if f.exists() else None
+    ok = summary is not None and summary["check"]["hmt2"]["ok"]
+    err = "" if summary is None or ok else "HMT-II fails its check"
+    return {"scene": scene, "seed": seed, "rc": 0 if ok else 1, "dir": str(d), "summary": summary,
+            "error": err if summary else "no summary.json"}
+
+
 def jerk_cost(Q: np.ndarray, t: np.ndarray, cutoff: float = 6.0) -> float:
     """Dimensionless squared jerk of the joint angles (32 DOFs) after a 6 Hz low-pass:
-    (T^5 / A^2) ∫ |q'''|^2 dt with A the path's joint-space amplitude (max - min per DOF)."""
+    T^5 * sum_j integral(jerk_j^2) dt / sum_j A_j^2, A_j the range of DOF j over the motion
+    (DOFs that hardly move weigh little instead of dividing by their tiny range)."""
     from scipy.signal import butter, filtfilt
 
     fs = 120.0
@@ -71,8 +82,8 @@ def jerk_cost(Q: np.ndarray, t: np.ndarray, cutoff: float = 6.0) -> float:
     X = filtfilt(b, a, X, axis=0)
     J = np.gradient(np.gradient(np.gradient(X, tu, axis=0), tu, axis=0), tu, axis=0)
     T = tu[-1] - tu[0]
-    A2 = np.maximum((X.max(0) - X.min(0)) ** 2, 1e-6)
-    return float(np.median(T ** 5 / A2 * (J ** 2).sum(0) / fs))
+    A2 = ((X.max(0) - X.min(0)) ** 2).sum()
+    return float(T ** 5 * (J ** 2).sum() / fs / max(A2, 1e-12))
 
 
 def held_out_distance(model, Q: np.ndarray, ref: np.ndarray) -> np.ndarray:
@@ -96,6 +107,7 @@ def main() -> None:
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--shared", default=str(ROOT.parent / "shared"))
     ap.add_argument("--out", default=None, help="keep the runs here (default: a temporary folder)")
+    ap.add_argument("--reuse", action="store_true", help="read the runs already in --out instead of running them")
     args = ap.parse_args()
     shared = Path(args.shared)
     if not (shared / "cmu").exists():
@@ -111,11 +123,15 @@ def main() -> None:
     train, held = mocap_split(shared, work)
     ref = np.concatenate([retarget(read_motion(p), model).q[::4] for p in held])
     # index the training database once, before the parallel runs share its cache
-    subprocess.run([sys.executable, "-m", "humo.cli.main", "-q", "mocap", "index", str(train), "-o",
-                    str(work / "db.npz")], cwd=ROOT, check=True)
+    if not args.reuse:
+        subprocess.run([sys.executable, "-m", "humo.cli.main", "-q", "mocap", "index", str(train), "-o",
+                        str(work / "db.npz")], cwd=ROOT, check=True)
     jobs = [(s, k) for s in args.scenes for k in range(args.seeds)]
-    with concurrent.futures.ThreadPoolExecutor(max_workers=args.jobs) as ex:
-        results = list(ex.map(lambda j: one(j[0], j[1], work / "db.npz", work), jobs))
+    if args.reuse:
+        results = [_read(work, s, k) for s, k in jobs]
+    else:
+        with concurrent.futures.ThreadPoolExecutor(max_workers=args.jobs) as ex:
+            results = list(ex.map(lambda j: one(j[0], j[1], work / "db.npz", work), jobs))
     print(f"\n## humo run over {args.seeds} seeds per scene (database: ../shared/cmu without subject {HELD_OUT})")
     print(f"machine: {common.machine()}, {args.jobs} runs at a time\n")
     rows = {}
