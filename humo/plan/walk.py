@@ -11,7 +11,8 @@ stride of the clip and the speed of the path do not agree frame by frame.  Here:
 STANCE_HEIGHT`` of the floor and it does not swing forward relative to the
    pelvis (:func:`stances`); runs shorter than ``MIN_STANCE`` frames are dropped.
 3. **Ends.**  The first and last ``walk_blend`` seconds blend into the HMP's first and last
-   walk frames (the task's start and the act's stance), so the walk joins the act exactly.
+   walk frames (the task's start and the act's stance), so the walk joins the act exactly;
+   both feet stand there (double support).
 4. **Pinning.**  During each stance the foot stays where it landed (position and orientation
    of its first stance frame, lowered or raised onto the floor; a stance that holds an end of
    the walk stays where the HMP's end frame puts the foot), by IK on the root and the legs,
@@ -200,6 +201,11 @@ def replan_walk(ctx: StepContext, Q1: np.ndarray, t1: np.ndarray, Qh: np.ndarray
             lift = floor - pos[:, 2].min() if 0 < a and b < n - 1 else 0.0
             for i in range(a, b + 1):
                 pins.setdefault(i, []).append((f, kin.frame_points(m, src, f) + np.array([0.0, 0.0, lift]), R))
+    # Both feet stand while the gait blends in and out: the walk starts and ends in double
+    # support, where the HMP's standing frames are balanced.
+    for i in np.flatnonzero((t - t[0] < cfg.walk_blend) | (t[-1] - t < cfg.walk_blend)):
+        src = Q[0] if t[i] - t[0] < cfg.walk_blend else Q[-1]
+        pins[int(i)] = [(f, kin.frame_points(m, src, f), kin.frame_rotation(m, src, f)) for f in feet]
     skate_before = _skate(m, Q, pins)
     for _ in range(2):  # the second pass measures the polygon where the first put the feet
         Q = _pin(m, Q, pins, np.asarray(m.components["A1"]), margin=cfg.margin)
