@@ -243,16 +243,20 @@ def replan_walk(ctx: StepContext, Q1: np.ndarray, t1: np.ndarray, Qh: np.ndarray
         raise PlanningFailed(f"walk: frame {i} (t = {t[i]:.2f} s) or the piece after it still collides with the HMP's upper body "
                              f"on the mocap gait{_what(ctx, Q[i], support)}")
     # every 1 / fps s of the timing; chords that cut a corner get the walk's own points
-    path = Path.from_nodes(Q, ctx.weights)
-    s_of_t = path.s if len(path.s) == len(t) else np.linspace(0.0, 1.0, len(t))
+    path = _frames_path(Q, ctx.weights)
+    s_of_t = path.s
     tf = np.linspace(t[0], t[-1], max(int(np.ceil((t[-1] - t[0]) * cfg.fps)) + 1, 2))
     sf = np.interp(tf, t, s_of_t)
     # the frames as written are balanced on the feet they stand on (interpolation between
     # two balanced frames need not be)
-    Qf, again = _balance_on_contacts(ctx, path.at(sf), support, floor, cfg.margin)
-    rebalanced += again
-    path = Path.from_nodes(Qf, ctx.weights)
-    sf = path.s if len(path.s) == len(Qf) else sf
+    Qf = path.at(sf)
+    for _ in range(6):  # a pass changes the contacts' neighbourhood it measured; repeat until still
+        Qf, again = _balance_on_contacts(ctx, Qf, support, floor, cfg.margin)
+        rebalanced += again
+        if not again:
+            break
+    path = _frames_path(Qf, ctx.weights)
+    sf = path.s
     try:
         Q, sf, t, added = certify(ctx, path, Qf, sf, tf, tuple(support))
     except PlanningFailed as exc:
@@ -266,7 +270,8 @@ def replan_walk(ctx: StepContext, Q1: np.ndarray, t1: np.ndarray, Qh: np.ndarray
 def _balance_on_contacts(ctx, Q: np.ndarray, support, floor: float, margin: float,
                          contact: float = 0.01) -> tuple[np.ndarray, int]:
     """Frames whose CoM is short of ``margin`` inside the polygon of the feet on the floor
-    (lowest sole point within ``contact`` [m], the rule ``humo check`` uses) are balanced by IK
+    (lowest sole point within ``contact`` [m], the rule ``humo check`` uses; of those, the ones
+    down in the neighbouring frames too) are balanced by IK
     on the lower body with those feet held; a frame is kept only when it and its pieces still
     pass.  Returns the frames and how many were changed."""
     from humo.motion.balance import com_margin
@@ -274,6 +279,14 @@ def _balance_on_contacts(ctx, Q: np.ndarray, support, floor: float, margin: floa
     m = ctx.model
     feet = [f for f in support if f in m.frames]
     on = np.stack([sole_heights(m, Q, f) <= floor + contact for f in feet], axis=1)  # (n, feet)
+    # Balanced on the feet down in this frame *and* its neighbours: the pieces between frames
+    # are checked too, and on a piece where a foot lifts only the other one carries.
+    strict = on.copy()
+    strict[1:] &= on[:-1]
+    strict[:-1] &= on[1:]
+    keep_one = ~strict.any(axis=1)  # no foot down throughout: keep the frame's own contacts
+    strict[keep_one] = on[keep_one]
+    on = strict
     out = Q.copy()
     movable = np.zeros(DOF, bool)
     movable[np.asarray(m.components["A1"])] = True
@@ -289,7 +302,9 @@ def _balance_on_contacts(ctx, Q: np.ndarray, support, floor: float, margin: floa
         short = idx[com_margin(m, Q[idx], names) < margin]
         if not len(short):
             continue
-        r = ik.solve(m, Q[short], hold=names, support=names, margin=margin + 0.002, movable=movable, iterations=30)
+        # every foot held where it is (a swing foot moved would change which feet are down)
+        r = ik.solve(m, Q[short], hold=tuple(feet), support=names, margin=margin + 0.002, movable=movable,
+                     iterations=30)
         out[short] = r.q
         changed[short] = True
     if not changed.any():
@@ -322,6 +337,15 @@ def _pin(m, Q: np.ndarray, pins: dict, movable_dofs: np.ndarray, only: np.ndarra
         Q[idx] = ik.solve(m, Q[idx], targets=targets, movable=movable, iterations=40, target_tol=2e-3,
                           support=names if margin is not None else None, margin=margin).q
     return Q
+
+
+def _frames_path(Q: np.ndarray, weights: np.ndarray) -> Path:
+    """A path through every frame Q (n, 38), repeated frames kept (the parameter is then flat
+    there), so that frame i sits at parameter s[i]: certify refines and resets by it."""
+    seg = np.abs(np.diff(Q, axis=0)) @ weights
+    cum = np.concatenate([[0.0], np.cumsum(seg)])
+    L = float(cum[-1])
+    return Path(Q, cum / L if L > 0 else np.linspace(0.0, 1.0, len(Q)), L)
 
 
 def _ramp(t: np.ndarray, width: float) -> np.ndarray:
