@@ -136,7 +136,8 @@ def run_cmd(scene_path, mocap, outdir, config_path, no_pictures, replan_config, 
         with timings("pictures"):
             wrote += _pictures(out)
     report(wrote, timings)
-    click.echo(_human(summary), err=True)
+    if Progress.enabled_default:  # humo -q: errors only
+        click.echo(_human(summary), err=True)
     if not checks["hmt2"]["ok"]:
         raise PlanningFailed(f"HMT-II fails its check: {', '.join(checks['hmt2']['violations'])} "
                              f"(see {out / 'summary.json'})")
