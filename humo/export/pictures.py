@@ -119,38 +119,65 @@ def make_camera(model: HumanModel, Q: np.ndarray, scene: StaticScene, width: int
     return auto_camera(pts, pad, sample, float(Q[0, 3]), width, height, scene.occluded if scene.triangles else None)
 
 
+#: A motion whose body sweeps more than this [m] horizontally (a walk) gets a contact sheet
+#: whose tiles each frame their own stretch of the motion (``FOLLOW_WINDOW`` s around the key
+#: frame) and the obstacles near it: one camera over a 3.5 m walk shows a body a few pixels tall.
+FOLLOW_EXTENT = 1.5
+FOLLOW_WINDOW = 0.75
+
+
+def travels(model: HumanModel, Q: np.ndarray) -> bool:
+    """Whether the body sweeps more than ``FOLLOW_EXTENT`` metres horizontally over Q (T, 38)."""
+    p0, p1, _ = capsules(model, Q[:: max(1, len(Q) // 100)])
+    pts = np.concatenate([p0.reshape(-1, 3), p1.reshape(-1, 3)])[:, :2]
+    return bool((pts.max(axis=0) - pts.min(axis=0)).max() > FOLLOW_EXTENT)
+
+
 def render_at(model: HumanModel, Q: np.ndarray, times: np.ndarray, at: np.ndarray, *,
               obstacles: Sequence[tuple[str, trimesh.Trimesh]] = (), floor_z: float | None = 0.0,
               size: tuple[int, int] = (640, 480), aa: int = 1, view: View | None = None,
-              coloring: Coloring = Coloring(), progress=None, scene: StaticScene | None = None
-              ) -> tuple[list[np.ndarray], Camera]:
+              coloring: Coloring = Coloring(), progress=None, scene: StaticScene | None = None,
+              follow: bool = False) -> tuple[list[np.ndarray], Camera]:
     """Render the motion ``Q`` (T, 38) timed by ``times`` (T,) [s] at the times ``at`` (K,)
-    (interpolated between frames): -> K images (H, W, 3) uint8 and the camera used."""
+    (interpolated between frames): -> K images (H, W, 3) uint8 and the (first) camera used.
+    ``follow``: each image gets its own camera, framed on ``FOLLOW_WINDOW`` s of the motion
+    around its time (one static-scene pass per image)."""
     progress = progress or Silent()
     scene = scene if scene is not None else StaticScene(obstacles, floor_z)
-    cam = make_camera(model, Q, scene, size[0], size[1], view)
-    rend = Renderer(scene, cam, aa=aa)
     Qk = resample(Q, times, at)
     p0, p1, r = capsules(model, Qk)
     colors = coloring.colors(model, times, at)
     progress.update(0, len(at) + 1, "scene")
-    rend.background()
-    frames = []
+    cams = []
+    if follow:
+        for k in range(len(at)):
+            near = np.abs(times - at[k]) <= FOLLOW_WINDOW
+            window = Q[near] if near.sum() >= 2 else Qk[k:k + 1]
+            cams.append(make_camera(model, window, scene, size[0], size[1], view))
+    else:
+        cams = [make_camera(model, Q, scene, size[0], size[1], view)] * len(at)
+    frames, rend, last = [], None, None
     for k in range(len(at)):  # one frame = one vectorised ray cast over all pixels
+        if cams[k] is not last:
+            rend = Renderer(scene, cams[k], aa=aa)
+            rend.background()
+            last = cams[k]
         progress.update(k + 1, len(at) + 1, f"frame {k + 1}/{len(at)}")
         frames.append(rend.frame(p0[k], p1[k], r, colors[k]))
     progress.update(len(at) + 1, len(at) + 1, "done")
-    return frames, cam
+    return frames, cams[0]
 
 
 def sheet(model: HumanModel, Q: np.ndarray, times: np.ndarray, n: int = SHEET_FRAMES, *, title: str = "",
           columns: int | None = None, coloring: Coloring = Coloring(), **render_kw):
     """A contact sheet of ``n`` key frames of ``Q`` (T, 38) timed by ``times`` (T,) [s], each
     stamped with its time, under a legend of the colouring: -> (PIL image, key times (n,)).
-    ``render_kw``: as :func:`render_at` (obstacles, floor_z, size, aa, view, progress)."""
+    ``render_kw``: as :func:`render_at` (obstacles, floor_z, size, aa, view, progress, follow;
+    ``follow`` defaults to True for a motion that :func:`travels` and no ``view`` given)."""
     from humo.export.images import contact_sheet
 
     at = key_times(times, n)
+    render_kw.setdefault("follow", render_kw.get("view") is None and travels(model, Q))
     frames, _ = render_at(model, Q, times, at, coloring=coloring, **render_kw)
     legend, bar = coloring.legend(model)
     img = contact_sheet(frames, [f"t = {x:.2f} s" for x in at], columns=columns, title=title,

@@ -304,3 +304,23 @@ def test_render_rule_without_names_uses_the_documented_codes(capsys, model, crou
     c = _coloring("rule", load_source(path, no_scene=True))
     assert c.mode == "categories" and c.categories == RULE_NAMES
     assert RULE_NAMES[1] == "perturbation, open space"
+
+
+def test_a_walk_gets_tiles_that_follow_the_body(model):
+    """A motion that travels 3 m: each tile frames its own stretch, so the body stays large."""
+    from humo.export.pictures import render_at, travels
+
+    T = 40
+    Q = np.repeat(model.postures["stand"][None], T, axis=0)
+    Q[:, 0] = np.linspace(0.0, 3.0, T)
+    t = np.linspace(0.0, 4.0, T)
+    assert travels(model, Q) and not travels(model, Q[:1].repeat(5, axis=0))
+    at = np.array([0.0, 4.0])
+    still, cam = render_at(model, Q, t, at, size=(160, 120))
+    moving, _ = render_at(model, Q, t, at, size=(160, 120), follow=True)
+
+    def body_pixels(img):  # the body's saturated colours against the grey floor and sky
+        img = img.astype(int)
+        return int(((img.max(axis=2) - img.min(axis=2)) > 60).sum())
+
+    assert all(body_pixels(b) > 2 * body_pixels(a) for a, b in zip(still, moving))
