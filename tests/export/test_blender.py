@@ -111,3 +111,30 @@ def test_blender_gltf_import_of_a_timed_motion(model, motion, tmp_path):
         bpy.context.scene.frame_set(int(np.floor(f)), subframe=float(f - np.floor(f)))
         for b, name in enumerate(model.body_names):
             assert np.allclose(np.array(objs[name].matrix_world.translation), X[k, b], atol=1e-5), (k, name)
+
+
+def test_blender_reads_the_hmt2_of_humo_run(model, tmp_path, shared_dir):
+    """What `humo run` writes opens in Blender: its HMT-II's BVH at exactly 30 fps, every
+    joint where humo's FK puts the resampled motion."""
+    from pathlib import Path
+
+    from humo.cli.main import main
+    from humo.io import artifacts
+
+    scene = Path(__file__).resolve().parents[2] / "scenes" / "picking.yaml"
+    out = tmp_path / "run"
+    assert main(["-q", "run", str(scene), "--mocap", str(shared_dir / "cmu"), "-o", str(out)]) == 0
+    hmt2 = artifacts.load(out / "hmt2.npz", "HMT-II")
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    bpy.ops.import_anim.bvh(filepath=str(out / "hmt2.bvh"), update_scene_fps=True, update_scene_duration=True)
+    scene_b = bpy.context.scene
+    assert scene_b.render.fps == 30 and scene_b.render.fps_base == 1.0
+    arm = next(o for o in scene_b.objects if o.type == "ARMATURE")
+    n = int(np.ceil((hmt2.t[-1] - hmt2.t[0]) * 30)) + 1
+    at = hmt2.t[0] + np.arange(n) / 30
+    X = fk(model, resample(hmt2.q, hmt2.t, at))[:, :, :3, 3] @ _TO_BLENDER.T
+    for k in range(0, n, 7):
+        scene_b.frame_set(scene_b.frame_start + k)
+        for b, name in enumerate(model.body_names):
+            head = np.array(arm.matrix_world @ arm.pose.bones[name].head)
+            assert np.allclose(head, X[k, b], atol=1e-4), (k, name)
