@@ -14,12 +14,12 @@ def replan_options(f):
     f = click.option("--replan-config", "replan_config", type=click.Path(dir_okay=False), default=None,
                      help="Replanning settings YAML (default: configs/replan.yaml).")(f)
     f = click.option("--p-follow", "p_follow", type=click.FloatRange(0.0, 1.0), default=None,
-                     help="Share of samples on HMT-I's path (default: the config's, 0.5).")(f)
+                     help="Share of samples on HMT-I's path (default: configs/replan.yaml's, 0.2).")(f)
     f = click.option("--fps", type=click.FloatRange(min=1.0, max=1000.0), default=None,
                      help="Frame rate of HMT-II [Hz] (default 30).")(f)
     f = click.option("--time-limit", "time_limit", type=float, default=None,
-                     help="Seconds to replan (default: the scene's).")(f)
-    f = click.option("--seed", type=int, default=None, help="Random seed (default: the artifact's).")(f)
+                     help="Seconds for each search, planning and replanning (default: the scene's).")(f)
+    f = click.option("--seed", type=int, default=None, help="Random seed (default: the input artifact's, or the scene's for run).")(f)
     return f
 
 
