@@ -68,16 +68,16 @@ def run_cmd(scene_path, mocap, outdir, config_path, no_pictures, replan_config, 
     limit = sc.time_limit if time_limit is None else time_limit
     if limit <= 0:
         raise click.BadParameter("must be positive", param_hint="--time-limit")
-    out.mkdir(parents=True, exist_ok=True)
     ctx = Context(Path(scene_path), sc, base, sc.model(base))
-    with timings("collision"):
-        ctx.checker
     bar = Progress(f"mocap {mocap}")
     try:
         with timings("mocap"):
             db = ctx.database(mocap, progress=bar)
     finally:
         bar.close()
+    with timings("collision"):
+        ctx.checker
+    out.mkdir(parents=True, exist_ok=True)  # only once every input has been read
     wrote = []
 
     def save(name, art, what):

@@ -83,6 +83,9 @@ def load(path: str | Path, kind: str | Iterable[str] | None = None) -> Artifact:
     path = Path(path)
     if not path.exists():
         raise ArtifactError(f"{path}: no such file")
+    if path.is_file() and not zipfile.is_zipfile(path):
+        raise ArtifactError(f"{path}: not a readable .npz artifact (not a zip archive; humo artifacts are "
+                            f"written by its stages as .npz)")
     try:
         with np.load(path, allow_pickle=False) as z:
             data = {k: z[k] for k in z.files}

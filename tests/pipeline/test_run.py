@@ -58,3 +58,16 @@ def test_replan_refuses_a_non_hmt1(tmp_path, capsys, model):
     assert main(["replan", str(p), "-o", str(tmp_path / "x.npz")]) == 2
     err = capsys.readouterr().err
     assert err.startswith("error: ") and "HMT-I" in err and not (tmp_path / "x.npz").exists()
+
+
+def test_run_with_a_bad_mocap_writes_nothing(tmp_path, capsys):
+    out = tmp_path / "run"
+    rc = main(["run", str(REPO / "scenes" / "picking.yaml"), "--mocap", str(tmp_path / "none"), "-o", str(out)])
+    err = capsys.readouterr().err
+    assert rc == 2 and err.startswith("error: ") and "none" in err and err.count("\n") == 1
+    assert not out.exists()
+
+
+def test_a_text_file_is_not_an_artifact(tmp_path, capsys):
+    assert main(["replan", str(REPO / "scenes" / "picking.yaml"), "-o", str(tmp_path / "x.npz")]) == 2
+    assert "not a zip archive" in capsys.readouterr().err
