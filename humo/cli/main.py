@@ -37,10 +37,10 @@ def cli(debug: bool, verbose: int, quiet: bool) -> None:
 def _register() -> None:
     # One module per command family; each exposes COMMANDS.
     from humo.cli import (blend_cmd, check_cmd, export_cmd, mocap_cmd, model_cmd, plan_cmd, plot_cmd, replan_cmd,
-                          run_cmd, scene_cmd)
+                          run_cmd, scene_cmd, study_cmd)
 
     cli.add_command(model_cmd.model)
-    for module in (scene_cmd, mocap_cmd, plan_cmd, blend_cmd, replan_cmd, run_cmd, check_cmd, plot_cmd, export_cmd):
+    for module in (scene_cmd, mocap_cmd, plan_cmd, blend_cmd, replan_cmd, run_cmd, check_cmd, plot_cmd, export_cmd, study_cmd):
         for cmd in module.COMMANDS:
             cli.add_command(cmd)
 

@@ -29,10 +29,10 @@ from humo.cli.summary import Timings, Wrote, report
 from humo.errors import HumoError, PlanningFailed
 from humo.io import artifacts
 from humo.io.atomic import atomic_writer
+from humo.pipeline_report import TABLE2, summary as _summary  # noqa: F401 (TABLE2: kept for importers)
 from humo.progress import Progress
 
 log = logging.getLogger(__name__)
-TABLE2 = ("planning", "search_mapping", "ps", "tv", "clr", "blend", "replanning")
 
 
 @click.command("run")
@@ -141,29 +141,6 @@ def run_cmd(scene_path, mocap, outdir, config_path, no_pictures, replan_config, 
     if not checks["hmt2"]["ok"]:
         raise PlanningFailed(f"HMT-II fails its check: {', '.join(checks['hmt2']['violations'])} "
                              f"(see {out / 'summary.json'})")
-
-
-def _summary(scene_path, mocap, seed, timings, mapped, crit, crit1, crit2, hmt2, checks, model) -> dict:
-    sec = {k: float(timings.seconds.get(k, 0.0)) for k in TABLE2}
-    sec["sum"] = float(sum(sec.values()))
-    other = {k: float(v) for k, v in timings.seconds.items() if k not in TABLE2}
-    comps = list(model.components)
-
-    def means(c):
-        return {k: {comp: float(c.arrays[k][:, i].mean()) for i, comp in enumerate(comps)} for k in ("ps", "tv")}
-
-    m = {"HMP": means(crit), "HMT-I": means(crit1), "HMT-II": means(crit2)}
-    return {
-        "scene": str(scene_path), "mocap": str(mocap), "seed": seed,
-        "seconds": sec, "seconds_other": other, "seconds_total": float(timings.total),
-        "check": {k: {"ok": v["ok"], "violations": v["violations"],
-                      "min_clearance": v["collision"].get("min_clearance"),
-                      "com_min_margin": v["com"].get("min_margin"),
-                      "zmp_min_margin": None if v["zmp"] is None else v["zmp"].get("min_margin"),
-                      "foot_skate_max": v["foot_skate"]["max"]} for k, v in checks.items()},
-        "ps": {k: v["ps"] for k, v in m.items()}, "tv": {k: v["tv"] for k, v in m.items()},
-        "mapping": mapped.meta.get("mapping"), "hmt2": hmt2.meta.get("hmt2"),
-    }
 
 
 def _pictures(out: Path) -> list[Wrote]:
