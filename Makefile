@@ -64,3 +64,5 @@ bench: install
 
 clean:
 	rm -rf out .pytest_cache .hypothesis
+
+include pipeline.mk

@@ -40,7 +40,8 @@ def _register() -> None:
                           run_cmd, scene_cmd, study_cmd)
 
     cli.add_command(model_cmd.model)
-    for module in (scene_cmd, mocap_cmd, plan_cmd, blend_cmd, replan_cmd, run_cmd, check_cmd, plot_cmd, export_cmd, study_cmd):
+    for module in (scene_cmd, mocap_cmd, plan_cmd, blend_cmd, replan_cmd, run_cmd, check_cmd, plot_cmd, export_cmd,
+                   study_cmd):
         for cmd in module.COMMANDS:
             cli.add_command(cmd)
 
