@@ -45,7 +45,8 @@ else
 MOCAP_SIG := word $(MOCAP) $(notdir $(wildcard $(VENV)/lib/python*/site-packages/pybullet-*.dist-info))
 endif
 ifneq ($(MOCAP_SIG),$(shell cat '$(MOCAP_STAMP)' 2>/dev/null))
-$(shell mkdir -p '$(dir $(MOCAP_STAMP))' && printf '%s\n' '$(MOCAP_SIG)' > '$(MOCAP_STAMP).tmp' && mv -f '$(MOCAP_STAMP).tmp' '$(MOCAP_STAMP)')
+$(shell mkdir -p '$(dir $(MOCAP_STAMP))' && printf '%s\n' '$(MOCAP_SIG)' > '$(MOCAP_STAMP).tmp' \
+        && mv -f '$(MOCAP_STAMP).tmp' '$(MOCAP_STAMP)')
 endif
 endif
 
