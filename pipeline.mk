@@ -30,11 +30,15 @@ STUDY_DIRS   = $(foreach s,$(SCENES),$(foreach n,$(SEEDS),$(STUDY)/$(s)/seed$(n)
 STUDY_FILES  = $(foreach d,$(STUDY_DIRS),$(addprefix $(d)/,$(addsuffix .npz,$(STUDY_NPZ)) $(STUDY_OTHER)))
 STUDY_SUMMARIES = $(addsuffix /summary.json,$(STUDY_DIRS))
 
-# The mocap database as a stamp file whose content is its signature: a folder's file names,
-# sizes and mtimes; a file's sha256; for a word (deepmimic: pybullet's clips) the word and the
-# installed pybullet version.  Rewritten (new mtime) only when the signature changes, so the
-# stages that read the database rebuild only then.  Computed when a study goal is asked for.
-MOCAP_STAMP := $(STUDY)/.mocap/$(subst /,_,$(subst :,_,$(MOCAP))).stamp
+# Settings as stamp files in STUDY/.stamps, each rewritten (new mtime) only when its content
+# changes, so a rule that depends on one reruns exactly when that setting changes, also when
+# a variable points at another file or folder whose mtime is older:
+#   mocap   MOCAP and its signature: a folder's file names, sizes and mtimes; a file's sha256;
+#           a word (deepmimic: pybullet's clips) with the installed pybullet version;
+#   blend, replan, scenes   the path of BLEND_CONFIG, REPLAN_CONFIG, SCENE_DIR (their
+#           content is tracked by the files' own mtimes).
+# Written while make reads this file, only when a study goal is asked for.
+STAMPS := $(STUDY)/.stamps
 STUDY_GOALS := all study report report-only $(STUDY)/%
 ifneq ($(filter $(STUDY_GOALS),$(MAKECMDGOALS)),)
 ifneq ($(wildcard $(MOCAP)/.),)
@@ -42,13 +46,18 @@ MOCAP_SIG := folder $(shell find -L '$(MOCAP)' -type f ! -name '.*' -printf '%P 
 else ifneq ($(wildcard $(MOCAP)),)
 MOCAP_SIG := file $(shell sha256sum < '$(MOCAP)')
 else
-MOCAP_SIG := word $(MOCAP) $(notdir $(wildcard $(VENV)/lib/python*/site-packages/pybullet-*.dist-info))
+MOCAP_SIG := word $(notdir $(wildcard $(VENV)/lib/python*/site-packages/pybullet-*.dist-info))
 endif
-ifneq ($(MOCAP_SIG),$(shell cat '$(MOCAP_STAMP)' 2>/dev/null))
-$(shell mkdir -p '$(dir $(MOCAP_STAMP))' && printf '%s\n' '$(MOCAP_SIG)' > '$(MOCAP_STAMP).tmp' \
-        && mv -f '$(MOCAP_STAMP).tmp' '$(MOCAP_STAMP)')
+study_stamp = $(shell f='$(STAMPS)/$(1)'; mkdir -p '$(STAMPS)' && printf '%s\n' '$(2)' > "$$f.tmp" && \
+  if cmp -s "$$f.tmp" "$$f"; then rm -f "$$f.tmp"; else mv -f "$$f.tmp" "$$f"; fi)
+$(call study_stamp,mocap,$(MOCAP) $(MOCAP_SIG))
+$(call study_stamp,blend,$(abspath $(BLEND_CONFIG)))
+$(call study_stamp,replan,$(abspath $(REPLAN_CONFIG)))
+$(call study_stamp,scenes,$(abspath $(SCENE_DIR)))
 endif
-endif
+MOCAP_STAMP  := $(STAMPS)/mocap
+BLEND_DEPS   := $(BLEND_CONFIG) $(STAMPS)/blend
+REPLAN_DEPS  := $(REPLAN_CONFIG) $(STAMPS)/replan
 
 .PHONY: all study report report-only
 .DELETE_ON_ERROR:
@@ -66,34 +75,34 @@ ifneq ($(filter report,$(MAKECMDGOALS)),)
 report-only: $(STUDY_SUMMARIES)
 endif
 
-$(MOCAP_STAMP):
-	@mkdir -p $(@D) && printf '%s\n' '$(MOCAP_SIG)' > $@
+$(STAMPS)/%:
+	@mkdir -p $(@D) && touch $@
 
 # The stem % is NAME/seedN.
 study_scene = $(SCENE_DIR)/$(firstword $(subst /, ,$(1))).yaml
 study_seed  = $(patsubst seed%,%,$(notdir $(1)))
 
 .SECONDEXPANSION:
-$(STUDY)/%/hmp.npz: $$(call study_scene,$$*) $(STUDY_MODEL) | $(STUDY_SETUP)
+$(STUDY)/%/hmp.npz: $$(call study_scene,$$*) $(STAMPS)/scenes $(STUDY_MODEL) | $(STUDY_SETUP)
 	@mkdir -p $(@D)
 	$(RUN) $(HUMO) plan $< --seed $(call study_seed,$*) -o $@
 
-$(STUDY)/%/map.npz: $(STUDY)/%/hmp.npz $(MOCAP_STAMP) $(BLEND_CONFIG)
+$(STUDY)/%/map.npz: $(STUDY)/%/hmp.npz $(MOCAP_STAMP) $(BLEND_DEPS)
 	$(RUN) $(HUMO) map $< --mocap $(MOCAP) --config $(BLEND_CONFIG) -o $@
 
-$(STUDY)/%/criteria-hmp.npz: $(STUDY)/%/map.npz $(MOCAP_STAMP) $(BLEND_CONFIG)
+$(STUDY)/%/criteria-hmp.npz: $(STUDY)/%/map.npz $(MOCAP_STAMP) $(BLEND_DEPS)
 	$(RUN) $(HUMO) criteria $< --mocap $(MOCAP) --config $(BLEND_CONFIG) -o $@
 
-$(STUDY)/%/hmt1.npz: $(STUDY)/%/hmp.npz $(STUDY)/%/map.npz $(STUDY)/%/criteria-hmp.npz $(MOCAP_STAMP) $(BLEND_CONFIG)
+$(STUDY)/%/hmt1.npz: $(STUDY)/%/hmp.npz $(STUDY)/%/map.npz $(STUDY)/%/criteria-hmp.npz $(MOCAP_STAMP) $(BLEND_DEPS)
 	$(RUN) $(HUMO) blend $< --mocap $(MOCAP) --map $(word 2,$^) --criteria $(word 3,$^) --config $(BLEND_CONFIG) -o $@
 
-$(STUDY)/%/criteria-hmt1.npz: $(STUDY)/%/hmt1.npz $(MOCAP_STAMP) $(BLEND_CONFIG)
+$(STUDY)/%/criteria-hmt1.npz: $(STUDY)/%/hmt1.npz $(MOCAP_STAMP) $(BLEND_DEPS)
 	$(RUN) $(HUMO) criteria $< --mocap $(MOCAP) --config $(BLEND_CONFIG) -o $@
 
-$(STUDY)/%/hmt2.npz: $(STUDY)/%/hmt1.npz $(REPLAN_CONFIG)
+$(STUDY)/%/hmt2.npz: $(STUDY)/%/hmt1.npz $(REPLAN_DEPS)
 	$(RUN) $(HUMO) replan $< --replan-config $(REPLAN_CONFIG) -o $@
 
-$(STUDY)/%/criteria-hmt2.npz: $(STUDY)/%/hmt2.npz $(MOCAP_STAMP) $(BLEND_CONFIG)
+$(STUDY)/%/criteria-hmt2.npz: $(STUDY)/%/hmt2.npz $(MOCAP_STAMP) $(BLEND_DEPS)
 	$(RUN) $(HUMO) criteria $< --mocap $(MOCAP) --config $(BLEND_CONFIG) -o $@
 
 # `humo check` exits 1 on a violation: that is a result (ok: false in the JSON, counted by

@@ -127,7 +127,7 @@ def test_make_study_runs_each_step_once_and_rebuilds_only_what_changed(tmp_path)
     assert would_run() == _expected(("picking", "copy"), [s for s in STEPS if s in AFTER_REPLAN])
     undo()
     # a new mocap signature: every stage that reads the database, not the plan nor its check
-    stamp = next((out / ".mocap").glob("*.stamp"))
+    stamp = out / ".stamps" / "mocap"
     stamp.write_text("word deepmimic another-version\n")
     db_steps = [s for s in STEPS if s not in {("plan", None), ("check", "hmp.npz")}]
     assert would_run() == _expected(("picking", "copy"), db_steps)
