@@ -2,6 +2,7 @@
 temporary STUDY, every humo step through a RUN wrapper that logs it; each step runs once, a
 second make runs nothing, and a touched scene, config or mocap signature rebuilds only what
 depends on it."""
+import importlib.util
 import json
 import os
 import shutil
@@ -23,8 +24,9 @@ STEPS = (("plan", None), ("map", "hmp.npz"), ("criteria", "map.npz"), ("blend", 
 AFTER_REPLAN = {("replan", "hmt1.npz"), ("criteria", "hmt2.npz"), ("check", "hmt2.npz"), ("summary", ""),
                 ("render", "hmt2.npz"), ("plot", "criteria-hmp.npz")}
 
-pytestmark = pytest.mark.skipif(shutil.which("make") is None or not HUMO.exists(),
-                                reason="needs GNU make and the humo script beside this Python")
+pytestmark = pytest.mark.skipif(
+    shutil.which("make") is None or not HUMO.exists() or importlib.util.find_spec("pybullet_data") is None,
+    reason="needs GNU make, the humo script beside this Python and pybullet (MOCAP=deepmimic)")
 
 
 def _setup(tmp):
