@@ -10,6 +10,7 @@ from pathlib import Path
 import click
 import numpy as np
 
+from humo.cli.outputs import SEED, writable
 from humo.cli.summary import Timings, Wrote, report
 from humo.io import artifacts
 from humo.progress import Progress
@@ -87,6 +88,7 @@ def map_cmd(hmp_path, mocap, output, config_path, scene):
     from humo.blend.stages import map_stage
 
     timings = Timings()
+    writable(output, [hmp_path])
     cfg = _settings(config_path)
     hmp = artifacts.load(hmp_path, "HMP")
     ctx = _context(hmp_path, hmp, scene, timings)
@@ -106,7 +108,7 @@ def map_cmd(hmp_path, mocap, output, config_path, scene):
 @click.option("--mocap", default=None, help=_MOCAP_HELP + " Default: the one the artifact records.")
 @click.option("-o", "--output", type=click.Path(dir_okay=False), default="criteria.npz", show_default=True,
               help="The CRITERIA artifact to write.")
-@click.option("--seed", type=int, default=None, help="Seed of CLR's samples (default: the artifact's).")
+@click.option("--seed", type=SEED, default=None, help="Seed of CLR's samples (default: the artifact's).")
 @_common
 def criteria_cmd(path, mocap, output, seed, config_path, scene):
     """Score a timed motion (MAP, HMT-I or HMT-II) per frame and component: space clearance
@@ -114,6 +116,7 @@ def criteria_cmd(path, mocap, output, seed, config_path, scene):
     from humo.blend.stages import MOTION_WITH_TIME
 
     timings = Timings()
+    writable(output, [path])
     cfg = _settings(config_path)
     art = artifacts.load(path, MOTION_WITH_TIME)
     spec = _mocap_of(art, mocap)
@@ -137,7 +140,7 @@ def criteria_cmd(path, mocap, output, seed, config_path, scene):
               help="A MAP artifact of this HMP (default: map it now).")
 @click.option("--criteria", "criteria_path", type=click.Path(dir_okay=False), default=None,
               help="A CRITERIA artifact of that MAP (default: compute it now).")
-@click.option("--seed", type=int, default=None, help="Seed of CLR's samples (default: the HMP's).")
+@click.option("--seed", type=SEED, default=None, help="Seed of CLR's samples (default: the HMP's).")
 @_common
 def blend_cmd(hmp_path, mocap, output, map_path, criteria_path, seed, config_path, scene):
     """Blend mocap into the HMP per body component (HMT-I): inference where a component is in
@@ -149,6 +152,7 @@ def blend_cmd(hmp_path, mocap, output, map_path, criteria_path, seed, config_pat
     from humo.blend.stages import blend_stage, map_stage
 
     timings = Timings()
+    writable(output, [hmp_path, map_path, criteria_path])
     cfg = _settings(config_path)
     hmp = artifacts.load(hmp_path, "HMP")
     mapped = artifacts.load(map_path, "MAP") if map_path else None

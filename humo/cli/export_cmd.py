@@ -78,6 +78,9 @@ def export(artifact: Path, out: Path, fmt: str | None, unit: str, budget: int | 
     fmt = fmt or _FORMATS.get(out.suffix.lower())
     if fmt is None:
         raise HumoError(f"{out}: cannot tell the format from the name; use .bvh or .glb, or --format")
+    from humo.cli.outputs import writable
+
+    writable(out, [artifact])
     timings = Timings()
     # a BVH holds the skeleton only: the scene is not needed
     src = _load(artifact, scene, no_scene, timings) if fmt == "glb" else _load(artifact, None, True, timings)
@@ -195,6 +198,9 @@ def render(artifact: Path, out: Path, frames: int | None, size_text: str | None,
     kind = out.suffix.lower()
     if kind not in _PICTURES:
         raise HumoError(f"{out}: write a .png (contact sheet) or a .gif (animation)")
+    from humo.cli.outputs import writable
+
+    writable(out, [artifact])
     sheet = kind == ".png"
     size = _size(size_text) if size_text else ((320, 240) if sheet else (480, 360))
     cam_view = parse_view(view) if view else None

@@ -49,10 +49,51 @@ def _register() -> None:
 _register()
 
 
+class Terminated(BaseException):
+    """SIGTERM or SIGHUP (what timeout, SLURM and docker stop send): unwinds like Ctrl-C, so
+    every atomic write in progress removes its temporary file and keeps the old target."""
+
+    def __init__(self, signum: int):
+        super().__init__(signum)
+        self.signum = signum
+
+
+def _on_signal(signum, _frame):
+    raise Terminated(signum)
+
+
+def _install_signal_handlers() -> dict:
+    import signal
+
+    old = {}
+    for name in ("SIGTERM", "SIGHUP"):
+        sig = getattr(signal, name, None)
+        if sig is not None:
+            try:
+                old[sig] = signal.signal(sig, _on_signal)
+            except ValueError:  # not the main thread (the tests' runners): leave them alone
+                pass
+    return old
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the CLI; returns the exit code (also used by the tests)."""
+    import signal
+
     argv = sys.argv[1:] if argv is None else list(argv)
     debug = "--debug" in argv
+    previous = _install_signal_handlers()
+    try:
+        return _main(argv, debug)
+    except Terminated as exc:
+        click.echo(f"error: terminated by signal {exc.signum}; nothing half-written was left", err=True)
+        return 128 + exc.signum
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+
+
+def _main(argv: list[str], debug: bool) -> int:
     try:
         rv = cli.main(args=argv, prog_name="humo", standalone_mode=False)
         return int(rv or 0)

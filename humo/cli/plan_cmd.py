@@ -8,6 +8,7 @@ import click
 
 from humo import model as model_mod
 from humo.io import artifacts
+from humo.cli.outputs import SEED, time_limit as check_limit, writable
 from humo.cli.summary import Timings, Wrote, report
 from humo.progress import Progress
 
@@ -16,7 +17,7 @@ from humo.progress import Progress
 @click.argument("scene_path", metavar="SCENE", type=click.Path(dir_okay=False))
 @click.option("-o", "--output", type=click.Path(dir_okay=False), default="hmp.npz", show_default=True,
               help="The HMP artifact to write.")
-@click.option("--seed", type=int, default=None, help="Random seed (default: the scene's).")
+@click.option("--seed", type=SEED, default=None, help="Random seed (default: the scene's).")
 @click.option("--time-limit", type=float, default=None, help="Seconds to search (default: the scene's).")
 @click.option("--model", "model_path", type=click.Path(dir_okay=False), default=None,
               help="Model YAML (default: configs/human38.yaml).")
@@ -30,6 +31,8 @@ def plan(scene_path: str, output: str, seed: int | None, time_limit: float | Non
     from humo.plan.planner import plan as run_plan
 
     timings = Timings()
+    check_limit(time_limit)
+    writable(output, [scene_path])
     t0 = time.perf_counter()
     sc = scene_mod.load(scene_path)
     base = model_mod.load(model_path)

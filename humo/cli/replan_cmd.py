@@ -6,6 +6,7 @@ from pathlib import Path
 
 import click
 
+from humo.cli.outputs import SEED, time_limit as check_limit, writable
 from humo.cli.summary import Timings, Wrote, report
 from humo.progress import Progress
 
@@ -19,7 +20,7 @@ def replan_options(f):
                      help="Frame rate of HMT-II [Hz] (default 30).")(f)
     f = click.option("--time-limit", "time_limit", type=float, default=None,
                      help="Seconds for each search, planning and replanning (default: the scene's).")(f)
-    f = click.option("--seed", type=int, default=None, help="Random seed (default: the input artifact's, or the scene's for run).")(f)
+    f = click.option("--seed", type=SEED, default=None, help="Random seed (default: the input artifact's, or the scene's for run).")(f)
     return f
 
 
@@ -41,6 +42,8 @@ def replan_cmd(path, output, scene, replan_config, p_follow, fps, time_limit, se
     from humo.plan.replan import load_config
 
     timings = Timings()
+    check_limit(time_limit)
+    writable(output, [path])
     cfg = load_config(replan_config, p_follow=p_follow, fps=fps)
     hmt1 = pipeline.load(path, "HMT-I")
     with timings("load"):

@@ -57,8 +57,12 @@ def run_cmd(scene_path, mocap, outdir, config_path, no_pictures, replan_config, 
     from humo.plan.planner import plan
     from humo.plan.replan import load_config
 
+    from humo.cli.outputs import time_limit as check_limit, writable
+
     timings = Timings()
+    check_limit(time_limit)
     out = Path(outdir)
+    writable(out / "summary.json", [scene_path], hint="-o")
     cfg = blend_settings.load(config_path)
     rcfg = load_config(replan_config, p_follow=p_follow, fps=fps)
     with timings("load"):
