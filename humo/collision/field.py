@@ -23,6 +23,7 @@ import hashlib
 import logging
 import os
 import time
+import zipfile
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
@@ -203,7 +204,8 @@ def build(tris: np.ndarray, solids, lo: np.ndarray, hi: np.ndarray, h_min: float
             if counts.shape == shape:
                 counts.setflags(write=False)
                 return DistanceField(origin, h, counts, rho, time.perf_counter() - t0, cached=True)
-        except (OSError, KeyError, ValueError) as exc:
+        except (OSError, KeyError, ValueError, EOFError, zipfile.BadZipFile) as exc:
+            # truncated, empty or foreign: rebuilt (and rewritten) below
             log.warning("ignoring unreadable field cache %s: %s", fpath, exc)
 
     pts, rho = surface_samples(tris, 0.5 * h)
@@ -257,7 +259,7 @@ def cached_arrays(name: str, builder, cache_dir=None) -> dict:
         try:
             with np.load(path) as z:
                 return {k: z[k] for k in z.files}
-        except (OSError, ValueError) as exc:
+        except (OSError, KeyError, ValueError, EOFError, zipfile.BadZipFile) as exc:
             log.warning("ignoring unreadable cache %s: %s", path, exc)
     arrays = builder()
     if path is not None:

@@ -174,3 +174,28 @@ def test_empty_batches_and_bad_input(room, model):
         ch.in_collision(np.full(38, np.nan))
     with pytest.raises(ValueError, match="38 values"):
         ch.clearance(np.zeros((2, 37)))
+
+
+@pytest.mark.parametrize("damage", ["truncate", "empty", "garbage"])
+def test_a_damaged_cache_is_rebuilt_not_fatal(model, tmp_path, damage, caplog):
+    """A truncated, empty or foreign cache file (a killed run, a full disk) is rebuilt with a
+    warning, and the rebuilt checker answers as the first one did."""
+    from humo import scene as scene_mod
+    from humo.collision import Checker
+
+    sc = scene_mod.load(__import__("pathlib").Path(__file__).resolve().parents[2] / "scenes" / "picking.yaml")
+    m = sc.model(model)
+    cache = tmp_path / "cache"
+    first = Checker(sc, m, cache_dir=cache)
+    files = sorted(cache.glob("*.npz"))
+    assert files
+    for f in files:
+        data = f.read_bytes()
+        f.write_bytes({"truncate": data[: len(data) // 2], "empty": b"", "garbage": b"not a zip" * 10}[damage])
+    Q = np.repeat(sc.start[None], 50, axis=0) + np.random.default_rng(0).normal(0, 0.2, (50, 38)) * (np.arange(38) >= 6)
+    Q = m.clip(Q)
+    with caplog.at_level("WARNING"):
+        again = Checker(sc, m, cache_dir=cache)
+    assert "ignoring unreadable" in caplog.text
+    assert np.array_equal(again.in_collision(Q), first.in_collision(Q))
+    assert all(np.load(f) is not None for f in cache.glob("*.npz"))  # rewritten readable
