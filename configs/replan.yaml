@@ -8,3 +8,5 @@ margin: 0.01         # [m] static CoM margin in the support polygon (the planner
 resolution: 0.02     # [m] body travel between checked configurations (the planner's)
 fps: 30.0            # [Hz] frame rate of HMT-II (the mapped timing resampled)
 walk_blend: 0.3      # [s] blend of the HMP's upper body into a colliding walk, and of the walk's ends
+pull: 0.5            # step of each round of the pull of a replanned window towards HMT-I (0: none) ...
+pull_rounds: 12      # ... rounds, each moving a node at most two resolutions of body travel

@@ -34,3 +34,15 @@ class FloorOnlyChecker:
 
     def explain(self, q):
         return []
+
+
+def coal_bvh(mesh):
+    """A coal BVH (OBBRSS) of a trimesh: the exact-distance reference of the collision tests."""
+    import coal
+
+    b = coal.BVHModelOBBRSS()
+    b.beginModel(len(mesh.faces), len(mesh.vertices))
+    b.addVertices(np.asarray(mesh.vertices, float))
+    b.addTriangles(np.asarray(mesh.faces, dtype=np.int64))
+    b.endModel()
+    return b

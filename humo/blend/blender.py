@@ -98,14 +98,8 @@ def blend(model: HumanModel, db: PostureDatabase, q: np.ndarray, qm: np.ndarray,
                     fallback[f, k] = True
         if cfg.smoothing > 0 and T > 2:
             new = _gaussian_in_time(new, np.asarray(t, float), cfg.smoothing)
-        out[:, own] = model.clip(_place(out, own, new))[:, own]
+        out[:, own] = np.clip(new, model.lower[own], model.upper[own])
     return BlendResult(out, mu_all, chosen, fallback)
-
-
-def _place(out: np.ndarray, own: np.ndarray, new: np.ndarray) -> np.ndarray:
-    x = out.copy()
-    x[:, own] = new
-    return x
 
 
 def _gaussian_in_time(X: np.ndarray, t: np.ndarray, sd: float) -> np.ndarray:

@@ -56,7 +56,7 @@ from humo.blend.clipindex import ClipIndex, IndexedClip
 from humo.blend.warp import energy_lower_bound, fit_warp, node_bands
 from humo.errors import HumoError
 from humo.model.skeleton import HumanModel
-from humo.motion.path import Path
+from humo.motion.path import Path, phase_ranges
 
 log = logging.getLogger(__name__)
 
@@ -130,15 +130,6 @@ class Mapping:
     phases: tuple[PhaseMapping, ...]
     t: np.ndarray            # (T,) seconds of every path frame
     qm: np.ndarray           # (T, 38) mapped mocap postures, aligned onto the path frames
-
-
-def phase_ranges(phase: np.ndarray) -> list[tuple[int, int, int]]:
-    """(phase id, first frame, last frame inclusive) of each run of equal ``phase`` values."""
-    phase = np.asarray(phase)
-    cut = np.flatnonzero(np.diff(phase) != 0) + 1
-    starts = np.concatenate([[0], cut])
-    ends = np.concatenate([cut - 1, [len(phase) - 1]])
-    return [(int(phase[a]), int(a), int(b)) for a, b in zip(starts, ends)]
 
 
 def map_path(model: HumanModel, q: np.ndarray, s: np.ndarray, phase: np.ndarray, index: ClipIndex,

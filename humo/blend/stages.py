@@ -46,7 +46,7 @@ def _phase_walking(hmp: Artifact) -> np.ndarray | None:
     return np.array([p.get("name") == "walk" for p in phases], bool)
 
 
-def map_stage(hmp: Artifact, ctx, db, spec, settings: BlendSettings, progress=None) -> Artifact:
+def map_stage(hmp: Artifact, ctx, db, spec, settings: BlendSettings) -> Artifact:
     """HMP -> MAP (see the module docstring)."""
     t0 = time.perf_counter()
     s = np.asarray(hmp.arrays.get("s", np.linspace(0, 1, len(hmp.q))), float)
@@ -85,7 +85,7 @@ def criteria_stage(art: Artifact, ctx, db, spec, settings: BlendSettings, rng: n
     for k in ("s", "phase"):
         if k in art.arrays:
             arrays[k] = art.arrays[k]
-    scored = art.meta.get("scored_kind") or ("HMP" if art.kind == "MAP" else art.kind)
+    scored = "HMP" if art.kind == "MAP" else art.kind
     summary = {name: {comp: float(v[:, k].mean()) for k, comp in enumerate(ctx.model.components)}
                for name, v in (("clr", c.clr), ("ps", c.ps), ("tv", c.tv))}
     meta = artifacts.make_meta(scene_path=ctx.scene_path, model=ctx.base, seed=art.meta.get("seed"),

@@ -158,6 +158,44 @@ class Node:
         return np.stack([r.vector(cols) for r in rows])
 
 
+def scalar_names(cls, rename: dict[str, str] | None = None) -> list[str]:
+    """The YAML names of a frozen dataclass's scalar fields (bool, int, float, tuple of
+    floats); ``rename`` maps YAML names to field names where they differ."""
+    import dataclasses
+
+    back = {v: k for k, v in (rename or {}).items()}
+    default = cls()
+    return [back.get(f.name, f.name) for f in dataclasses.fields(cls)
+            if isinstance(getattr(default, f.name), (bool, int, float, tuple))]
+
+
+def scalar_values(kids: dict[str, "Node"], cls, *, rename: dict[str, str] | None = None,
+                  positive: Iterable[str] = (), bounds: dict | None = None) -> dict:
+    """Checked values {field: value} of the children ``kids`` (YAML name -> Node) that are
+    scalar fields of dataclass ``cls``, typed by the field's default: numbers >= 0, > 0 for
+    the fields in ``positive`` (integers >= 1), within ``bounds[field] = (lo, hi)`` when
+    given; a tuple default takes a list of as many numbers."""
+    rename, positive, bounds = rename or {}, set(positive), bounds or {}
+    default = cls()
+    values = {}
+    for key, child in kids.items():
+        name = rename.get(key, key)
+        if not hasattr(default, name):
+            continue
+        d = getattr(default, name)
+        if isinstance(d, bool):
+            values[name] = child.boolean()
+        elif isinstance(d, int):
+            lo, hi = bounds.get(name, (1 if name in positive else 0, 2 ** 63 - 1))
+            values[name] = child.integer(lo, hi)
+        elif isinstance(d, float):
+            lo, hi = bounds.get(name, (1e-12 if name in positive else 0.0, math.inf))
+            values[name] = child.number(lo, hi)
+        elif isinstance(d, tuple):
+            values[name] = tuple(float(x) for x in child.vector(len(d)))
+    return values
+
+
 def suggest(name: str, choices: Iterable[str]) -> str:
     """'; did you mean X?' for the closest of ``choices``, or a list of them."""
     choices = list(choices)

@@ -11,6 +11,15 @@ from dataclasses import dataclass
 import numpy as np
 
 
+def phase_ranges(phase: np.ndarray) -> list[tuple[int, int, int]]:
+    """(phase id, first frame, last frame inclusive) of each run of equal ``phase`` (T,) values."""
+    phase = np.asarray(phase)
+    cut = np.flatnonzero(np.diff(phase) != 0) + 1
+    starts = np.concatenate([[0], cut])
+    ends = np.concatenate([cut - 1, [len(phase) - 1]])
+    return [(int(phase[a]), int(a), int(b)) for a, b in zip(starts, ends)]
+
+
 @dataclass(frozen=True)
 class Path:
     q: np.ndarray       # (n, 38)

@@ -31,7 +31,8 @@ from humo.motion.metric import travel_weights
 from humo.motion.path import Path
 from humo.plan.smoothing import smooth_path
 from humo.plan.spaces import StepContext, WalkSpace, gait_envelope
-from humo.plan.timing import TimingConfig, certify, default_duration, dynamic_balance, retime, zmp_margins
+from humo.plan.timing import (TimingConfig, certify, default_duration, dynamic_balance, join_phases, retime,
+                              zmp_margins)
 
 log = logging.getLogger(__name__)
 
@@ -138,13 +139,7 @@ def plan(scene, base_model: HumanModel, *, seed: int = 0, time_limit: float = 60
                             "smoothing_moves": kept, "certify_added_frames": added,
                             "checked": ctx.counters.checked, "projected": ctx.counters.projected})
 
-    Q = np.concatenate([p[0] if i == 0 else p[0][1:] for i, p in enumerate(phases)])
-    t_parts, offset = [], 0.0
-    for i, (_, tp, _) in enumerate(phases):
-        t_parts.append((tp if i == 0 else tp[1:]) + offset)
-        offset += tp[-1]
-    t = np.concatenate(t_parts)
-    phase = np.concatenate([np.full(len(p[0]) - (i > 0), p[2]) for i, p in enumerate(phases)])
+    Q, t, phase = join_phases(phases)
     full = Path.from_nodes(Q, weights)
     seconds["total"] = time.perf_counter() - t0
     stats["seconds"] = seconds

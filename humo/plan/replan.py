@@ -40,14 +40,13 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from humo.errors import PlanningFailed
-from humo.model import kinematics as kin
 from humo.model.skeleton import DOF, HumanModel
 from humo.motion import ik
 from humo.motion.metric import travel_weights
-from humo.motion.path import Path
+from humo.motion.path import Path, phase_ranges
 from humo.plan.decomposition import DecompositionConfig, plan_phase
 from humo.plan.spaces import StepContext, check_configurations, failing_frames
-from humo.plan.timing import TimingConfig, balance_frames, certify, default_duration
+from humo.plan.timing import TimingConfig, balance_frames, certify, default_duration, join_phases
 from humo.plan import walk as walk_mod
 
 log = logging.getLogger(__name__)
@@ -64,10 +63,15 @@ class ReplanConfig:
     walk_blend: float = 0.3          # [s] blend of the HMP's upper body into a colliding walk
     pull: float = 0.5                # step of each round of the pull towards HMT-I (0: none) ...
     pull_rounds: int = 12            # ... at most two resolutions of body travel per node and round
-    # No shortcuts: a shortcut would cut straight past the samples that lie on HMT-I (the
-    # pull and the smoothing do the post-processing instead).
+    # Few shortcuts (8 attempts, the planner makes 40): a shortcut cuts straight past the
+    # samples that lie on HMT-I; the pull does the post-processing instead.
     decomposition: DecompositionConfig = field(default_factory=lambda: DecompositionConfig(shortcut_attempts=8))
     timing: TimingConfig = field(default_factory=TimingConfig)
+
+    def __post_init__(self):
+        # HMT-II's frame rate is the timing pass's: one number, not two that may disagree
+        if self.timing.fps != self.fps:
+            object.__setattr__(self, "timing", replace(self.timing, fps=self.fps))
 
 
 @dataclass(frozen=True)
@@ -95,7 +99,7 @@ def replan(scene, base_model: HumanModel, q1: np.ndarray, t1: np.ndarray, phase:
         checker = Checker(scene, model)
     rng = np.random.default_rng(seed)
     weights = travel_weights(model)
-    ranges = _ranges(np.asarray(phase))
+    ranges = phase_ranges(phase)
     parts, stats = [], {"phases": [], "seed": seed, "p_follow": cfg.p_follow}
     for pid, a, b in ranges:
         if pid == 0 and len(ranges) > 1:
@@ -113,23 +117,10 @@ def replan(scene, base_model: HumanModel, q1: np.ndarray, t1: np.ndarray, phase:
         st["name"] = "walk" if pid == 0 and len(ranges) > 1 else "act"
         parts.append((Q, t, pid))
         stats["phases"].append(st)
-    Q = np.concatenate([p[0] if i == 0 else p[0][1:] for i, p in enumerate(parts)])
-    ts, off = [], 0.0
-    for i, (_, tp, _) in enumerate(parts):
-        ts.append((tp if i == 0 else tp[1:]) + off)
-        off += tp[-1]
-    t = np.concatenate(ts)
-    ph = np.concatenate([np.full(len(p[0]) - (i > 0), p[2]) for i, p in enumerate(parts)])
+    Q, t, ph = join_phases(parts)
     stats["seconds"] = {"replanning": time.perf_counter() - t0}
     stats["frames"] = len(Q)
     return ReplanResult(Q, t, ph, stats)
-
-
-def _ranges(phase: np.ndarray) -> list[tuple[int, int, int]]:
-    cut = np.flatnonzero(np.diff(phase) != 0) + 1
-    starts = np.concatenate([[0], cut])
-    ends = np.concatenate([cut - 1, [len(phase) - 1]])
-    return [(int(phase[a]), int(a), int(b)) for a, b in zip(starts, ends)]
 
 
 def project(ctx: StepContext, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -306,24 +297,13 @@ def load_config(path=None, **overrides) -> ReplanConfig:
     """ReplanConfig from ``configs/replan.yaml`` (or ``path``), then ``overrides`` (not None)."""
     from pathlib import Path
 
-    from humo.io.config import read_yaml
+    from humo.io.config import read_yaml, scalar_names, scalar_values
 
     p = Path(path) if path is not None else default_config_path()
     values: dict = {}
     if path is not None or p.exists():
-        names = ("p_follow", "guide_noise", "pad", "margin", "resolution", "fps", "walk_blend")
-        kids = read_yaml(p).mapping(names)
-        for k, node in kids.items():
-            if k == "pad":
-                values[k] = node.integer(0, 1000)
-            elif k == "p_follow":
-                values[k] = node.number(0.0, 1.0)
-            elif k in ("fps", "resolution"):
-                values[k] = node.number(1e-6)
-            else:
-                values[k] = node.number(0.0)
+        kids = read_yaml(p).mapping(scalar_names(ReplanConfig))
+        values = scalar_values(kids, ReplanConfig, bounds={"pad": (0, 1000), "p_follow": (0.0, 1.0),
+                                                           "fps": (1e-6, np.inf), "resolution": (1e-6, np.inf)})
     values.update({k: v for k, v in overrides.items() if v is not None})
-    cfg = ReplanConfig(**values)
-    if values.get("fps") is not None:
-        cfg = replace(cfg, timing=replace(cfg.timing, fps=cfg.fps))
-    return cfg
+    return ReplanConfig(**values)

@@ -42,6 +42,20 @@ class TimingConfig:
     smooth_sigma: float = 0.15  # [s] Gaussian smoothing of the timed frames
 
 
+def join_phases(parts) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Phases one after another: ``parts`` a sequence of (frames (n_i, 38), times (n_i,) [s]
+    from 0, phase id).  Each later phase starts on the frame the one before ends on, so its
+    first frame is dropped, and its times continue from the end of the last.  -> frames
+    (T, 38), times (T,), phase ids (T,)."""
+    Q = np.concatenate([q if i == 0 else q[1:] for i, (q, _, _) in enumerate(parts)])
+    ts, offset = [], 0.0
+    for i, (_, tp, _) in enumerate(parts):
+        ts.append((tp if i == 0 else tp[1:]) + offset)
+        offset += tp[-1]
+    phase = np.concatenate([np.full(len(q) - (i > 0), pid) for i, (q, _, pid) in enumerate(parts)])
+    return Q, np.concatenate(ts), phase
+
+
 def min_jerk(u: np.ndarray) -> np.ndarray:
     u = np.clip(u, 0.0, 1.0)
     return u ** 3 * (10.0 - 15.0 * u + 6.0 * u * u)

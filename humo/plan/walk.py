@@ -43,7 +43,7 @@ from humo.model import kinematics as kin
 from humo.model.skeleton import DOF
 from humo.motion import ik
 from humo.motion.path import Path
-from humo.plan.spaces import StepContext, check_configurations, failing_frames
+from humo.plan.spaces import StepContext, failing_frames
 from humo.plan.timing import certify
 
 WALK_TRAVEL = 0.5      # [m] a walk this long or longer takes the clip's gait
@@ -54,13 +54,6 @@ MIN_STANCE = 3         # frames
 MIN_STANCE_TIME = 0.1  # [s] shortest stance of a clip's gait
 TURN_RATE = 1.5        # [rad/s] fastest heading change of a walk (a brisk turn on the spot)
 WALK_SPEED = 1.4       # [m/s] fastest root speed of a walk
-
-
-def resample(Q: np.ndarray, t: np.ndarray, fps: float) -> tuple[np.ndarray, np.ndarray]:
-    """Frames Q (n, 38) at times t (n,) -> every 1 / fps s from t[0] to t[-1] (the last exact)."""
-    n = max(int(np.ceil((t[-1] - t[0]) * fps)) + 1, 2)
-    tf = np.linspace(t[0], t[-1], n)
-    return np.stack([np.interp(tf, t, Q[:, j]) for j in range(Q.shape[1])], axis=1), tf
 
 
 def sole_heights(model, Q: np.ndarray, foot: str) -> np.ndarray:
@@ -135,15 +128,9 @@ def stances_world(model, C: np.ndarray, t: np.ndarray, foot: str, height: float 
 
 def _runs(flag: np.ndarray, min_len: int) -> list[tuple[int, int]]:
     """(first, last) of every run of True in ``flag`` (n,) at least ``min_len`` long."""
-    out, start = [], None
-    for i, v in enumerate(np.append(flag, False)):  # a scan over frames of one walk (a few hundred)
-        if v and start is None:
-            start = i
-        elif not v and start is not None:
-            if i - start >= min_len:
-                out.append((start, i - 1))
-            start = None
-    return out
+    edges = np.diff(np.concatenate([[0], np.asarray(flag, np.int8), [0]]))
+    starts, stops = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
+    return [(int(a), int(b) - 1) for a, b in zip(starts, stops) if b - a >= min_len]
 
 
 def replan_walk(ctx: StepContext, Q1: np.ndarray, t1: np.ndarray, Qh: np.ndarray, qm: np.ndarray | None,
@@ -209,18 +196,11 @@ def replan_walk(ctx: StepContext, Q1: np.ndarray, t1: np.ndarray, Qh: np.ndarray
     skate_before = _skate(m, Q, pins)
     for _ in range(2):  # the second pass measures the polygon where the first put the feet
         Q = _pin(m, Q, pins, np.asarray(m.components["A1"]), margin=cfg.margin)
-    # 5. collision: the HMP's upper body where the walk collides; then its trunk's placement
-    # (root height, pitch, roll) too, the legs re-pinned; then the HMP's whole frame.
+    # 5. collision: the HMP's upper body where the walk collides, then the HMP's whole frame
     upper = np.concatenate([np.asarray(m.components[c]) for c in ("A2", "A3", "A4", "A5")])
     levels = [upper] + [np.arange(DOF)] * 8   # the last repeats, wider each time
     bad = failing_frames(ctx, Q)
-    if log.isEnabledFor(logging.DEBUG):
-        import collections
-
-        why = collections.Counter(h[:2] for i in np.flatnonzero(bad)
-                                  for h in ctx.checker.explain(Q[i], support=tuple(support))[:2])
-        log.debug("walk: %d of %d frames fail after pinning; limits fail in %d; pairs %s", int(bad.sum()), n,
-                  int((~m.within_limits(Q)).sum()), why.most_common(6))
+    _log_failures(ctx, Q, bad, support, "pinning")
     replaced = {}
     for level, dofs in enumerate(levels):
         if not bad.any():
@@ -230,18 +210,14 @@ def replan_walk(ctx: StepContext, Q1: np.ndarray, t1: np.ndarray, Qh: np.ndarray
         name = "upper body" if level == 0 else "whole frame"
         replaced[name] = replaced.get(name, 0) + int((w > 0).sum())
         bad = failing_frames(ctx, Q)
-        if log.isEnabledFor(logging.DEBUG) and level < 2:
-            import collections
-
-            why = collections.Counter(h[:2] for i in np.flatnonzero(bad)
-                                      for h in ctx.checker.explain(Q[i], support=tuple(support))[:2])
-            log.debug("walk: after %s, %d frames fail; pairs %s", name, int(bad.sum()), why.most_common(6))
+        if level < 2:
+            _log_failures(ctx, Q, bad, support, name)
     Q, rebalanced = _balance_on_contacts(ctx, Q, support, floor, cfg.margin)
     skate_after = _skate(m, Q, pins)
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
-        raise PlanningFailed(f"walk: frame {i} (t = {t[i]:.2f} s) or the piece after it still collides with the HMP's upper body "
-                             f"on the mocap gait{_what(ctx, Q[i], support)}")
+        raise PlanningFailed(f"walk: frame {i} (t = {t[i]:.2f} s) or the piece after it still collides with the HMP's frames "
+                             f"blended in{_what(ctx, Q[i], support)}")
     # every 1 / fps s of the timing; chords that cut a corner get the walk's own points
     path = _frames_path(Q, ctx.weights)
     s_of_t = path.s
@@ -265,6 +241,17 @@ def replan_walk(ctx: StepContext, Q1: np.ndarray, t1: np.ndarray, Qh: np.ndarray
              "foot_skate_before": skate_before, "foot_skate": skate_after, "from_hmp_frames": replaced,
              "mode": mode, "time_stretch": stretch, "rebalanced_frames": rebalanced, "certify_added_frames": added, "duration": float(t[-1] - t[0])}
     return Q, t - t[0], stats
+
+
+def _log_failures(ctx, Q: np.ndarray, bad: np.ndarray, support, after: str) -> None:
+    """At debug level: how many frames fail after a step, and the pairs that meet most."""
+    if not log.isEnabledFor(logging.DEBUG):
+        return
+    import collections
+
+    why = collections.Counter(h[:2] for i in np.flatnonzero(bad)
+                              for h in ctx.checker.explain(Q[i], support=tuple(support))[:2])
+    log.debug("walk: after %s, %d of %d frames fail; pairs %s", after, int(bad.sum()), len(Q), why.most_common(6))
 
 
 def _balance_on_contacts(ctx, Q: np.ndarray, support, floor: float, margin: float,

@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 from humo.blend.clipindex import build_index, is_cyclic, unroll
-from humo.blend.mapping import MappingConfig, MappingFailed, map_path, phase_ranges
+from humo.blend.mapping import MappingConfig, MappingFailed, map_path
+from humo.motion.path import phase_ranges
 
 pytestmark = pytest.mark.realdata
 

@@ -4,6 +4,7 @@ yes/no answer, on the configurations a check of the Picking HMP looks at."""
 from __future__ import annotations
 
 import coal
+from helpers import coal_bvh
 import numpy as np
 import pytest
 
@@ -16,13 +17,6 @@ from humo.model import kinematics as kin
 TOL = 1e-5  # [m] coal's GJK distance against the exact kernel
 
 
-def _bvh(mesh):
-    b = coal.BVHModelOBBRSS()
-    b.beginModel(len(mesh.faces), len(mesh.vertices))
-    b.addVertices(np.asarray(mesh.vertices, float))
-    b.addTriangles(np.asarray(mesh.faces, dtype=np.int64))
-    b.endModel()
-    return b
 
 
 def _capsule(a, b, r):
@@ -43,7 +37,7 @@ def coal_clearance(scene, model, q) -> float:
     I = coal.Transform3s()
     best = np.inf
     for o in scene.obstacles:
-        bvh = _bvh(o.mesh)
+        bvh = coal_bvh(o.mesh)
         for c in range(len(r)):
             cap, T = _capsule(A[c], B[c], r[c])
             best = min(best, coal.distance(cap, T, bvh, I, coal.DistanceRequest(), coal.DistanceResult()))

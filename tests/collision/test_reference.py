@@ -7,6 +7,7 @@ coal's distance within the documented tolerance."""
 from __future__ import annotations
 
 import coal
+from helpers import coal_bvh
 import numpy as np
 import pytest
 
@@ -16,13 +17,6 @@ N_CONFIGS = 2000
 TOLERANCE = 0.005  # [m] the documented clearance tolerance (the checker is exact; this is the bound)
 
 
-def _bvh(mesh):
-    b = coal.BVHModelOBBRSS()
-    b.beginModel(len(mesh.faces), len(mesh.vertices))
-    b.addVertices(np.asarray(mesh.vertices, float))
-    b.addTriangles(np.asarray(mesh.faces, dtype=np.int64))
-    b.endModel()
-    return b
 
 
 def _frames(A, B):
@@ -51,7 +45,7 @@ def winding(tris: np.ndarray, p: np.ndarray) -> float:
 class Reference:
     def __init__(self, scene, model, pairs):
         self.scene, self.model, self.pairs = scene, model, pairs
-        self.bvh = [_bvh(o.mesh) for o in scene.obstacles]
+        self.bvh = [coal_bvh(o.mesh) for o in scene.obstacles]
         self.box = [o.mesh.bounds for o in scene.obstacles]
         self.parts = [[(np.asarray(p.triangles), p.bounds) for p in o.parts] if o.watertight else [] for o in scene.obstacles]
         self.I = coal.Transform3s()
