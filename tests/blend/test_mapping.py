@@ -52,7 +52,8 @@ def test_no_match_exits_1_and_names_the_closest(model, cmu_db):
         map_path(model, q, np.linspace(0, 1, 10), np.ones(10, int), index,
                  cfg=MappingConfig(match_threshold=0.05))
     assert exc.value.exit_code == 1
-    assert "closest clips" in str(exc.value) and "02_" in str(exc.value) or "14_" in str(exc.value)
+    msg = str(exc.value)
+    assert "closest clips" in msg and any(f"{sub}_" in msg for sub in ("02", "03", "14", "16"))
 
 
 def test_looping_clips_are_unrolled_and_takes_are_not(model, cmu_db):
