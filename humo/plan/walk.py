@@ -52,6 +52,10 @@ STANCE_HEIGHT = 0.04   # [m] sole above the floor that still counts as stance
 SWING_SPEED = 0.15     # [m/s] forward sole speed relative to the pelvis above which a foot swings
 MIN_STANCE = 3         # frames
 MIN_STANCE_TIME = 0.1  # [s] shortest stance of a clip's gait
+DUCK_STEP = 0.03      # [m] the pelvis lowered this much more per round where the walk collides
+DUCK_MAX = 0.25       # [m] ... at most
+DUCK_STEPS = 8
+SWING_LIFT = 0.05     # [m] a swinging foot lifted this much more at mid-swing than the clip's
 TURN_RATE = 1.5        # [rad/s] fastest heading change of a walk (a brisk turn on the spot)
 WALK_SPEED = 1.4       # [m/s] fastest root speed of a walk
 
@@ -77,43 +81,6 @@ def stances(model, Qm: np.ndarray, t: np.ndarray, foot: str, floor: float, heigh
     return _runs((sole_heights(model, Qm, foot) <= floor + height) & (vf <= swing), min_len)
 
 
-def progress(Q: np.ndarray) -> np.ndarray:
-    """(n,) in [0, 1]: half horizontal root travel, half frame count, along frames Q (n, 38).
-    A walk's path has stretches where the root stands while the arms move; pure distance
-    would squeeze those into an instant."""
-    d = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(Q[:, :2], axis=0), axis=1))])
-    k = np.linspace(0.0, 1.0, len(Q))
-    return 0.5 * (d / max(d[-1], 1e-12) + k) if d[-1] > 1e-9 else k
-
-
-def gait_frames(model, clip_q: np.ndarray, fps: float, a: int, b: int, Q1: np.ndarray, Qh: np.ndarray,
-                rate: float = 60.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The walk on the path with the clip's own gait and pace.
-
-    Clip frames a..b (full rate ``fps``; sampled at about ``rate`` Hz) give the times, root
-    height, pitch and roll and the legs; each is placed at the path frame of the same progress
-    (:func:`progress` of the clip segment and of the HMP's walk frames Qh): the root's x, y and
-    heading from the HMP, the upper body (A2..A5) from HMT-I's frames Q1.  Returns the frames
-    (k, 38), their times (k,) [s], the clip frames (k, 38) in the clip's own world (for the
-    stances) and each frame's progress (k,)."""
-    step = max(int(round(fps / rate)), 1)
-    idx = np.unique(np.concatenate([np.arange(a, b + 1, step), [b]]))
-    C = clip_q[idx]
-    t = (idx - a) / fps
-    pc = progress(clip_q[a:b + 1])[idx - a]
-    ph = progress(Qh)
-    out = np.empty_like(C)
-    for j in range(DOF):  # interpolation column by column (38 columns)
-        out[:, j] = np.interp(pc, ph, Q1[:, j])
-    yaw = np.interp(pc, ph, np.unwrap(Qh[:, 3]))
-    out[:, 0] = np.interp(pc, ph, Qh[:, 0])
-    out[:, 1] = np.interp(pc, ph, Qh[:, 1])
-    out[:, 3] = yaw
-    lower = np.setdiff1d(np.asarray(model.components["A1"]), [0, 1, 3])
-    out[:, lower] = C[:, lower]
-    return model.clip(out), t, C, pc
-
-
 def stances_world(model, C: np.ndarray, t: np.ndarray, foot: str, height: float = STANCE_HEIGHT,
                   speed: float = 0.35, min_time: float = MIN_STANCE_TIME) -> list[tuple[int, int]]:
     """Stance intervals of ``foot`` in clip frames C (k, 38) in the clip's own world at times t:
@@ -133,87 +100,255 @@ def _runs(flag: np.ndarray, min_len: int) -> list[tuple[int, int]]:
     return [(int(a), int(b) - 1) for a, b in zip(starts, stops) if b - a >= min_len]
 
 
+def forward_offset(model, Q: np.ndarray, foot: str) -> np.ndarray:
+    """(n,) how far [m] ``foot`` is ahead of the root along the root's heading, in frames Q (n, 38)."""
+    x = kin.frame_points(model, Q, foot)[..., :2] - Q[..., :2]
+    return np.cos(Q[..., 3]) * x[..., 0] + np.sin(Q[..., 3]) * x[..., 1]
+
+
+def gait_on_path(model, clip, Q1: np.ndarray, Qh: np.ndarray, feet=("lfoot", "rfoot"), smooth: float = 0.1):
+    """The clip's looped gait (:func:`humo.plan.gait.looped_gait`) placed on the HMP's root
+    path, with a first and a last step.  ``clip``: (frames (F, 38), fps, first, last) of the
+    mapped walking segment; Q1, Qh (n, 38): HMT-I's and the HMP's walk frames.
+
+    - **Gait.**  Each gait frame sits at the path point of the same root travel: the root's x,
+      y and heading from the HMP there (the clip's own heading sway added), the root height,
+      pitch, roll and the legs from the gait, the upper body (A2..A5) from HMT-I there.
+    - **First step.**  The walk starts standing (the HMP's first frame) and the gait in double
+      support with one foot ahead: the root speeds up evenly to the gait's speed, the rear foot
+      stays where it stands, the front foot steps to where the gait puts it.
+    - **Last step.**  Mirrored: the lead foot lands where the HMP's last frame puts it, the
+      root slows down evenly over it, and the trailing foot steps up beside it.
+
+    Returns the frames (k, 38), their times (k,) [s] (the clip's pace), each foot's stance
+    mask (k,), the HMP at each frame's place (k, 38) (for the collision fallbacks) and the
+    :class:`~humo.plan.gait.Gait`."""
+    from scipy.ndimage import gaussian_filter1d
+
+    from humo.plan import gait as gait_mod
+
+    cq, fps, a, b = clip
+    dh = gait_mod.travel(Qh)
+    L = float(dh[-1])
+    cq = np.asarray(cq, float)
+    # the two extra steps take root travel from the gait: their lengths depend on where the
+    # gait's feet are at its ends, so the gait is fitted twice (the second time they are known)
+    s_open = s_close = 0.0
+    for _ in range(2):
+        g = gait_mod.looped_gait(model, cq, float(fps), int(a), int(b), max(L - s_open - s_close, 0.3))
+        off0 = np.array([forward_offset(model, g.q[0], f) for f in feet])
+        off1 = np.array([forward_offset(model, g.q[-1], f) for f in feet])
+        rear, lead = int(np.argmin(off0)), int(np.argmax(off1))
+        s_open = max(float(forward_offset(model, Qh[0], feet[rear]) - off0[rear]), 0.0)
+        s_close = max(float(off1[lead] - forward_offset(model, Qh[-1], feet[lead])), 0.0)
+    C, tg = g.q, g.t
+    dt = float(tg[1] - tg[0])
+    v0 = np.linalg.norm(C[1, :2] - C[0, :2]) * g.scale / dt
+    v1 = np.linalg.norm(C[-1, :2] - C[-2, :2]) * g.scale / dt
+    # even acceleration from rest to the gait's speed over s_open: T = 2 s / v
+    T0 = 2 * s_open / max(v0, 0.2)
+    T1 = 2 * s_close / max(v1, 0.2)
+    n0, n1 = max(int(round(T0 / dt)), 1), max(int(round(T1 / dt)), 1)
+    T0, T1 = n0 * dt, n1 * dt
+    u0 = np.arange(n0) * dt / T0                  # opening frames 0..n0-1 (the gait's first is n0)
+    u1 = np.arange(1, n1 + 1) * dt / T1           # closing frames after the gait's last
+    s = np.concatenate([s_open * u0 ** 2, s_open + g.d, s_open + g.d[-1] + s_close * (1 - (1 - u1) ** 2)])
+    s[-1] = L
+    t = np.arange(len(s)) * dt
+    # strictly increasing along the HMP's frames: where its root stands (the torso bends
+    # before the first step) the frames follow one another in order
+    u = dh + 1e-9 * np.arange(len(Qh))
+    Y = Qh.copy()
+    Y[:, 3] = np.unwrap(Qh[:, 3])
+    H = _interp_frames(s, u, Y)
+    Hq1 = _interp_frames(s, u, Q1)
+    upper = np.arange(18, DOF)
+    if len(t) > 4:  # HMT-I's frames where the HMP's root stands are not squeezed into one step
+        Hq1[:, upper] = gaussian_filter1d(Hq1[:, upper], smooth / dt, axis=0, mode="nearest")
+    keep = np.concatenate([[2, 4, 5], gait_mod.LEGS])
+    Cq = np.concatenate([np.repeat(C[:1], n0, axis=0), C, np.repeat(C[-1:], n1, axis=0)])
+    yaw = np.unwrap(Cq[:, 3])
+    period = (g.cycle[1] - g.cycle[0]) / float(fps)
+    sway = yaw - gaussian_filter1d(yaw, 0.5 * period / dt, mode="nearest") if len(t) > 4 else 0.0 * yaw
+    Q = Hq1.copy()
+    Q[:, :2], Q[:, 3] = H[:, :2], H[:, 3] + sway
+    Q[:, keep] = Cq[:, keep]
+    # the first and last steps blend the HMP's standing ends into the gait, as the root moves
+    w0 = (s[:n0] / max(s_open, 1e-9)) if s_open > 0 else np.linspace(0, 1, n0, endpoint=False)
+    Q[:n0, keep] = (1 - w0[:, None]) * Qh[0, keep] + w0[:, None] * Q[:n0, keep]
+    k1 = len(s) - n1
+    w1 = (L - s[k1:]) / max(s_close, 1e-9) if s_close > 0 else np.linspace(1, 0, n1)
+    Q[k1:, keep] = (1 - w1[:, None]) * Qh[-1, keep] + w1[:, None] * Q[k1:, keep]
+    Q[0], Q[-1] = Qh[0], Qh[-1]
+    H[0], H[-1] = Qh[0], Qh[-1]
+    # stances: the gait's, plus the steps at the ends (a quarter of the step to shift the
+    # weight, half of it swinging, a quarter to settle)
+    on = {}
+    for k, f in enumerate(feet):
+        m = np.zeros(len(s), bool)
+        for ra, rb in stances_world(model, C, tg, f):
+            m[n0 + ra:n0 + rb + 1] = True
+        if k == rear:
+            m[:n0 + 1] = True
+        else:
+            m[:max(n0 // 4, 1)] = True
+            m[n0 - max(n0 // 4, 1):n0 + 1] = True
+        if k == lead:
+            m[k1 - 1:] = True
+        else:
+            m[k1 - 1:k1 + max(n1 // 4, 1)] = True
+            m[len(s) - max(n1 // 4, 1):] = True
+        on[f] = m
+    return model.clip(Q), t, on, H, g
+
+
+def _interp_frames(x: np.ndarray, xp: np.ndarray, F: np.ndarray) -> np.ndarray:
+    """Frames F (n, 38) at xp (n,) increasing, linearly interpolated at x (k,): (k, 38)."""
+    j = np.clip(np.searchsorted(xp, x, side="right") - 1, 0, len(xp) - 2)
+    w = np.clip((x - xp[j]) / np.maximum(xp[j + 1] - xp[j], 1e-300), 0.0, 1.0)[:, None]
+    return (1 - w) * F[j] + w * F[j + 1]
+
+
+def foot_targets(model, Q: np.ndarray, runs: list[tuple[int, int]], foot: str, floor: float,
+                 first: np.ndarray, last: np.ndarray):
+    """Where ``foot`` must be in every frame of Q (n, 38), given its stance runs: in a stance
+    it stays where it landed (position and orientation of the run's first frame, put on the
+    floor; a run that holds an end of the walk stays where the end frame ``first`` / ``last``
+    (38,) puts it); in a swing it follows Q's own foot, offset from where it lifted off to
+    where it lands, blended by a minimum-jerk ramp (so no frame jumps at a lift-off or a
+    touch-down).  Returns positions (n, 3), orientations (n, 3, 3) and the stance mask (n,)."""
+    from scipy.spatial.transform import Rotation, Slerp
+
+    n = len(Q)
+    X = kin.frame_points(model, Q, foot)
+    R = kin.frame_rotation(model, Q, foot)
+    stance = np.zeros(n, bool)
+    PX, PR = X.copy(), R.copy()
+    pins = []
+    for a, b in runs:
+        src = first if a == 0 else last if b == n - 1 else Q[a]
+        x = kin.frame_points(model, src, foot)
+        r = kin.frame_rotation(model, src, foot)
+        if 0 < a and b < n - 1:  # on the floor
+            x = x + np.array([0.0, 0.0, floor - kin.contact_points(model, src, foot)[:, 2].min()])
+        PX[a:b + 1], PR[a:b + 1] = x, r
+        stance[a:b + 1] = True
+        pins.append((a, b, x, r))
+    if not pins:
+        return X, R, stance
+    # swings: raw motion plus an offset blended from the lift-off's to the touch-down's
+    bounds = [(-1, 0, None, None)] + pins + [(n, n - 1, None, None)]
+    for (a0, b0, x0, r0), (a1, b1, x1, r1) in zip(bounds[:-1], bounds[1:]):
+        lo, hi = b0 + 1, a1            # swing frames lo..hi-1
+        if hi <= lo:
+            continue
+        off0 = (x0 - X[b0]) if x0 is not None else (x1 - X[a1])
+        off1 = (x1 - X[a1]) if x1 is not None else off0
+        o0 = Rotation.from_matrix(r0 @ R[b0].T) if r0 is not None else Rotation.from_matrix(r1 @ R[a1].T)
+        o1 = Rotation.from_matrix(r1 @ R[a1].T) if r1 is not None else o0
+        k = np.arange(lo, hi)
+        u = (k - b0) / max(a1 - b0, 1) if x0 is not None and x1 is not None else np.zeros(len(k))
+        w = u ** 3 * (10 - 15 * u + 6 * u ** 2)   # minimum jerk
+        PX[k] = X[k] + (1 - w)[:, None] * off0 + w[:, None] * off1
+        # never below the height the foot has flat on the floor, and lifted clear in between
+        # (the raw foot follows the pelvis, which the pinning moves)
+        base = min(x0[2] if x0 is not None else np.inf, x1[2] if x1 is not None else np.inf)
+        if np.isfinite(base) and x0 is not None and x1 is not None:
+            PX[k, 2] = np.maximum(PX[k, 2], base) + SWING_LIFT * 4 * u * (1 - u)
+        offs = Slerp([0.0, 1.0], Rotation.concatenate([o0, o1]))(w)
+        PR[k] = (offs * Rotation.from_matrix(R[k])).as_matrix()
+    return PX, PR, stance
+
+
 def replan_walk(ctx: StepContext, Q1: np.ndarray, t1: np.ndarray, Qh: np.ndarray, qm: np.ndarray | None,
                 support, cfg, clip=None) -> tuple[np.ndarray, np.ndarray, dict]:
     """HMT-II's walk from HMT-I's walk frames Q1 (n, 38) at times t1 (n,), the HMP's walk
     frames Qh (n, 38) and the mapped mocap qm (n, 38).  ``clip``: (clip frames (F, 38), fps,
     first, last) of the mapped walking segment; with it, and a walk that travels, the gait is
-    the clip's (:func:`gait_frames`), else HMT-I's frames are pinned where they stand."""
+    the clip's (:func:`gait_on_path`), else HMT-I's frames are pinned where they stand."""
     m = ctx.model
     floor = float(ctx.checker.floor_z) if hasattr(ctx.checker, "floor_z") else 0.0
     travel = float(np.linalg.norm(np.diff(Qh[:, :2], axis=0), axis=1).sum())
     mode = "clip gait" if clip is not None and travel >= WALK_TRAVEL else "in place"
     stretch = 1.0
+    feet = [f for f in support if f in m.frames]
+    gait_info = None
     if mode == "clip gait":
-        cq, fps, a, b = clip
-        Q, t, C, pc = gait_frames(m, np.asarray(cq, float), float(fps), int(a), int(b), Q1, Qh)
-        step_stances = lambda f: stances_world(m, C, t, f)  # noqa: E731
+        Q, t, on, H, g = gait_on_path(m, clip, Q1, Qh, tuple(feet))
+        gait_info = {"cycle": list(g.cycle), "copies": g.copies, "stride_scale": g.scale}
+        runs = {f: _runs(on[f], 1) for f in feet}
     else:
         # a walk no faster than a person turns and walks (the mapped segment may be short)
         turn = float(np.abs(np.diff(np.unwrap(Qh[:, 3]))).sum())
         need = max(turn / TURN_RATE, travel / WALK_SPEED, 1e-9)
         stretch = max(1.0, need / max(t1[-1] - t1[0], 1e-9))
         # HMT-I's own frames (the HMP's: their pieces are certified), resampled at the end
-        Q, t = Q1.copy(), t1[0] + (t1 - t1[0]) * stretch
+        Q, t, H = Q1.copy(), t1[0] + (t1 - t1[0]) * stretch, Qh
         M = qm if qm is not None else Q1
-        step_stances = lambda f: stances(m, M, t, f, floor)  # noqa: E731
-    ph = progress(Qh)
-    if mode == "clip gait":  # the HMP at each gait frame's progress (for the ends and the fallbacks)
-        H = np.stack([np.interp(pc, ph, Qh[:, j]) for j in range(DOF)], axis=1)
-        H[:, 3] = np.interp(pc, ph, np.unwrap(Qh[:, 3]))
-        H[0], H[-1] = Qh[0], Qh[-1]
-    else:
-        H = Qh
+        ends = (t - t[0] < cfg.walk_blend) | (t[-1] - t < cfg.walk_blend)
+        runs = {}
+        for f in feet:  # both feet stand while the walk blends in and out of the HMP's ends
+            on = np.zeros(len(Q), bool)
+            for a, b in stances(m, M, t, f, floor):
+                on[a:b + 1] = True
+            runs[f] = _runs(on | ends, 1)
+        # 3. ends blend into the HMP's walk start and end
+        w_end = _ramp(t, cfg.walk_blend)
+        Q = w_end[:, None] * Q + (1 - w_end[:, None]) * np.where((t < 0.5 * t[-1])[:, None], H[0], H[-1])
+        Q[0], Q[-1] = Qh[0], Qh[-1]
     n = len(Q)
-    # 3. ends blend into the HMP's walk start and end
-    w_end = _ramp(t, cfg.walk_blend)
-    Q = w_end[:, None] * Q + (1 - w_end[:, None]) * np.where((t < 0.5 * t[-1])[:, None], H[0], H[-1])
-    Q[0], Q[-1] = Qh[0], Qh[-1]
-    # 2.+4. stances and pinning
-    feet = [f for f in support if f in m.frames]
-    pins = {}
-    counts = {}
-    for f in feet:
-        found = step_stances(f)
-        counts[f] = len(found)
-        for a, b in found:
-            if a == 0:
-                src = Q[0]
-            elif b == n - 1:
-                src = Q[-1]
-            else:
-                src = Q[a]
-            pos = kin.contact_points(m, src, f)            # (P, 3)
-            R = kin.frame_rotation(m, src, f)
-            lift = floor - pos[:, 2].min() if 0 < a and b < n - 1 else 0.0
-            for i in range(a, b + 1):
-                pins.setdefault(i, []).append((f, kin.frame_points(m, src, f) + np.array([0.0, 0.0, lift]), R))
-    # Both feet stand while the gait blends in and out: the walk starts and ends in double
-    # support, where the HMP's standing frames are balanced.
-    for i in np.flatnonzero((t - t[0] < cfg.walk_blend) | (t[-1] - t < cfg.walk_blend)):
-        src = Q[0] if t[i] - t[0] < cfg.walk_blend else Q[-1]
-        pins[int(i)] = [(f, kin.frame_points(m, src, f), kin.frame_rotation(m, src, f)) for f in feet]
-    skate_before = _skate(m, Q, pins)
+    # 2.+4. stances and pinning: every foot has a target in every frame
+    counts = {f: len(runs[f]) for f in feet}
+    targets = {f: foot_targets(m, Q, runs[f], f, floor, Qh[0], Qh[-1]) for f in feet}
+    skate_before = _skate(m, Q, targets)
+    A1 = np.asarray(m.components["A1"])
     for _ in range(2):  # the second pass measures the polygon where the first put the feet
-        Q = _pin(m, Q, pins, np.asarray(m.components["A1"]), margin=cfg.margin)
-    # 5. collision: the HMP's upper body where the walk collides, then the HMP's whole frame
-    upper = np.concatenate([np.asarray(m.components[c]) for c in ("A2", "A3", "A4", "A5")])
-    levels = [upper] + [np.arange(DOF)] * 8   # the last repeats, wider each time
+        Q = _pin(m, Q, targets, A1, margin=cfg.margin)
+    # 5. collision: the HMP's upper body where the walk collides; then ducking (the pelvis
+    # lowered, the feet held); then the HMP's whole frame
+    upper = np.arange(18, DOF)
     bad = failing_frames(ctx, Q)
     _log_failures(ctx, Q, bad, support, "pinning")
-    replaced = {}
-    for level, dofs in enumerate(levels):
+    replaced: dict = {}
+    if bad.any():
+        w = _dilate(bad, t, cfg.walk_blend)
+        Q[:, upper] = (1 - w[:, None]) * Q[:, upper] + w[:, None] * H[:, upper]
+        replaced["upper body"] = int((w > 0).sum())
+        Q = _pin(m, Q, targets, A1, margin=cfg.margin)
+        bad = failing_frames(ctx, Q)
+        _log_failures(ctx, Q, bad, support, "upper body")
+    # ducking: the head brought DUCK_STEP lower per round where the walk collides, by IK on
+    # the lower body and the torso with the feet held (the pelvis lowers, the knees and the
+    # trunk bend); a round that makes more frames fail is not kept
+    duck = np.zeros(n)
+    bend = np.concatenate([A1, np.asarray(m.components["A2"])])
+    for _ in range(DUCK_STEPS):
+        if not bad.any() or duck.max() >= DUCK_MAX:
+            break
+        w = DUCK_STEP * _dilate(bad, t, cfg.walk_blend)
+        goal = kin.frame_points(m, Q, "head")
+        goal[:, 2] -= w
+        Qd = _pin(m, Q, targets, bend, margin=cfg.margin, extra={"head": goal}, only=w > 0,
+                  keep_failed=True)
+        bad_d = failing_frames(ctx, Qd)
+        log.debug("walk: ducking %.2f m: %d -> %d failing frames", (duck + w).max(), int(bad.sum()), int(bad_d.sum()))
+        if bad_d.sum() > bad.sum():
+            break
+        Q, bad, duck = Qd, bad_d, duck + w
+        replaced["ducked"] = int((duck > 0).sum())
+        replaced["duck_depth"] = float(duck.max())
+    if bad.any():
+        _log_failures(ctx, Q, bad, support, "ducking")
+        log.debug("walk: still failing after ducking: frames %s", np.flatnonzero(bad).tolist())
+    for _ in range(8):  # the last resort, wider each time: the HMP's whole frame (its feet glide)
         if not bad.any():
             break
         w = _dilate(bad, t, cfg.walk_blend)
-        Q[:, dofs] = (1 - w[:, None]) * Q[:, dofs] + w[:, None] * H[:, dofs]
-        name = "upper body" if level == 0 else "whole frame"
-        replaced[name] = replaced.get(name, 0) + int((w > 0).sum())
+        Q = (1 - w[:, None]) * Q + w[:, None] * H
+        replaced["whole frame"] = replaced.get("whole frame", 0) + int((w > 0).sum())
         bad = failing_frames(ctx, Q)
-        if level < 2:
-            _log_failures(ctx, Q, bad, support, name)
     Q, rebalanced = _balance_on_contacts(ctx, Q, support, floor, cfg.margin)
-    skate_after = _skate(m, Q, pins)
+    skate_after = _skate(m, Q, targets)
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
         raise PlanningFailed(f"walk: frame {i} (t = {t[i]:.2f} s) or the piece after it still collides with the HMP's frames "
@@ -239,7 +374,10 @@ def replan_walk(ctx: StepContext, Q1: np.ndarray, t1: np.ndarray, Qh: np.ndarray
         raise PlanningFailed(f"walk: {exc}") from None
     stats = {"frames_in": len(Q1), "frames": len(Q), "stances": counts,
              "foot_skate_before": skate_before, "foot_skate": skate_after, "from_hmp_frames": replaced,
-             "mode": mode, "time_stretch": stretch, "rebalanced_frames": rebalanced, "certify_added_frames": added, "duration": float(t[-1] - t[0])}
+             "mode": mode, "time_stretch": stretch, "rebalanced_frames": rebalanced, "certify_added_frames": added,
+             "duration": float(t[-1] - t[0])}
+    if gait_info is not None:
+        stats["gait"] = gait_info
     return Q, t - t[0], stats
 
 
@@ -302,27 +440,33 @@ def _balance_on_contacts(ctx, Q: np.ndarray, support, floor: float, margin: floa
     return out, int((changed & ~revert).sum())
 
 
-def _pin(m, Q: np.ndarray, pins: dict, movable_dofs: np.ndarray, only: np.ndarray | None = None,
-         margin: float | None = None) -> np.ndarray:
-    """Frames with every stance foot at its pin, by IK on ``movable_dofs`` (the ends of the
-    walk are not moved); frames grouped by which feet stand.  With ``margin`` [m] the CoM is
-    also brought that far inside the polygon of the frame's stance feet (a quasi-static walk:
-    the check holds every frame to static balance)."""
+def _pin(m, Q: np.ndarray, targets: dict, movable_dofs: np.ndarray, margin: float | None = None,
+         extra: dict | None = None, only: np.ndarray | None = None, keep_failed: bool = False) -> np.ndarray:
+    """Frames with every foot at its target (``targets``: foot -> (positions (n, 3),
+    orientations (n, 3, 3), stance (n,)) of :func:`foot_targets`), by IK on ``movable_dofs``;
+    the walk's end frames are not moved.  With ``margin`` [m] the CoM is also brought that far
+    inside the polygon of the frame's stance feet (a quasi-static walk: the check holds every
+    frame to static balance).  ``extra``: more frame targets, name -> positions (n, 3);
+    ``only``: (n,) bool, the frames to solve (default all); ``keep_failed``: a frame whose IK
+    does not meet every target keeps its input.  Frames are grouped by which feet stand."""
     movable = np.zeros(DOF, bool)
     movable[movable_dofs] = True
     n = len(Q)
-    keep = set(range(1, n - 1)) if only is None else set(int(i) for i in only) & set(range(1, n - 1))
-    groups: dict = {}
-    for i, ps in pins.items():
-        if i in keep:
-            groups.setdefault(tuple(p[0] for p in ps), []).append(i)
+    feet = list(targets)
+    on = np.stack([targets[f][2] for f in feet], axis=1)  # (n, feet)
     Q = Q.copy()
-    for names, idx in groups.items():
-        idx = np.array(idx)
-        targets = [ik.FrameTarget(f, np.stack([pins[i][k][1] for i in idx]), np.stack([pins[i][k][2] for i in idx]))
-                   for k, f in enumerate(names)]
-        Q[idx] = ik.solve(m, Q[idx], targets=targets, movable=movable, iterations=40, target_tol=2e-3,
-                          support=names if margin is not None else None, margin=margin).q
+    inner = np.arange(1, n - 1)
+    if only is not None:
+        inner = inner[np.asarray(only)[inner]]
+    for key in {tuple(r) for r in on[inner]}:
+        idx = inner[(on[inner] == np.array(key)).all(axis=1)]
+        names = tuple(f for f, v in zip(feet, key) if v)
+        tg = [ik.FrameTarget(f, targets[f][0][idx], targets[f][1][idx]) for f in feet]
+        tg += [ik.FrameTarget(f, x[idx]) for f, x in (extra or {}).items()]
+        r = ik.solve(m, Q[idx], targets=tg, movable=movable, iterations=40, target_tol=2e-3,
+                     support=names if margin is not None and names else None,
+                     margin=margin if names else None)
+        Q[idx] = np.where(r.ok[:, None], r.q, Q[idx]) if keep_failed else r.q
     return Q
 
 
@@ -352,14 +496,13 @@ def _dilate(bad: np.ndarray, t: np.ndarray, width: float) -> np.ndarray:
     return 0.5 - 0.5 * np.cos(np.pi * x)
 
 
-def _skate(model, Q: np.ndarray, pins: dict) -> float:
-    """Largest horizontal slide [m] of a pinned foot from its pin, over the pinned frames."""
+def _skate(model, Q: np.ndarray, targets: dict) -> float:
+    """Largest horizontal distance [m] of a stance foot from its pin, over the stance frames."""
     worst = 0.0
-    for f in {p[0] for ps in pins.values() for p in ps}:
-        idx = np.array([i for i, ps in pins.items() if any(p[0] == f for p in ps)])
-        target = np.stack([next(p[1] for p in pins[i] if p[0] == f) for i in idx])
-        x = kin.frame_points(model, Q[idx], f)
-        worst = max(worst, float(np.linalg.norm(x[:, :2] - target[:, :2], axis=1).max()))
+    for f, (X, _, on) in targets.items():
+        if on.any():
+            x = kin.frame_points(model, Q[on], f)
+            worst = max(worst, float(np.linalg.norm(x[:, :2] - X[on, :2], axis=1).max()))
     return worst
 
 
