@@ -20,11 +20,12 @@ HMT-I keeps the mocap's look but may collide, float or lean off its feet.  Per p
    the checker's edge test (:func:`humo.plan.timing.certify` inserts the path's own points
    where one would cut a corner).
 
-**Walking.**  A walk phase's gait is the mapped walking clip's: stance intervals of each foot
-are found in the mapped mocap q_m (the sole low and still), and in HMT-II's walk every stance
-foot is pinned where it lands by IK on the root and legs (no skate); the upper body is
-HMT-I's.  Frames whose upper body collides take the HMP's upper body there, blended in over
-``walk_blend`` seconds.  What a walk cannot meet (a frame still colliding) fails the replan.
+**Walking.**  A walk phase takes the mapped walking clip's gait (:mod:`humo.plan.walk`): its
+straightest cycle looped along the HMP's root path in shorter, quasi-static steps, a first
+and a last step from and to standing, every stance foot pinned where it lands and every swing
+blended between pins by IK on the root and legs; the upper body is HMT-I's, or the HMP's where
+it collides, and the head ducks lower where it still meets something overhead.  What a walk
+cannot meet (a frame still colliding) fails the replan.
 
 Nothing invalid is returned.  Each window gets an equal share of the time left (10 s at
 least); when one cannot be planned in it, the phase falls back to the HMP's path with the

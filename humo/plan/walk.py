@@ -1,36 +1,38 @@
 """The walk of HMT-II: the mapped walking clip's gait on the planned root path, feet pinned.
 
 HMT-I's walk has the mocap's legs (inference) on the HMP's root path, so its feet slide: the
-stride of the clip and the speed of the path do not agree frame by frame.  Here:
+stride of the clip and the speed of the path do not agree frame by frame.  Here, for a walk
+that travels (``clip gait``):
 
-1. The walk is worked on at HMT-I's frames (the HMP's, whose pieces are certified) and its
-   mapped timing, resampled every 1 / fps s at the end (:func:`humo.plan.timing.certify`
-   puts the walk's own points where a chord between two frames would cut a corner).
-2. **Stances** come from the mapped mocap q_m: a foot is in stance while its lowest sole point
-   is within ``log = logging.getLogger(__name__)
-STANCE_HEIGHT`` of the floor and it does not swing forward relative to the
-   pelvis (:func:`stances`); runs shorter than ``MIN_STANCE`` frames are dropped.
-3. **Ends.**  The first and last ``walk_blend`` seconds blend into the HMP's first and last
-   walk frames (the task's start and the act's stance), so the walk joins the act exactly;
-   both feet stand there (double support).
-4. **Pinning.**  During each stance the foot stays where it landed (position and orientation
-   of its first stance frame, lowered or raised onto the floor; a stance that holds an end of
-   the walk stays where the HMP's end frame puts the foot), by IK on the root and the legs,
-   with every stance foot of the frame held at once.
-5. **Collision.**  Frames that collide take the HMP's upper body (A2..A5), blended in over
-   ``walk_blend`` seconds; where that is not enough (ducking under a sign takes the HMP's
-   lowered pelvis), the HMP's whole frame, blended in the same way (its feet glide there:
-   the skate is reported); a frame that still collides fails the replan.  (Re-pinning the
-   legs under the HMP's pelvis was tried: it crossed the legs.)
+1. **Gait** (:mod:`humo.plan.gait`): the mapped clip's straightest, most periodic cycle,
+   looped to the path's length with a stride scale near ``gait.STRIDE_TARGET`` (a
+   quasi-static walk takes shorter steps than the actor: every frame is held to static
+   balance), at the clip's cadence.  Each gait frame sits at the path point of the same root
+   travel (:func:`gait_on_path`); the upper body is HMT-I's there.
+2. **First and last steps**: from the HMP's standing start the front foot steps to the gait,
+   and at the end the trailing foot steps up beside the lead foot, which lands where the
+   HMP's last frame (the act's stance) puts it.
+3. **Stances** from the gait in the clip's world (:func:`stances_world`); in a stance the foot
+   stays where it landed, in a swing it follows the gait, offset-blended between the two
+   pins and lifted clear (:func:`foot_targets`).  Every frame is solved by IK on the root and
+   the legs with both feet at their targets and the CoM ``margin`` inside the polygon of the
+   stance feet (in single support the pelvis shifts over the stance foot).
+4. **Collision**: frames that collide take the HMP's upper body (A2..A5), blended in over
+   ``walk_blend`` seconds and pinned again; where the head still meets something (a pipe or
+   a sign overhead) it is brought lower, ``DUCK_STEP`` per round, by IK on the legs and the
+   torso with the feet held (the knees and the trunk bend); the HMP's whole frame, blended
+   in, is the last resort (its feet glide there: the skate is reported); a frame that still
+   collides fails the replan.
 
-The walk is first stretched in time where the mapped segment is faster than a person turns
-(``TURN_RATE``) or walks (``WALK_SPEED``): Placing's 180° turn on the spot maps onto a
-half-second segment.
+A walk that does not travel (``in place``, e.g. Placing's turn on the spot) keeps HMT-I's
+frames, stretched in time where the mapped segment is faster than a person turns
+(``TURN_RATE``) or walks (``WALK_SPEED``), with stances from the mapped mocap (:func:`stances`)
+and both feet standing over the first and last ``walk_blend`` seconds.
 
-The pinning IK also keeps the CoM ``margin`` inside the polygon of each frame's stance feet,
-so the walk is statically balanced frame by frame (a careful, quasi-static walk: in single
-support the pelvis shifts over the stance foot).  The ZMP margin is reported, not enforced:
-at the clip's pace a quasi-static walk is not dynamically balanced.
+Then the frames are resampled every 1 / fps s, rebalanced on the feet that are down, and
+certified (:func:`humo.plan.timing.certify` puts the walk's own points where a chord between
+two frames would cut a corner).  The ZMP margin is reported, not enforced: at the clip's pace a
+quasi-static walk is not dynamically balanced.
 """
 from __future__ import annotations
 

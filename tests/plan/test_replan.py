@@ -84,3 +84,39 @@ def test_walk_stances_of_a_real_walk_alternate(model, shared_dir):
             assert 0.15 < (b - a) * 2 / c.fps < 1.5                          # a stance lasts a step
             x = walk_mod.kin.frame_points(model, C[a:b + 1], f)
             assert np.linalg.norm(x[:, :2] - x[:1, :2], axis=1).max() < 0.08  # the foot stands
+
+
+@pytest.mark.realdata
+def test_looped_gait_is_seamless_and_fits_the_length(model, shared_dir):
+    from humo.mocap import load_database
+    from humo.plan import gait
+
+    db = load_database(shared_dir / "cmu", model)
+    c = db.clips[db.clip_index("16_17")]          # a walk with a 90-degree turn
+    q = np.asarray(c.q, float)
+    g = gait.looped_gait(model, q, float(c.fps), 112, 460, 3.4)
+    i, j = g.cycle
+    assert 0.7 <= (j - i) / c.fps <= 1.6
+    assert abs(np.degrees(q[j, 3] - q[i, 3])) < 10          # the straight part, not the turn
+    assert gait.STRIDE_SCALE[0] <= g.scale <= gait.STRIDE_SCALE[1]
+    assert g.d[-1] == pytest.approx(3.4)
+    # no jump where copies join: every frame step is within the clip's own largest
+    step = np.abs(np.diff(g.q[:, gait.SHAPE], axis=0)).max(axis=1)
+    own = np.abs(np.diff(q[i:j + 1:2, gait.SHAPE], axis=0)).max(axis=1)
+    assert step.max() <= 1.5 * own.max()
+    # it starts and ends in double support
+    ds = gait.double_support(model, g.q)
+    assert ds[0] < gait.STANCE_HEIGHT and ds[-1] < gait.STANCE_HEIGHT   # both soles at stance height
+
+
+def test_foot_targets_pin_stances_and_blend_swings_without_jumps(model):
+    # a foot that moves with the root: stances must stay put, swings must join them smoothly
+    n = 60
+    Q = np.repeat(model.postures["stand"][None], n, axis=0)
+    Q[:, 0] = np.linspace(0.0, 0.6, n)
+    runs = [(0, 14), (30, 44)]
+    X, R, on = walk_mod.foot_targets(model, Q, runs, "lfoot", 0.0, Q[0], Q[-1])
+    assert on[:15].all() and not on[15:30].any() and on[30:45].all()
+    assert np.ptp(X[0:15], axis=0).max() == 0 and np.ptp(X[30:45], axis=0).max() == 0
+    assert np.abs(np.diff(X[:45, :2], axis=0)).max() < 0.05        # no frame jumps
+    assert X[22, 2] > X[14, 2] + 0.03                                # lifted clear mid-swing
