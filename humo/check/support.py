@@ -83,21 +83,28 @@ def foot_skate(model: HumanModel, Q: np.ndarray, feet, floor_z: float, height: f
     """Stances of each group in ``feet`` over frames Q (T, 38), in foot then time order.
 
     A stance is a maximal run of frames where the group is on the floor (:func:`on_floor`).
-    Vectorised over frames: each frame's displacement from the start of its run, reduced per
-    run."""
+    Its slide is how far any contact point moved horizontally *while that point was on the
+    floor* (within ``height``), from where it was when it came down within the stance: a heel
+    that lifts as the foot rolls onto its toes moves, but does not slide on the floor.
+    Vectorised over frames: each frame's displacement from the start of its point's run,
+    reduced per stance."""
     out = []
     on = on_floor(model, Q, feet, floor_z, height)  # (T, G)
     T = len(Q)
+    idx = np.arange(T)
     for g, name in enumerate(feet):
         f = on[:, g]
         if not f.any():
             continue
-        xy = kin.contact_points(model, Q, name)[..., :2]  # (T, K, 2)
+        P = kin.contact_points(model, Q, name)  # (T, K, 3)
         edges = np.diff(np.concatenate([[0], f.astype(np.int8), [0]]))
         starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1
-        run_start = np.maximum.accumulate(np.where(np.r_[f[:1], f[1:] & ~f[:-1]], np.arange(T), 0))
-        disp = np.linalg.norm(xy - xy[run_start], axis=-1).max(-1)  # (T,)
-        disp = np.where(f, disp, 0.0)
+        # each point's own runs on the floor, inside the foot's stances
+        p_on = (P[..., 2] - floor_z <= height) & f[:, None]  # (T, K)
+        first = np.r_[p_on[:1], p_on[1:] & ~p_on[:-1]]        # (T, K) a point comes down
+        run_start = np.maximum.accumulate(np.where(first, idx[:, None], 0), axis=0)
+        ref = np.take_along_axis(P[..., :2], run_start[..., None], axis=0)
+        disp = np.where(p_on, np.linalg.norm(P[..., :2] - ref, axis=-1), 0.0).max(-1)  # (T,)
         slide = np.maximum.reduceat(disp, starts)
         out.extend(Stance(name, int(s), int(e), float(v)) for s, e, v in zip(starts, ends, slide))
     return tuple(out)

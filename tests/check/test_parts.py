@@ -69,6 +69,32 @@ def test_foot_skate_of_a_planted_slide(planted, picking):
     assert st[1].slide <= base["lfoot"] + 0.005
 
 
+def test_foot_skate_ignores_a_heel_that_lifts_but_counts_a_toe_that_slides(model):
+    from humo.model import kinematics as kin
+
+    q0 = model.postures["stand"]
+    P = kin.contact_points(model, q0, "lfoot")
+    toe = int(np.argmax(P[:, 0]))                  # the foremost contact point
+    n = 20
+    # the whole body pitched forward about the left toe: the heel rises, the toe stays
+    Q = np.repeat(q0[None], n, axis=0)
+    ang = np.linspace(0.0, 0.6, n)
+    j = model.dof_names.index("lfoot_rx")
+    for sign in (1.0, -1.0):                       # the sign of lfoot_rx that raises the heel
+        Q[:, j] = q0[j] + sign * ang
+        Pt = kin.contact_points(model, Q, "lfoot")
+        Q[:, :3] = q0[:3] - (Pt[:, toe] - P[toe])  # keep the toe where it was
+        if kin.contact_points(model, Q[-1], "lfoot")[:, 2].min() > -1e-6:
+            break
+    st = [s for s in foot_skate(model, Q, ("lfoot",), 0.0) if s.foot == "lfoot"]
+    heel_move = np.linalg.norm(kin.contact_points(model, Q, "lfoot")[:, :, :2] - P[None, :, :2], axis=-1).max()
+    assert heel_move > 0.02                         # the lifted heel moved horizontally ...
+    assert len(st) == 1 and st[0].slide < 0.002     # ... but nothing slid (the balls roll 1 mm before they lift)
+    Q[:, 0] += np.linspace(0.0, 0.03, n)            # now the toe slides 3 cm too
+    st = [s for s in foot_skate(model, Q, ("lfoot",), 0.0) if s.foot == "lfoot"]
+    assert st[0].slide == pytest.approx(0.03, abs=0.002)
+
+
 def test_derivative_peaks_of_a_known_motion(model):
     t = np.sort(np.r_[0.0, np.random.default_rng(1).uniform(0, 2, 60), 2.0])
     Q = np.repeat(model.postures["stand"][None], len(t), axis=0)
