@@ -126,7 +126,8 @@ def fetch_cmd(subjects, output, trials, base_url, max_missing) -> None:
 def accuracy_cmd(paths, joint_map, model_path, height, mass) -> None:
     """Retargeting error per segment (humo FK vs the source skeleton's FK) over all frames:
     what the database stores (the fit inside the joint limits) and the unconstrained fit,
-    and the sole height in stance frames.  Files that cannot be read are skipped."""
+    and the soles' height in floor stance, each beside its target.  Files that cannot be read
+    are skipped."""
     from humo.mocap.accuracy import accuracy
     from humo.mocap.jointmap import load_joint_map
 

@@ -20,7 +20,8 @@ import numpy as np
 
 from humo.errors import HumoError, MocapError
 from humo.mocap.library import discover, read_motion
-from humo.mocap.retarget import direction_differences, retarget, segment_errors, sole_heights, solve
+from humo.mocap.floor import SoleStats, sole_stats
+from humo.mocap.retarget import direction_differences, retarget, segment_errors, solve
 from humo.model.skeleton import HumanModel
 
 log = logging.getLogger(__name__)
@@ -28,6 +29,11 @@ log = logging.getLogger(__name__)
 #: Display order; anything else follows.
 ORDER = ("root", "lfemur", "ltibia", "lfoot", "rfemur", "rtibia", "rfoot", "lowerback", "upperback", "thorax",
          "lowerneck", "lhumerus", "lradius", "lwrist", "rhumerus", "rradius", "rwrist", "head", "lhand", "rhand")
+
+#: Issue 13's targets: stored vs unconstrained segment direction on unforced frames [deg] ...
+KEPT_MEAN_TARGET, KEPT_P95_TARGET = 1.0, 5.0
+#: ... and the median sole height in floor stance, per clip [m].
+SOLE_TARGET = 0.01
 
 
 @dataclass(frozen=True)
@@ -38,7 +44,7 @@ class Table:
     then what the database stores, the fit inside the joint limits), ``kept`` per segment the
     angle between the stored and the unconstrained direction over the frames where the
     segment's own joint is not held at a limit, ``forced`` per segment the share of frames
-    where it is, ``soles`` per clip the median sole height in stance frames [m], ``skipped``
+    where it is, ``soles`` per clip its soles in floor stance (:class:`SoleStats`), ``skipped``
     the files that could not be read, with the reason.
     """
 
@@ -50,7 +56,7 @@ class Table:
     free: dict[str, tuple[int, float, float, float]] = field(default_factory=dict)
     kept: dict[str, tuple[int, float, float, float]] = field(default_factory=dict)
     forced: dict[str, float] = field(default_factory=dict)
-    soles: dict[str, float] = field(default_factory=dict)
+    soles: dict[str, SoleStats] = field(default_factory=dict)
     skipped: tuple[str, ...] = ()
 
     def format(self, title: str = "") -> str:
@@ -74,19 +80,38 @@ class Table:
                 out.append(f"{name:<10} " + "   ".join(cells) + (f"  {100 * f:5.1f}%" if f is not None else ""))
             out.append("(stored vs unconstrained: over the frames where the segment's own joint is not held at a "
                        "limit; forced: the share where it is)")
+            if self.kept:
+                wm = max(self.kept, key=lambda k: self.kept[k][1])
+                wp = max(self.kept, key=lambda k: self.kept[k][2])
+                out.append(f"stored vs unconstrained, unforced frames: largest mean {self.kept[wm][1]:.2f} deg ({wm}; "
+                           f"target < {KEPT_MEAN_TARGET:g}), largest p95 {self.kept[wp][2]:.2f} deg ({wp}; "
+                           f"target < {KEPT_P95_TARGET:g})")
         if self.outside:
             worst = sorted(self.outside.items(), key=lambda kv: -kv[1])
             out.append(f"frames outside the joint limits: {self.frames_outside} of {self.frames}; by DOF: "
                        + ", ".join(f"{k} {100 * v / self.frames:.1f}%" for k, v in worst))
         if self.soles:
-            vals = np.array(list(self.soles.values()))
-            worst = sorted(self.soles.items(), key=lambda kv: -kv[1])[:5]
-            out.append(f"median sole height in stance frames: {100 * np.median(vals):.2f} cm over clips; under 1 cm in "
-                       f"{int((vals < 0.01).sum())} of {len(vals)}; highest: "
-                       + ", ".join(f"{k} {100 * v:.2f} cm" for k, v in worst))
+            out.extend(self.format_soles())
         for sk in self.skipped:
             out.append(f"skipped {sk}")
         return "\n".join(out)
+
+
+    def format_soles(self) -> list[str]:
+        """Lines on the soles in floor stance, against the target (median under 1 cm)."""
+        med = {k: v.median for k, v in self.soles.items()}
+        worst = sorted(med, key=lambda k: -abs(med[k]))[:5]
+        feet = sorted(self.soles, key=lambda k: -np.nan_to_num(self.soles[k].worst_foot))[:5]
+        raised = {k: v.raised for k, v in self.soles.items() if v.raised > 0.05}
+        ok = sum(abs(v) < SOLE_TARGET for v in med.values())
+        out = [f"median sole height in floor stance: under 1 cm (target) in {ok} of {len(med)} clips; "
+               "largest: " + ", ".join(f"{k} {100 * med[k]:+.2f} cm" for k in worst),
+               "  per foot (humo's legs are symmetric, the source's are not): largest |median| "
+               + ", ".join(f"{k} {100 * self.soles[k].worst_foot:.2f} cm" for k in feet)]
+        if raised:
+            out.append("  stance on a raised support (steps, a stool, uneven terrain; not floor stance): "
+                       + ", ".join(f"{k} {100 * v:.0f}%" for k, v in sorted(raised.items())))
+        return out
 
 
 def _rows(errs: dict[str, list[np.ndarray]]) -> dict[str, tuple[int, float, float, float]]:
@@ -114,7 +139,7 @@ def accuracy(paths: Sequence[str | Path], model: HumanModel, joint_map=None, pro
     free: dict[str, list[np.ndarray]] = {}
     kept: dict[str, list[np.ndarray]] = {}
     forced: dict[str, list[int]] = {}
-    soles: dict[str, float] = {}
+    soles: dict[str, SoleStats] = {}
     skipped: list[str] = []
     frames = 0
     outside = np.zeros(model.dof, dtype=np.int64)
@@ -141,9 +166,9 @@ def accuracy(paths: Sequence[str | Path], model: HumanModel, joint_map=None, pro
             ok = ~r.at_limit[:, b]
             kept.setdefault(name, []).append(e[ok])
             forced.setdefault(name, []).append(int((~ok).sum()))
-        H, stance = sole_heights(model, r.q, motion.fps)
-        if stance.any():
-            soles[f.stem] = float(np.median(H[stance]))
+        st = sole_stats(model, r.q, motion.fps)
+        if st is not None:
+            soles[_clip_name(f, files)] = st
         frames += len(r.q)
         outside += r.outside
         frames_outside += r.frames_outside
@@ -154,6 +179,12 @@ def accuracy(paths: Sequence[str | Path], model: HumanModel, joint_map=None, pro
     return Table(_rows(stored), len(files) - len(skipped), frames,
                  {model.dof_names[i]: int(v) for i, v in enumerate(outside) if v}, frames_outside,
                  _rows(free), _rows(kept), {k: sum(v) / frames for k, v in forced.items()}, soles, tuple(skipped))
+
+
+def _clip_name(f: Path, files: Sequence[Path]) -> str:
+    """The file's stem, with its suffix when another file has the same stem (02_01.amc and
+    02_01.bvh)."""
+    return f.name if sum(g.stem == f.stem for g in files) > 1 else f.stem
 
 
 def compare(a: str | Path, b: str | Path, model: HumanModel, skip: int = 0, joint_map_b=None) -> Table:

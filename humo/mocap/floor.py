@@ -8,12 +8,33 @@ A capture volume's floor is rarely exactly level in the file (CMU's walks climb 
 over 3.5 m: about 1 degree), so the floor is a plane fitted under the *supported* frames
 (the lowest weight-bearing point standing still), and the clip is turned rigidly, about the
 vertical through the origin, so that plane is level.  Tilts above :data:`MAX_TILT_DEG` are
-not a capture artefact (stairs, uneven terrain) and are left alone.  Then the clip is
-shifted so the :data:`FLOOR_PERCENTILE` of the supported lowest points is at z = 0.
+not a capture artefact (stairs, uneven terrain) and are left alone.
+
+Then the height (:func:`floor_height`):
+
+1. *The floor is the lowest support level.*  An actor also stands on steps and sits with the
+   feet still in the air (CMU 14_21 climbs steps 18, 40 and 62 cm high; in 14_27 the feet
+   hang from a stool for a third of the clip), so a percentile over every supported frame
+   lands between levels.  The floor is the lowest band :data:`LEVEL_BAND` high that holds at
+   least :data:`LEVEL_SHARE` of the supported frames, and :data:`FLOOR_PERCENTILE` of the
+   lowest points in it (or below it) is the first estimate.
+2. *Both soles equally.*  humo's legs are symmetric and the source's are not (CMU's
+   calibrated skeletons differ by up to 1.5 cm between left and right femur + tibia, and
+   the feet's rest pitch differs too), so reproducing the directions puts one sole up to
+   2.3 cm above the other.  A rigid shift cannot remove that; the one that keeps the worse
+   foot closest to the floor puts the floor midway between the two soles' median heights in
+   floor stance (stance less than :data:`RAISED` above the first estimate).  With only one
+   foot in floor stance, that foot's median.  Without any, the first estimate.
+
+*Floor stance* (:func:`floor_stance`): a foot in stance (:func:`sole_heights`) less than
+:data:`RAISED` above the floor; stance higher up is on a raised support (a step, a stool's
+rung) or no support at all (feet hanging still), and does not count as floor contact.
 
 Shapes: q (T, 38) [m, rad]; heights [m]; fps [Hz].
 """
 from __future__ import annotations
+
+from typing import NamedTuple
 
 import numpy as np
 
@@ -37,6 +58,15 @@ MAX_TILT_DEG = 3.0
 MIN_SPREAD = 1.0
 #: Points more than this above the fitted plane are left out of the next fit [m].
 PLANE_BAND = 0.02
+#: The floor level is the lowest band this high [m] ...
+LEVEL_BAND = 0.04
+#: ... holding at least this share of the supported frames.
+LEVEL_SHARE = 0.10
+#: A foot in stance this far above the floor stands on something raised [m]: floor stance
+#: spreads +-2.3 cm (left/right asymmetry, jitter); steps and stool rungs are 10 cm and up.
+RAISED = 0.05
+#: A foot's median enters the balance with at least this many floor-stance frames.
+MIN_FOOT_FRAMES = 10
 
 
 def contact_points(model: HumanModel, q: np.ndarray, groups=FLOOR_CONTACTS) -> np.ndarray:
@@ -121,3 +151,61 @@ def sole_heights(model: HumanModel, q: np.ndarray, fps: float) -> tuple[np.ndarr
         speed.append(windowed_speed(p.mean(axis=0), fps))
     H, speed = np.stack(H, axis=1), np.stack(speed, axis=1)
     return H, (speed < STANCE_SPEED) & (H - H[:, ::-1] <= STANCE_ABOVE_OTHER)
+
+
+def lowest_level(z: np.ndarray) -> float:
+    """Lower edge [m] of the lowest band :data:`LEVEL_BAND` high holding at least
+    :data:`LEVEL_SHARE` of the heights ``z`` (N,) (at least one)."""
+    zs = np.sort(np.asarray(z, dtype=float))
+    count = np.searchsorted(zs, zs + LEVEL_BAND, side="right") - np.arange(len(zs))
+    need = max(1, int(np.ceil(LEVEL_SHARE * len(zs))))
+    return float(zs[np.argmax(count >= need)])
+
+
+def floor_height(model: HumanModel, q: np.ndarray, fps: float, z: np.ndarray) -> float:
+    """Height [m] of the floor under the clip q (T, 38), from the supported lowest points'
+    heights ``z`` (N,): the lowest support level, balanced between the two soles (see the
+    module docstring)."""
+    lo = lowest_level(z)
+    first = float(np.percentile(z[z <= lo + LEVEL_BAND], FLOOR_PERCENTILE))
+    H, stance = sole_heights(model, q, fps)
+    on = stance & (H - first < RAISED)
+    med = [np.median(H[on[:, k], k]) for k in range(2) if on[:, k].sum() >= MIN_FOOT_FRAMES]
+    return float(np.mean(med)) if med else first
+
+
+def floor_stance(model: HumanModel, q: np.ndarray, fps: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Of a clip on the floor (z = 0): sole heights (T, 2) [m] as :func:`sole_heights`, floor
+    stance (T, 2) bool (stance less than :data:`RAISED` above the floor), and stance on a
+    raised support (T, 2) bool (the rest of the stance)."""
+    H, stance = sole_heights(model, q, fps)
+    on = stance & (H < RAISED)
+    return H, on, stance & ~on
+
+
+class SoleStats(NamedTuple):
+    """A clip's soles in stance [m]: ``median`` over both feet in floor stance, ``left`` and
+    ``right`` per foot (NaN without floor stance), ``frames`` foot-frames in floor stance and
+    ``raised`` the share of stance on a raised support (0..1)."""
+
+    median: float
+    left: float
+    right: float
+    frames: int
+    raised: float
+
+    @property
+    def worst_foot(self) -> float:
+        """The larger |per-foot median| [m] (NaN when neither foot has floor stance)."""
+        v = np.abs([self.left, self.right])
+        return float(np.nanmax(v)) if np.isfinite(v).any() else float("nan")
+
+
+def sole_stats(model: HumanModel, q: np.ndarray, fps: float) -> SoleStats | None:
+    """The sole heights of a clip on the floor, q (T, 38); None without floor stance."""
+    H, on, raised = floor_stance(model, q, fps)
+    if not on.any():
+        return None
+    foot = [float(np.median(H[on[:, k], k])) if on[:, k].any() else float("nan") for k in range(2)]
+    return SoleStats(float(np.median(H[on])), foot[0], foot[1], int(on.sum()),
+                     float(raised.sum() / (on.sum() + raised.sum())))

@@ -15,8 +15,8 @@ For every frame and every humo body b (parents first):
    upperback's twist and bend into thorax), never simply discarded.
 
 The root path is scaled from the source's leg length (thigh + shank segments) to humo's;
-then the clip is placed so that its feet rest on the floor (z = 0) in standing frames (the
-5th percentile over frames of the body's lowest point).  Joint limits: frames outside them
+then the clip is placed so that its soles rest on the floor (z = 0) where they stand on it
+(:mod:`humo.mocap.floor`: the lowest support level, balanced between the two soles).  Joint limits: frames outside them
 are counted per DOF; with ``clip=True`` (what the posture database uses) rotational DOFs
 other than yaw are clipped to the limits, and the counts say how much was clipped.
 """
@@ -30,7 +30,7 @@ import numpy as np
 from humo.errors import MocapError
 from humo.mocap import floor as ground
 from humo.mocap import rotfit, sanity
-from humo.mocap.floor import lowest_points, sole_heights  # noqa: F401  (public here too)
+from humo.mocap.floor import floor_stance, lowest_points, sole_heights  # noqa: F401  (public here too)
 from humo.mocap.jointmap import JointMap, Segment, detect_map, joint_index, segment
 from humo.mocap.source import Motion, Skeleton
 from humo.model.kinematics import pose_soa
@@ -323,7 +323,10 @@ def place_on_floor(model: HumanModel, q: np.ndarray, fps: float, bounded: bool) 
     q = q.copy()
     Rt = np.eye(3)
     pts, still = ground.supported(model, q, fps)
-    coef = ground.fit_floor_plane(pts[still])
+    low = pts[still]
+    if len(low):  # the plane under the floor, not under steps or hanging feet
+        low = low[low[:, 2] <= ground.lowest_level(low[:, 2]) + 2 * ground.RAISED]
+    coef = ground.fit_floor_plane(low)
     angle = 0.0
     if coef is not None:
         angle = float(np.degrees(np.arctan(np.hypot(coef[1], coef[2]))))
@@ -337,7 +340,7 @@ def place_on_floor(model: HumanModel, q: np.ndarray, fps: float, bounded: bool) 
             q[:, 3] = yaw + np.angle(np.exp(1j * (q[:, 3] - yaw)))  # the yaw's turns as before
             pts, still = ground.supported(model, q, fps)
     z = pts[still, 2] if still.sum() >= 10 else ground.lowest_points(model, q)
-    q[:, 2] -= np.percentile(z, ground.FLOOR_PERCENTILE)
+    q[:, 2] -= ground.floor_height(model, q, fps, z)
     return q, Rt
 
 

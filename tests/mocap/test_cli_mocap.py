@@ -69,7 +69,7 @@ def test_accuracy_and_compare(small_tree, cmu, cmu_bvh, capsys, tmp_path):
     # stored (within limits), unconstrained, stored vs unconstrained: mean p95 max each
     assert rows["lfemur"][0] < 1e-3 and rows["upperback"][0] < 5 and rows["lhand"][0] > 5
     assert rows["lfemur"][3] < 1e-3 and rows["lowerback"][6] < 1.0
-    assert "skipped" in out and "16_99.amc" in out and "median sole height in stance frames" in out
+    assert "skipped" in out and "16_99.amc" in out and "median sole height in floor stance" in out
     assert main(["mocap", "compare", str(cmu / "02" / "02_02.amc"), str(cmu_bvh / "02_02.bvh"), "--skip", "3"]) == 0
     out = capsys.readouterr().out
     assert "295 frames" in out and "lfemur" in out

@@ -15,7 +15,7 @@ from humo.mocap.deepmimic import read_deepmimic
 from humo.mocap.jointmap import load_joint_map
 from humo.mocap.retarget import (direction_differences, fit_joint, lowest_points, retarget,
                                  segment_errors)
-from humo.mocap.floor import FLOOR_PERCENTILE, supported
+from humo.mocap.floor import FLOOR_PERCENTILE, floor_stance, supported
 from humo.model.kinematics import contact_points, fk, frame_points
 from humo.model.rotations import rot_x, rot_y, rot_z
 
@@ -222,8 +222,12 @@ def test_deepmimic_walk(pybullet_motions, model):
     assert np.all(sh[:, 2] - hand[:, 2] > 0.35)
     local = np.einsum("tji,tj->ti", T[:, 0, :3, :3], hand - T[:, 0, :3, 3])
     assert np.all(local[:, 1] > 0.1)
+    # the floor lies midway between the two soles' median heights in floor stance
+    H, on, raised = floor_stance(model, q, m.fps)
+    assert on[:, 0].sum() > 10 and on[:, 1].sum() > 10 and not raised.any()
+    assert np.median(H[on[:, 0], 0]) + np.median(H[on[:, 1], 1]) == pytest.approx(0.0, abs=1e-9)
     pts, still = supported(model, q, m.fps)
-    assert np.percentile(pts[still, 2], FLOOR_PERCENTILE) == pytest.approx(0.0, abs=1e-9)
+    assert abs(np.percentile(pts[still, 2], FLOOR_PERCENTILE)) < 0.01
     assert abs(q[-1, 0] - q[0, 0]) > 0.5  # it walks forward (+x)
 
 
