@@ -3,7 +3,7 @@
 Modules (all take plain inputs: a model, ``Q`` (T, 38), ``t`` (T,) or None, obstacles as
 (name, trimesh.Trimesh) in the world frame, a floor height):
 
-- :mod:`~humo.export.bvh`: ``write_bvh``, ``read_humo_bvh``, ``parse_bvh`` (CMU-style BVH).
+- :mod:`~humo.export.bvh`: ``write_bvh``, ``read_humo_bvh`` (CMU-style BVH; parsed by :mod:`humo.mocap.bvh`).
 - :mod:`~humo.export.gltf`: ``write_glb`` (obstacles, floor, body nodes animated by TRS).
 - :mod:`~humo.export.decimate`: the triangle budget of exported scenes.
 - :mod:`~humo.export.render`: ``StaticScene`` (Embree) and ``Renderer`` (one camera).

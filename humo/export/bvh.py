@@ -1,4 +1,5 @@
-"""BVH export of humo motions, and a reader for BVH files with humo's skeleton.
+"""BVH export of humo motions, and a reader for BVH files with humo's skeleton (through
+humo's one BVH parser, :func:`humo.mocap.bvh.parse_bvh`).
 
 What the file holds (a normal CMU-style BVH; Blender, MotionBuilder and any BVH tool read it):
 
@@ -51,7 +52,7 @@ from humo.errors import MocapError
 from humo.io.atomic import write_atomic
 from humo.export.timing import frame_rate, resample, timeline, uniform_clock
 from humo.export.geometry import joint_matrices
-from humo.model.rotations import rot_x, rot_y, rot_z
+from humo.mocap.bvh import parse_bvh
 from humo.model.skeleton import CMU_TO_HUMO, DOF, HumanModel
 
 log = logging.getLogger(__name__)
@@ -60,7 +61,7 @@ P = CMU_TO_HUMO  # v_humo = P @ v_bvh
 UNITS = {"m": 1.0, "cm": 100.0, "in": 1.0 / 0.0254}
 ROOT_CHANNELS = ("Xposition", "Yposition", "Zposition", "Yrotation", "Xrotation", "Zrotation")
 JOINT_CHANNELS = ("Zrotation", "Yrotation", "Xrotation")
-_ROT = {"Xrotation": rot_x, "Yrotation": rot_y, "Zrotation": rot_z}
+_ROT = ("Xrotation", "Yrotation", "Zrotation")
 _POS = {"Xposition": 0, "Yposition": 1, "Zposition": 2}
 
 
@@ -175,171 +176,21 @@ def write_bvh(path: str | Path, model: HumanModel, Q: np.ndarray, t: np.ndarray 
 # ------------------------------------------------------------------------------------------
 # reading
 # ------------------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class BvhFile:
-    """A parsed BVH file.  J joints in file order; ``motion`` (F, sum of channel counts)."""
-
-    names: tuple[str, ...]
-    parents: np.ndarray                  # (J,) int, -1 for the root
-    offsets: np.ndarray                  # (J, 3) file units
-    channels: tuple[tuple[str, ...], ...]
-    end_sites: dict                      # joint index -> (3,) offset
-    frame_time: float                    # [s]
-    motion: np.ndarray                   # (F, n_channels) file units and degrees
-
-    def columns(self, j: int) -> slice:
-        """The motion columns of joint ``j``."""
-        start = sum(len(c) for c in self.channels[:j])
-        return slice(start, start + len(self.channels[j]))
-
-
-def parse_bvh(text: str, source: str = "<bvh>") -> BvhFile:
-    """Parse BVH text.  Errors are MocapError naming ``source`` and the line."""
-    lines = text.splitlines()
-    toks: list[tuple[str, int]] = []
-    motion_line = None
-    for ln, line in enumerate(lines, 1):
-        s = line.strip()
-        if s.upper() == "MOTION":
-            motion_line = ln
-            break
-        toks += [(w, ln) for w in s.split()]
-    if not toks or toks[0][0] != "HIERARCHY":
-        raise MocapError(f"{source}: line 1: expected HIERARCHY; is this a BVH file?")
-    if motion_line is None:
-        raise MocapError(f"{source}: no MOTION section")
-
-    names, parents, offsets, channels, ends = [], [], [], [], {}
-    stack: list[int] = []
-    i = 1
-
-    def take(what: str) -> tuple[str, int]:
-        nonlocal i
-        if i >= len(toks):
-            raise MocapError(f"{source}: line {toks[-1][1]}: unexpected end of HIERARCHY, expected {what}")
-        tok = toks[i]
-        i += 1
-        return tok
-
-    def numbers(k: int, ln: int) -> list[float]:
-        vals = []
-        for _ in range(k):
-            w, wl = take("a number")
-            try:
-                vals.append(float(w))
-            except ValueError:
-                raise MocapError(f"{source}: line {wl}: expected a number, got {w!r}") from None
-        return vals
-
-    while i < len(toks):
-        w, ln = take("ROOT, JOINT, End Site or }")
-        if w in ("ROOT", "JOINT"):
-            if (w == "ROOT") != (not stack):
-                raise MocapError(f"{source}: line {ln}: {w} {'outside' if w == 'JOINT' else 'inside'} a joint")
-            name, _ = take("a joint name")
-            if take("{")[0] != "{":
-                raise MocapError(f"{source}: line {ln}: expected '{{' after {w} {name}")
-            if take("OFFSET")[0] != "OFFSET":
-                raise MocapError(f"{source}: line {ln}: joint {name} has no OFFSET")
-            off = numbers(3, ln)
-            cw, cl = take("CHANNELS")
-            if cw != "CHANNELS":
-                raise MocapError(f"{source}: line {cl}: joint {name} has no CHANNELS")
-            n = numbers(1, cl)[0]
-            ch = tuple(take("a channel name")[0] for _ in range(int(n)))
-            bad = [c for c in ch if c not in _ROT and c not in _POS]
-            if bad:
-                raise MocapError(f"{source}: line {cl}: unknown channel {bad[0]!r}")
-            names.append(name)
-            parents.append(stack[-1] if stack else -1)
-            offsets.append(off)
-            channels.append(ch)
-            stack.append(len(names) - 1)
-        elif w == "End":
-            site, sl = take("Site")
-            if site != "Site" or not stack:
-                raise MocapError(f"{source}: line {sl}: misplaced End Site")
-            if take("{")[0] != "{" or take("OFFSET")[0] != "OFFSET":
-                raise MocapError(f"{source}: line {sl}: End Site needs {{ OFFSET x y z }}")
-            ends[stack[-1]] = np.array(numbers(3, sl))
-            if take("}")[0] != "}":
-                raise MocapError(f"{source}: line {sl}: End Site not closed")
-        elif w == "}":
-            if not stack:
-                raise MocapError(f"{source}: line {ln}: unbalanced '}}'")
-            stack.pop()
-        else:
-            raise MocapError(f"{source}: line {ln}: unexpected {w!r} in HIERARCHY")
-    if stack:
-        raise MocapError(f"{source}: HIERARCHY not closed before MOTION (line {motion_line})")
-    if not names:
-        raise MocapError(f"{source}: no joints in HIERARCHY")
-
-    head = [(ln, lines[ln - 1].strip()) for ln in range(motion_line + 1, min(motion_line + 3, len(lines)) + 1)]
-    if len(head) < 2 or not head[0][1].startswith("Frames:") or not head[1][1].startswith("Frame Time:"):
-        raise MocapError(f"{source}: line {motion_line + 1}: expected 'Frames: N' and 'Frame Time: s'")
-    try:
-        n_frames = int(head[0][1].split(":", 1)[1])
-        frame_time = float(head[1][1].split(":", 1)[1])
-    except ValueError:
-        raise MocapError(f"{source}: line {motion_line + 1}: bad frame count or frame time") from None
-    if not (frame_time > 0 and np.isfinite(frame_time)):
-        raise MocapError(f"{source}: line {motion_line + 2}: frame time must be positive")
-    n_ch = sum(len(c) for c in channels)
-    rows = [(ln, s) for ln, s in ((k, lines[k - 1].strip()) for k in range(motion_line + 3, len(lines) + 1)) if s]
-    if len(rows) != n_frames:
-        raise MocapError(f"{source}: header says {n_frames} frames, found {len(rows)}")
-    flat = " ".join(s for _, s in rows).split()
-    data = None
-    if len(flat) == n_frames * n_ch:
-        try:
-            data = np.array(flat, dtype=float).reshape(n_frames, n_ch)
-        except ValueError:
-            pass
-    if data is None:  # find the line to blame
-        for ln, s in rows:
-            vals = s.split()
-            if len(vals) != n_ch:
-                raise MocapError(f"{source}: line {ln}: {len(vals)} values, expected {n_ch}")
-            try:
-                np.array(vals, dtype=float)
-            except ValueError:
-                raise MocapError(f"{source}: line {ln}: not a number") from None
-    if not np.all(np.isfinite(data)):
-        bad = rows[int(np.flatnonzero(~np.isfinite(data).all(axis=1))[0])][0]
-        raise MocapError(f"{source}: line {bad}: NaN or inf")
-    return BvhFile(tuple(names), np.array(parents, dtype=int), np.array(offsets, dtype=float),
-                   tuple(channels), ends, frame_time, data)
-
-
-def local_rotations(bvh: BvhFile, j: int) -> np.ndarray:
-    """Joint ``j``'s local rotation in every frame, channels composed in file order:
-    (F, 3, 3)."""
-    cols = bvh.motion[:, bvh.columns(j)]
-    R = np.broadcast_to(np.eye(3), (len(cols), 3, 3))
-    for k, ch in enumerate(bvh.channels[j]):
-        if ch in _ROT:
-            R = R @ _ROT[ch](np.radians(cols[:, k]))
-    return R
-
-
 def read_humo_bvh(path: str | Path, model: HumanModel | None = None, unit: str = "m") -> tuple[np.ndarray, np.ndarray]:
     """Read a BVH file with humo's skeleton (as :func:`write_bvh` writes it) back into
     configurations: -> ``Q`` (F, 38) [m, rad], ``t`` (F,) [s].
 
     Any channel order is accepted; angles come back inside the joint limits where a 2π shift
-    puts them there.  Rotation about a DOF the model drops is lost (logged).  For BVH files
-    with other skeletons (the CMU conversions), use the mocap readers.
+    puts them there.  Rotation about a DOF the model drops is lost (logged).  A file cut short
+    keeps its complete frames (logged), as every BVH read does.  For BVH files with other
+    skeletons (the CMU conversions), use the mocap readers.
     """
     from humo import model as model_mod
 
     model = model if model is not None else model_mod.load()
     path = Path(path)
-    try:
-        text = path.read_text()
-    except (OSError, UnicodeDecodeError) as exc:
-        raise MocapError(f"{path}: cannot read ({exc})") from None
-    bvh = parse_bvh(text, str(path))
+    scale = _scale(unit)
+    bvh = parse_bvh(path)
     index = {n: j for j, n in enumerate(bvh.names)}
     missing = [n for n in model.body_names if n not in index]
     if missing:
@@ -347,23 +198,24 @@ def read_humo_bvh(path: str | Path, model: HumanModel | None = None, unit: str =
                          f"(joints: {', '.join(bvh.names[:6])}...)")
     for b, name in enumerate(model.body_names):
         par = int(model.body_parent[b])
-        fpar = int(bvh.parents[index[name]])
+        fpar = int(bvh.parent[index[name]])
         if (par < 0) != (fpar < 0) or (par >= 0 and bvh.names[fpar] != model.body_names[par]):
             raise MocapError(f"{path}: joint {name!r} has the wrong parent for humo's skeleton")
 
-    F = len(bvh.motion)
+    F = len(bvh.values)
+    local = bvh.local_rotations()
     Q = np.zeros((F, DOF))
     r = index["root"]
-    cols, ch = bvh.motion[:, bvh.columns(r)], bvh.channels[r]
+    cols, ch = bvh.values[:, bvh.columns(r)], bvh.channel_names(r)
     for k, c in enumerate(ch):
         if c in _POS:
-            Q[:, _POS[c]] = cols[:, k] / _scale(unit)
+            Q[:, _POS[c]] = cols[:, k] / scale
     Q[:, 0:3] = Q[:, 0:3] @ P.T  # p_humo = P p_bvh
     if tuple(c for c in ch if c in _ROT) == ROOT_CHANNELS[3:]:
         rot = [c for c in ch if c in _ROT]
         Q[:, 3:6] = np.radians(cols[:, [ch.index(c) for c in rot]])  # yaw, pitch, roll as written
     else:
-        Rh = P @ local_rotations(bvh, r) @ P.T
+        Rh = P @ local[:, r] @ P.T
         zyx = _matrix_to_zyx(Rh)
         zyx[:, 0] = np.unwrap(zyx[:, 0])
         Q[:, 3:6] = zyx
@@ -371,7 +223,7 @@ def read_humo_bvh(path: str | Path, model: HumanModel | None = None, unit: str =
     C = _axis_frames(model)
     lost = 0.0
     for b in range(1, model.n_bodies):
-        M = np.einsum("ji,njk,kl->nil", C[b], local_rotations(bvh, index[model.body_names[b]]), C[b])
+        M = np.einsum("ji,njk,kl->nil", C[b], local[:, index[model.body_names[b]]], C[b])
         slots = model.body_dof[b]
         kept = slots >= 0
         if kept.all():

@@ -16,14 +16,18 @@ channel values per frame.
 - A file cut short (fewer frame lines than ``Frames:`` says, the last one possibly cut in
   the middle) keeps its complete frames, with a note naming the line.
 
-The MOTION block is parsed in one vectorised call; only a block that does not parse goes
+:func:`parse_bvh` is humo's one BVH parser (the export's reader of humo-skeleton files reads
+through it too); :func:`read_bvh` turns its result into a :class:`Motion`.  The MOTION block
+is parsed in one vectorised call; only a block that does not parse goes
 line by line to name the line at fault.  Non-finite values make a frame *broken*: reported
 and filled from the previous good frame.
 """
 from __future__ import annotations
 
+import dataclasses
 import logging
 import warnings
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -45,9 +49,70 @@ REST_JUMP_FACTOR = 10.0
 REST_JUMP_MIN_DEG = 5.0
 
 
-def read_bvh(path: str | Path, drop_rest_frame: str | bool = "auto") -> Motion:
-    """Read a BVH file into a :class:`Motion` (source units and axes).  Raises
-    :class:`MocapError` naming the file and line."""
+_NAMES = {v: k.capitalize() for k, v in _CHANNELS.items()}   # (kind, axis) -> "Xrotation"
+
+
+@dataclass(frozen=True, eq=False)
+class BvhData:
+    """A BVH file as parsed, before any skeleton convention: J joints in file order.
+
+    names (J,); parent (J,) int, -1 for the root; offset (J, 3) and tail (J, 3) [file units]
+    (tail: the first child's offset or the End Site, zero when neither); channels per joint
+    as ``(kind, axis)`` pairs, kind ``"t"`` (position) or ``"r"`` (rotation), axis 0..2;
+    frame_time [s]; values (T, sum of channel counts) [file units, degrees], broken frames
+    (non-finite or absurd values, frame indices in ``broken``) filled from the previous good
+    frame; notes: what the reader had to say (truncation, broken or implausible values).
+    """
+
+    names: tuple[str, ...]
+    parent: np.ndarray
+    offset: np.ndarray
+    tail: np.ndarray
+    channels: tuple[tuple[tuple[str, int], ...], ...]
+    frame_time: float
+    values: np.ndarray
+    broken: np.ndarray
+    notes: tuple[str, ...]
+
+    def columns(self, j: int) -> slice:
+        """The columns of ``values`` that hold joint ``j``'s channels."""
+        start = sum(len(c) for c in self.channels[:j])
+        return slice(start, start + len(self.channels[j]))
+
+    def channel_names(self, j: int) -> tuple[str, ...]:
+        """Joint ``j``'s channels as named in BVH (``Xposition`` ... ``Zrotation``), in order."""
+        return tuple(_NAMES[c] for c in self.channels[j])
+
+    def local_rotations(self) -> np.ndarray:
+        """(T, J, 3, 3) every joint's rotation, its rotation channels composed in file order
+        (the first outermost)."""
+        T, J = len(self.values), len(self.names)
+        local = np.broadcast_to(np.eye(3), (T, J, 3, 3)).copy()
+        for j, chans in enumerate(self.channels):
+            cols = self.values[:, self.columns(j)]
+            R = None
+            for k, (kind, ax) in enumerate(chans):
+                if kind == "r":
+                    E = elementary(ax, np.radians(cols[:, k]))
+                    R = E if R is None else R @ E
+            if R is not None:
+                local[:, j] = R
+        return local
+
+    def translations(self) -> np.ndarray:
+        """(T, J, 3) every joint's position channels (zero where it has none) [file units]."""
+        trans = np.zeros((len(self.values), len(self.names), 3))
+        for j, chans in enumerate(self.channels):
+            cols = self.values[:, self.columns(j)]
+            for k, (kind, ax) in enumerate(chans):
+                if kind == "t":
+                    trans[:, j, ax] = cols[:, k]
+        return trans
+
+
+def parse_bvh(path: str | Path) -> BvhData:
+    """Parse a BVH file (any skeleton, any channel order).  A file cut short keeps its
+    complete frames (noted); raises :class:`MocapError` naming the file and line."""
     path = Path(path)
     lines = read_lines(path)
     names, parent, offset, tail, channels, motion_line = _hierarchy(path, lines)
@@ -69,36 +134,29 @@ def read_bvh(path: str | Path, drop_rest_frame: str | bool = "auto") -> Motion:
                      + ", ".join(str(i) for i in idx[:10]) + (" ..." if len(idx) > 10 else ""))
         log.warning("%s: %s", path, notes[-1])
         data = fill_broken(data, bad)
-    J = len(names)
-    local = np.empty((T, J, 3, 3))
-    trans = np.zeros((T, J, 3))
-    has_trans = False
-    col = 0
-    for j, chans in enumerate(channels):
-        R = None
-        for kind, ax in chans:
-            v = data[:, col]
-            col += 1
-            if kind == "t":
-                trans[:, j, ax] = v
-                has_trans |= j > 0
-            else:
-                E = elementary(ax, np.radians(v))
-                R = E if R is None else R @ E
-        local[:, j] = np.eye(3) if R is None else R
-    root = offset[0] + trans[:, 0]
-    sk = Skeleton(tuple(names), np.array(parent), offset, tail, np.zeros((J, 3)), float("nan"), "bvh")
-    fps = nice_fps(1.0 / dt)
-    motion = Motion(name=path.stem, source=str(path), fps=fps, skeleton=sk, local=local, root=root,
-                    translation=trans if has_trans else None, broken=np.flatnonzero(bad), notes=tuple(notes))
+    return BvhData(tuple(names), np.array(parent, dtype=int), offset, tail,
+                   tuple(tuple(c) for c in channels), float(dt), data, np.flatnonzero(bad), tuple(notes))
+
+
+def read_bvh(path: str | Path, drop_rest_frame: str | bool = "auto") -> Motion:
+    """Read a BVH file into a :class:`Motion` (source units and axes).  Raises
+    :class:`MocapError` naming the file and line."""
+    path = Path(path)
+    b = parse_bvh(path)
+    T, J = len(b.values), len(b.names)
+    trans = b.translations()
+    has_trans = any(kind == "t" for chans in b.channels[1:] for kind, _ in chans)
+    root = b.offset[0] + trans[:, 0]
+    sk = Skeleton(b.names, b.parent, b.offset, b.tail, np.zeros((J, 3)), float("nan"), "bvh")
+    motion = Motion(name=path.stem, source=str(path), fps=nice_fps(1.0 / b.frame_time), skeleton=sk,
+                    local=b.local_rotations(), root=root, translation=trans if has_trans else None,
+                    broken=b.broken, notes=b.notes)
     if drop_rest_frame == "auto":
         drop = T > 1 and is_rest_frame(motion)
     else:
         drop = bool(drop_rest_frame) and T > 1
     if drop:
         motion = motion.take(slice(1, None))
-        import dataclasses
-
         motion = dataclasses.replace(motion, notes=motion.notes + ("frame 0 is the rest pose and was dropped",))
     return motion
 

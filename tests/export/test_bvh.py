@@ -195,10 +195,10 @@ def test_reader_accepts_other_channel_orders(model, rng, tmp_path):
 
 
 @pytest.mark.parametrize("edit,match", [
-    (lambda s: s.replace("HIERARCHY", "HIERARCHX", 1), "expected HIERARCHY"),
+    (lambda s: s.replace("HIERARCHY", "HIERARCHX", 1), "starts with HIERARCHY"),
     (lambda s: s.replace("JOINT ltibia", "JOINT lshin", 1), "ltibia"),
-    (lambda s: s.rsplit("\n", 2)[0] + "\n1 2 3\n", "values, expected"),
-    (lambda s: s.replace("Frames: 3", "Frames: 4"), "header says 4 frames"),
+    (lambda s: s.rsplit("\n", 2)[0] + "\n1 2 3\n", "channel values, got 3"),
+    (lambda s: s.replace("Frames: 3", "Frames: 2"), "header says 2 frames"),
     (lambda s: s[:s.rindex(" ")] + " abc\n", "not a number"),
     (lambda s: s.replace("CHANNELS 3 Zrotation", "CHANNELS 3 Wrotation", 1), "unknown channel"),
 ])
@@ -211,11 +211,28 @@ def test_reader_errors_name_the_problem(model, tmp_path, edit, match):
     assert str(path) in str(e.value)
 
 
+def test_a_cut_file_keeps_its_complete_frames(model, tmp_path, caplog):
+    """The one parser (humo.mocap.bvh) keeps the complete frames of a cut file, with a
+    warning naming the line, where the export's own parser used to refuse it."""
+    path = tmp_path / "cut.bvh"
+    Q = np.repeat(model.posture("stand")[None], 5, axis=0)
+    Q[:, 0] = np.arange(5) * 0.1
+    write_bvh(path, model, Q)
+    text = path.read_text()
+    last = text.rindex("\n", 0, len(text) - 1)
+    path.write_text(text[:text.rindex("\n", 0, last) + 40])  # frame 4's line cut after 40 characters
+    with caplog.at_level("WARNING"):
+        Q2, t = read_humo_bvh(path, model)
+    assert len(Q2) == 3 and "truncated at line" in caplog.text
+    np.testing.assert_allclose(Q2, Q[:3], atol=1e-9)
+    np.testing.assert_allclose(np.diff(t), 1 / 30)
+
+
 @pytest.mark.realdata
-def test_parser_reads_real_cmu_bvh(shared_dir, model):
+def test_parser_reads_real_cmu_bvh(shared_dir, model, tmp_path):
     """humo's BVH parser against the `bvh` package on the real CMU conversions (Daz names,
     Z X Y joint channels): same joints, offsets, frames; a humo-skeleton read refuses them."""
-    from humo.export.bvh import local_rotations, parse_bvh
+    from humo.mocap.bvh import parse_bvh
 
     files = sorted((shared_dir / "cmu-bvh").glob("*.bvh"))[:1]
     assert files
@@ -224,21 +241,25 @@ def test_parser_reads_real_cmu_bvh(shared_dir, model):
         lines = path.read_text().splitlines()
         m = next(k for k, s in enumerate(lines) if s.strip() == "MOTION")
         text = "\n".join(lines[:m + 1] + ["Frames: 40"] + lines[m + 2:m + 43]) + "\n"
-        ours = parse_bvh(text, str(path))
+        short = tmp_path / path.name
+        short.write_text(text)
+        ours = parse_bvh(short)
         names, X, F, ft = _independent_fk(text, 1.0)
-        assert list(ours.names) == names and len(ours.motion) == F and ours.frame_time == pytest.approx(ft)
+        assert list(ours.names) == names and len(ours.values) == F and ours.frame_time == pytest.approx(ft)
+        assert not ours.notes and not ours.broken.size
         # our parse + rotations, composed down the tree, give the independent positions
+        local = ours.local_rotations()
         pos, rot = {}, {}
         for j, name in enumerate(ours.names):
-            R = local_rotations(ours, j)
-            cols = ours.motion[:, ours.columns(j)]
-            p = np.broadcast_to(ours.offsets[j], (F, 3)).copy()
-            if ours.parents[j] < 0:
-                p += cols[:, [ours.channels[j].index(c) for c in ("Xposition", "Yposition", "Zposition")]]
+            R = local[:, j]
+            cols = ours.values[:, ours.columns(j)]
+            p = np.broadcast_to(ours.offset[j], (F, 3)).copy()
+            if ours.parent[j] < 0:
+                p += cols[:, [ours.channel_names(j).index(c) for c in ("Xposition", "Yposition", "Zposition")]]
                 rot[j] = R
             else:
-                pj = ours.parents[j]
-                p = pos[pj] + np.einsum("fij,j->fi", rot[pj], ours.offsets[j])
+                pj = ours.parent[j]
+                p = pos[pj] + np.einsum("fij,j->fi", rot[pj], ours.offset[j])
                 rot[j] = rot[pj] @ R
             pos[j] = p
         mine = np.stack([pos[j] for j in range(len(names))], axis=1) @ CMU_TO_HUMO.T
