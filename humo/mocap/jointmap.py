@@ -34,6 +34,10 @@ O (the humo body's orientation when the source stands in its rest pose), one of
 segment in every frame (twist still from ``joint``): for a humo body that stands for a chain
 of source bones, e.g. lowerneck for CMU's lowerneck + upperneck + head.
 
+``tip: [x, y, z]`` (with ``to: NAME.end``): the segment ends at this point of NAME's frame
+[source units] instead of NAME's own end, for a joint whose file gives no end along its bone
+(a BVH head whose first child is an eye).
+
 Bodies left out keep their joint angles at zero (rigid with their parent).
 """
 from __future__ import annotations
@@ -66,6 +70,7 @@ class BodyMap:
     to: tuple[str, ...] | None   # None: no segment
     rest: str | np.ndarray       # "auto" | "inherit" | "none" | (3, 3) rotation (humo axes)
     aim: bool = False            # turn the body so its bone follows the segment exactly
+    tip: np.ndarray | None = None  # (3,) the segment's end in the ``to`` joint's frame [source units]
 
 
 @dataclass(frozen=True)
@@ -126,7 +131,7 @@ def load_joint_map(spec: str | Path, model=None) -> JointMap:
             raise bnode.error(f"no humo body {bname!r}{suggest(bname, model.body_names)}")
         if bnode.value is None:
             continue
-        b = bnode.mapping(["joint", "from", "to", "rest", "aim"], required=["joint"])
+        b = bnode.mapping(["joint", "from", "to", "rest", "aim", "tip"], required=["joint"])
         joint = _names(b["joint"])
         frm = _names(b["from"]) if "from" in b else joint
         to = _names(b["to"]) if "to" in b else None
@@ -143,7 +148,12 @@ def load_joint_map(spec: str | Path, model=None) -> JointMap:
         aim = b["aim"].boolean() if "aim" in b else False
         if aim and to is None:
             raise b["aim"].error("aim needs a segment ('to')")
-        bodies[bname] = BodyMap(joint, frm, to, rest, aim)
+        tip = None
+        if "tip" in b:
+            if to is None or not all(t.endswith(".end") for t in to):
+                raise b["tip"].error("tip replaces a joint's segment end: it needs 'to: NAME.end'")
+            tip = b["tip"].vector(3)
+        bodies[bname] = BodyMap(joint, frm, to, rest, aim, tip)
     if "root" not in bodies:
         raise top["bodies"].error("the map must drive the humo body 'root'")
     missing = [b for b in LEG_BODIES if b not in bodies or bodies[b].to is None]
@@ -188,33 +198,40 @@ def detect_map(skeleton: Skeleton, path: str | Path, model=None) -> JointMap:
 # ------------------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class Segment:
-    """A source segment: from joint ``a`` to joint ``b`` (+ b's tail when ``b_tail``)."""
+    """A source segment: from joint ``a`` to joint ``b`` (+ b's tail when ``b_tail``; the
+    point ``tip`` (3,) of b's frame instead of its tail when given)."""
 
     a: int
     b: int
     b_tail: bool
+    tip: tuple[float, float, float] | None = None
+
+    def _end(self, tail: np.ndarray) -> np.ndarray:
+        return tail[self.b] if self.tip is None else np.asarray(self.tip)
 
     def rest_vector(self, rest_pos: np.ndarray, tail: np.ndarray) -> np.ndarray:
         v = rest_pos[self.b] - rest_pos[self.a]
-        return v + tail[self.b] if self.b_tail else v
+        return v + self._end(tail) if self.b_tail else v
 
     def world_vector(self, R: np.ndarray, p: np.ndarray, tail: np.ndarray) -> np.ndarray:
         """R (T, J, 3, 3), p (T, J, 3) -> (T, 3) (source axes)."""
         v = p[:, self.b] - p[:, self.a]
         if self.b_tail:
-            v = v + R[:, self.b] @ tail[self.b]
+            v = v + R[:, self.b] @ self._end(tail)
         return v
 
 
-def segment(skeleton: Skeleton, frm: tuple[str, ...], to: tuple[str, ...], where: str, map_name: str = "") -> Segment:
-    """Resolve ``from``/``to`` names against a skeleton.  Raises :class:`MocapError`."""
+def segment(skeleton: Skeleton, frm: tuple[str, ...], to: tuple[str, ...], where: str, map_name: str = "",
+            tip: np.ndarray | None = None) -> Segment:
+    """Resolve ``from``/``to`` names against a skeleton (``tip``: see :class:`Segment`).
+    Raises :class:`MocapError`."""
     a = joint_index(skeleton, frm, where, map_name)
     names = set(skeleton.names)
     for t in to:
         if t == "end":
             return Segment(a, a, True)
         if t.endswith(".end") and t[:-4] in names:
-            return Segment(a, skeleton.index(t[:-4]), True)
+            return Segment(a, skeleton.index(t[:-4]), True, None if tip is None else tuple(map(float, tip)))
         if t in names:
             return Segment(a, skeleton.index(t), False)
     raise MocapError(f"{where}: {_label(map_name)}'s segment end {' or '.join(to)!r} is not a joint of the file"

@@ -38,7 +38,7 @@ log = logging.getLogger(__name__)
 
 MOTION_SUFFIXES = (".amc", ".bvh", ".txt", ".json")
 #: Bump when retargeting or clustering changes what a cached database would hold.
-INDEX_VERSION = 3  # 2: bounded fit, floor from feet and knees, broken bones left out; 3: floor at the lowest support level, balanced between the soles
+INDEX_VERSION = 3  # 2: bounded fit, floor from feet and knees, broken bones left out; 3: floor at the lowest support level, balanced between the soles; the Daz neck aimed
 
 
 def cache_dir() -> Path:

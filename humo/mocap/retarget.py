@@ -98,7 +98,7 @@ def bind(jmap: JointMap, skeleton: Skeleton, model: HumanModel, where: str = "")
             continue
         joint[b] = joint_index(skeleton, bm.joint, where, jmap.name)
         if bm.to is not None:
-            seg[b] = segment(skeleton, bm.frm, bm.to, where, jmap.name)
+            seg[b] = segment(skeleton, bm.frm, bm.to, where, jmap.name, bm.tip)
     O = np.empty((B, 3, 3))
     for b, name in enumerate(model.body_names):
         bm = jmap.bodies.get(name)

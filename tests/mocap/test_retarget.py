@@ -237,3 +237,46 @@ def test_a_full_turn_stays_continuous_and_inside_the_yaw_limits(pybullet_motions
     assert np.ptp(yaw) > 2 * np.pi  # a full turn, without a wrap
     assert np.all(np.abs(np.diff(yaw)) < np.radians(15))
     assert np.all((yaw >= model.lower[3] - 1e-5) & (yaw <= model.upper[3] + 1e-5))
+
+
+def test_daz_neck_follows_the_neck_and_head_when_the_head_bends(cmu_bvh, model):
+    """The Daz map aims humo's lowerneck (neck and head in one body) along the chord from the
+    neck's base to the head's tip, as the CMU map does; driven by the head joint alone, it
+    turned with the head: 2 degrees off the chord on take 02_01 as captured, 19 degrees off
+    with the head bent 42 degrees further on the neck."""
+    import dataclasses
+    from types import MappingProxyType
+
+    b = read_bvh(cmu_bvh / "02_01.bvh")
+    h = b.skeleton.index("head")
+    local = b.local.copy()
+    local[:, h] = local[:, h] @ rot_x(np.radians(42.0))  # a nod on the neck
+    bent = dataclasses.replace(b, local=local)
+    daz = load_joint_map("daz", model)
+    bm = daz.bodies["lowerneck"]
+    assert bm.aim and bm.tip is not None
+    unaimed = dataclasses.replace(daz, bodies=MappingProxyType(
+        {**daz.bodies, "lowerneck": dataclasses.replace(bm, to=("head",), aim=False, tip=None)}))
+    for m in (b, bent):
+        r = retarget(m, model, daz, clip=True)
+        e = np.degrees(segment_errors(m, r.q, model, r.binding, r.level)["lowerneck"])
+        assert e.max() < 0.01
+    r0, r1 = retarget(b, model, daz, clip=True), retarget(bent, model, daz, clip=True)
+    turned = np.degrees(direction_differences(model, r0.q, r1.q)["lowerneck"])
+    # the chord turns by less than the head: the neck's part of it stays
+    assert 10.0 < turned.mean() < 35.0
+    u = retarget(bent, model, unaimed, clip=True)
+    chord = segment_errors(bent, u.q, model, r1.binding, u.level)["lowerneck"]
+    assert np.degrees(chord).mean() > 15.0
+
+
+def test_a_tip_needs_a_joint_end(model, tmp_path):
+    from humo.errors import ConfigError
+    from humo.mocap.jointmap import BUILTIN_DIR
+
+    text = (BUILTIN_DIR / "daz.yaml").read_text()
+    assert "to: head.end, tip:" in text
+    path = tmp_path / "mine.yaml"
+    path.write_text(text.replace("to: head.end, tip:", "to: head, tip:"))
+    with pytest.raises(ConfigError, match="needs 'to: NAME.end'"):
+        load_joint_map(str(path), model)

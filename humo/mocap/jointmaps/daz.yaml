@@ -10,7 +10,11 @@
 # from, times a constant rotation: the difference of the two rest skeletons.  These `rest`
 # angles (Z-Y-X degrees, humo axes) are that constant, measured once on take 02_01 (ASF/AMC
 # vs this BVH, frames 3 on; humo.mocap.calibrate.fit_rest; a test re-measures them) and
-# checked on take 02_02.  With `rest: auto` instead (geometry only: humo's rest bones turned
+# checked on take 02_02.  humo's lowerneck stands for the neck and the head, as in the CMU map,
+# where it is aimed along the chord from the base of the neck to the top of the head; here the
+# head's first child is an eye, so the head's end is given as `tip` in the head's frame
+# (fitted once on take 02_01 so the chord follows the ASF's lowerneck -> head.end chord: 2.0
+# deg mean, 1.8 on 02_02; the neck bone alone is 26-27 deg off it).  With `rest: auto` instead (geometry only: humo's rest bones turned
 # onto this skeleton's), the femur lies ~8 deg forward and the forearm ~20 deg off (the hand
 # joint sits forward of the wrist): see docs/readme/mocap.md.
 name: daz
@@ -29,7 +33,7 @@ bodies:
   rfoot: {joint: rFoot, to: end, rest: [0.44, 2.57, 20.77]}
   lowerback: {joint: abdomen, to: chest, rest: [0.52, -2.59, -1.67]}
   thorax: {joint: chest, to: neck, rest: [0.00, -0.30, -0.18]}
-  lowerneck: {joint: head, from: neck, to: head, rest: [0.01, 14.05, 0.93]}
+  lowerneck: {joint: head, from: neck, to: head.end, tip: [0.86, 8.25, -0.98], rest: [0.01, 14.05, 0.93], aim: true}
   lhumerus: {joint: lShldr, to: lForeArm, rest: [-0.10, 0.10, -8.02]}
   lradius: {joint: lForeArm, to: lHand, rest: [-0.17, 0.24, -8.09]}
   lwrist: {joint: lHand, rest: [-0.27, 0.23, -8.15]}
