@@ -58,6 +58,8 @@ class Table:
     forced: dict[str, float] = field(default_factory=dict)
     soles: dict[str, SoleStats] = field(default_factory=dict)
     skipped: tuple[str, ...] = ()
+    #: per clip, the ``kept`` rows of that clip alone
+    kept_by_clip: dict[str, dict[str, tuple[int, float, float, float]]] = field(default_factory=dict)
 
     def format(self, title: str = "") -> str:
         out = [title] if title else []
@@ -81,11 +83,7 @@ class Table:
             out.append("(stored vs unconstrained: over the frames where the segment's own joint is not held at a "
                        "limit; forced: the share where it is)")
             if self.kept:
-                wm = max(self.kept, key=lambda k: self.kept[k][1])
-                wp = max(self.kept, key=lambda k: self.kept[k][2])
-                out.append(f"stored vs unconstrained, unforced frames: largest mean {self.kept[wm][1]:.2f} deg ({wm}; "
-                           f"target < {KEPT_MEAN_TARGET:g}), largest p95 {self.kept[wp][2]:.2f} deg ({wp}; "
-                           f"target < {KEPT_P95_TARGET:g})")
+                out.extend(self.format_kept())
         if self.outside:
             worst = sorted(self.outside.items(), key=lambda kv: -kv[1])
             out.append(f"frames outside the joint limits: {self.frames_outside} of {self.frames}; by DOF: "
@@ -96,6 +94,33 @@ class Table:
             out.append(f"skipped {sk}")
         return "\n".join(out)
 
+
+    def kept_worst(self) -> dict[str, tuple[float, str, float, str]]:
+        """Per clip: the largest segment mean and p95 [deg] of stored vs unconstrained on
+        unforced frames, each with its segment."""
+        out = {}
+        for clip, rows in self.kept_by_clip.items():
+            if rows:
+                wm = max(rows, key=lambda k: rows[k][1])
+                wp = max(rows, key=lambda k: rows[k][2])
+                out[clip] = (rows[wm][1], wm, rows[wp][2], wp)
+        return out
+
+    def format_kept(self) -> list[str]:
+        """Lines on stored vs unconstrained, against the targets, over all and per clip."""
+        wm = max(self.kept, key=lambda k: self.kept[k][1])
+        wp = max(self.kept, key=lambda k: self.kept[k][2])
+        out = [f"stored vs unconstrained, unforced frames, all clips: largest segment mean {self.kept[wm][1]:.2f} deg "
+               f"({wm}; target < {KEPT_MEAN_TARGET:g}), largest p95 {self.kept[wp][2]:.2f} deg ({wp}; target < "
+               f"{KEPT_P95_TARGET:g})"]
+        worst = self.kept_worst()
+        if worst:
+            ok = sum(m < KEPT_MEAN_TARGET and p < KEPT_P95_TARGET for m, _, p, _ in worst.values())
+            cm = max(worst, key=lambda k: worst[k][0])
+            cp = max(worst, key=lambda k: worst[k][2])
+            out.append(f"  per clip: within both targets in {ok} of {len(worst)} clips; largest mean {worst[cm][0]:.2f} deg "
+                       f"({cm} {worst[cm][1]}), largest p95 {worst[cp][2]:.2f} deg ({cp} {worst[cp][3]})")
+        return out
 
     def format_soles(self) -> list[str]:
         """Lines on the soles in floor stance, against the target (median under 1 cm)."""
@@ -138,6 +163,7 @@ def accuracy(paths: Sequence[str | Path], model: HumanModel, joint_map=None, pro
     stored: dict[str, list[np.ndarray]] = {}
     free: dict[str, list[np.ndarray]] = {}
     kept: dict[str, list[np.ndarray]] = {}
+    kept_by_clip: dict[str, dict[str, tuple[int, float, float, float]]] = {}
     forced: dict[str, list[int]] = {}
     soles: dict[str, SoleStats] = {}
     skipped: list[str] = []
@@ -161,11 +187,14 @@ def accuracy(paths: Sequence[str | Path], model: HumanModel, joint_map=None, pro
             free.setdefault(name, []).append(e)
         # before floor placement: each fit levels its own floor, which is no joint's doing
         rq, uq = solve(motion, model, r.binding, bounded=True)[0], solve(motion, model, r.binding)[0]
+        mine: dict[str, list[np.ndarray]] = {}
         for name, e in direction_differences(model, rq, uq).items():
             b = model.body_names.index(name) if name in model.body_names else 0
             ok = ~r.at_limit[:, b]
             kept.setdefault(name, []).append(e[ok])
+            mine[name] = [e[ok]]
             forced.setdefault(name, []).append(int((~ok).sum()))
+        kept_by_clip[_clip_name(f, files)] = _rows(mine)
         st = sole_stats(model, r.q, motion.fps)
         if st is not None:
             soles[_clip_name(f, files)] = st
@@ -178,7 +207,8 @@ def accuracy(paths: Sequence[str | Path], model: HumanModel, joint_map=None, pro
         raise MocapError(f"none of the {len(files)} motion files could be read; first problem: {skipped[0]}")
     return Table(_rows(stored), len(files) - len(skipped), frames,
                  {model.dof_names[i]: int(v) for i, v in enumerate(outside) if v}, frames_outside,
-                 _rows(free), _rows(kept), {k: sum(v) / frames for k, v in forced.items()}, soles, tuple(skipped))
+                 _rows(free), _rows(kept), {k: sum(v) / frames for k, v in forced.items()}, soles, tuple(skipped),
+                 kept_by_clip)
 
 
 def _clip_name(f: Path, files: Sequence[Path]) -> str:

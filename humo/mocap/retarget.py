@@ -356,7 +356,8 @@ def segment_errors(motion: Motion, q: np.ndarray, model: HumanModel, binding: Bi
                    level: np.ndarray | None = None) -> dict[str, np.ndarray]:
     """Angle [rad] per frame between each humo segment (FK of q) and the source segment it
     represents (FK of the source skeleton): ``{name: (T,)}``.  Keys are humo body names, the
-    joint map's report names, and ``root`` (the pelvis orientation error).  ``level``: the
+    joint map's report names, and ``root`` (the pelvis orientation error); a segment of zero
+    length in the file has no direction and no key.  ``level``: the
     floor-levelling rotation q was turned by (``Retargeted.level``), applied to the source."""
     Lv = np.eye(3) if level is None else level
     P = Lv @ binding.jmap.axes          # source vectors -> levelled humo axes
@@ -375,6 +376,8 @@ def segment_errors(motion: Motion, q: np.ndarray, model: HumanModel, binding: Bi
     for name, b, s in items:
         v = s.world_vector(Rs, ps, tail) @ P.T
         n = np.linalg.norm(v, axis=1)
+        if not np.any(n > 1e-9):  # a zero-length segment in the file (MotionBuilder's thorax): no direction
+            continue
         u = v / np.maximum(n, 1e-12)[:, None]
         out[name] = np.arccos(np.clip(np.sum(u * dirs[b], axis=1), -1.0, 1.0))
     return out

@@ -280,3 +280,17 @@ def test_a_tip_needs_a_joint_end(model, tmp_path):
     path.write_text(text.replace("to: head.end, tip:", "to: head, tip:"))
     with pytest.raises(ConfigError, match="needs 'to: NAME.end'"):
         load_joint_map(str(path), model)
+
+
+def test_zero_length_segments_have_no_direction(cmu_bvh, model):
+    """CMU's MotionBuilder conversion (115_03) puts Neck and LeftFingerBase at offset 0 from
+    Spine1 and LeftHand: thorax and wrist segments of zero length, reported as 90 deg off
+    before; they are left out, and every other segment is exact."""
+    b = read_bvh(cmu_bvh / "115_03.bvh")
+    r = retarget(b, model, clip=True)
+    assert r.joint_map == "motionbuilder"
+    e = _deg(segment_errors(b, r.q, model, r.binding, r.level))
+    assert not {"thorax", "lwrist", "rwrist"} & set(e)
+    for k in ("root", "lfemur", "ltibia", "lfoot", "rfemur", "rtibia", "rfoot", "lowerback", "lowerneck",
+              "lhumerus", "lradius", "rhumerus", "rradius"):
+        assert e[k][0] < 0.01, (k, e[k])
