@@ -70,6 +70,12 @@ def test_accuracy_and_compare(small_tree, cmu, cmu_bvh, capsys, tmp_path):
     assert rows["lfemur"][0] < 1e-3 and rows["upperback"][0] < 5 and rows["lhand"][0] > 5
     assert rows["lfemur"][3] < 1e-3 and rows["lowerback"][6] < 1.0
     assert "skipped" in out and "16_99.amc" in out and "median sole height in floor stance" in out
+    # each target's figure beside it, per clip
+    import re
+
+    n = len([f for f in bad.rglob("*.amc") if f.name != "16_99.amc"])
+    assert re.search(rf"per clip: within both targets in {n} of {n} clips; largest mean 0\.\d\d deg", out), out
+    assert re.search(rf"under 1 cm \(target\) in {n} of {n} clips", out), out
     assert main(["mocap", "compare", str(cmu / "02" / "02_02.amc"), str(cmu_bvh / "02_02.bvh"), "--skip", "3"]) == 0
     out = capsys.readouterr().out
     assert "295 frames" in out and "lfemur" in out
