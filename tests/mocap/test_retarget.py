@@ -15,7 +15,7 @@ from humo.mocap.deepmimic import read_deepmimic
 from humo.mocap.jointmap import load_joint_map
 from humo.mocap.retarget import (direction_differences, fit_joint, lowest_points, retarget,
                                  segment_errors)
-from humo.mocap.floor import FLOOR_PERCENTILE, supported
+from humo.mocap.floor import FLOOR_PERCENTILE, floor_stance, supported
 from humo.model.kinematics import contact_points, fk, frame_points
 from humo.model.rotations import rot_x, rot_y, rot_z
 
@@ -222,8 +222,12 @@ def test_deepmimic_walk(pybullet_motions, model):
     assert np.all(sh[:, 2] - hand[:, 2] > 0.35)
     local = np.einsum("tji,tj->ti", T[:, 0, :3, :3], hand - T[:, 0, :3, 3])
     assert np.all(local[:, 1] > 0.1)
+    # the floor lies midway between the two soles' median heights in floor stance
+    H, on, raised = floor_stance(model, q, m.fps)
+    assert on[:, 0].sum() > 10 and on[:, 1].sum() > 10 and not raised.any()
+    assert np.median(H[on[:, 0], 0]) + np.median(H[on[:, 1], 1]) == pytest.approx(0.0, abs=1e-9)
     pts, still = supported(model, q, m.fps)
-    assert np.percentile(pts[still, 2], FLOOR_PERCENTILE) == pytest.approx(0.0, abs=1e-9)
+    assert abs(np.percentile(pts[still, 2], FLOOR_PERCENTILE)) < 0.01
     assert abs(q[-1, 0] - q[0, 0]) > 0.5  # it walks forward (+x)
 
 
@@ -233,3 +237,60 @@ def test_a_full_turn_stays_continuous_and_inside_the_yaw_limits(pybullet_motions
     assert np.ptp(yaw) > 2 * np.pi  # a full turn, without a wrap
     assert np.all(np.abs(np.diff(yaw)) < np.radians(15))
     assert np.all((yaw >= model.lower[3] - 1e-5) & (yaw <= model.upper[3] + 1e-5))
+
+
+def test_daz_neck_follows_the_neck_and_head_when_the_head_bends(cmu_bvh, model):
+    """The Daz map aims humo's lowerneck (neck and head in one body) along the chord from the
+    neck's base to the head's tip, as the CMU map does; driven by the head joint alone, it
+    turned with the head: 2 degrees off the chord on take 02_01 as captured, 19 degrees off
+    with the head bent 42 degrees further on the neck."""
+    import dataclasses
+    from types import MappingProxyType
+
+    b = read_bvh(cmu_bvh / "02_01.bvh")
+    h = b.skeleton.index("head")
+    local = b.local.copy()
+    local[:, h] = local[:, h] @ rot_x(np.radians(42.0))  # a nod on the neck
+    bent = dataclasses.replace(b, local=local)
+    daz = load_joint_map("daz", model)
+    bm = daz.bodies["lowerneck"]
+    assert bm.aim and bm.tip is not None
+    unaimed = dataclasses.replace(daz, bodies=MappingProxyType(
+        {**daz.bodies, "lowerneck": dataclasses.replace(bm, to=("head",), aim=False, tip=None)}))
+    for m in (b, bent):
+        r = retarget(m, model, daz, clip=True)
+        e = np.degrees(segment_errors(m, r.q, model, r.binding, r.level)["lowerneck"])
+        assert e.max() < 0.01
+    r0, r1 = retarget(b, model, daz, clip=True), retarget(bent, model, daz, clip=True)
+    turned = np.degrees(direction_differences(model, r0.q, r1.q)["lowerneck"])
+    # the chord turns by less than the head: the neck's part of it stays
+    assert 10.0 < turned.mean() < 35.0
+    u = retarget(bent, model, unaimed, clip=True)
+    chord = segment_errors(bent, u.q, model, r1.binding, u.level)["lowerneck"]
+    assert np.degrees(chord).mean() > 15.0
+
+
+def test_a_tip_needs_a_joint_end(model, tmp_path):
+    from humo.errors import ConfigError
+    from humo.mocap.jointmap import BUILTIN_DIR
+
+    text = (BUILTIN_DIR / "daz.yaml").read_text()
+    assert "to: head.end, tip:" in text
+    path = tmp_path / "mine.yaml"
+    path.write_text(text.replace("to: head.end, tip:", "to: head, tip:"))
+    with pytest.raises(ConfigError, match="needs 'to: NAME.end'"):
+        load_joint_map(str(path), model)
+
+
+def test_zero_length_segments_have_no_direction(cmu_bvh, model):
+    """CMU's MotionBuilder conversion (115_03) puts Neck and LeftFingerBase at offset 0 from
+    Spine1 and LeftHand: thorax and wrist segments of zero length, reported as 90 deg off
+    before; they are left out, and every other segment is exact."""
+    b = read_bvh(cmu_bvh / "115_03.bvh")
+    r = retarget(b, model, clip=True)
+    assert r.joint_map == "motionbuilder"
+    e = _deg(segment_errors(b, r.q, model, r.binding, r.level))
+    assert not {"thorax", "lwrist", "rwrist"} & set(e)
+    for k in ("root", "lfemur", "ltibia", "lfoot", "rfemur", "rtibia", "rfoot", "lowerback", "lowerneck",
+              "lhumerus", "lradius", "rhumerus", "rradius"):
+        assert e[k][0] < 0.01, (k, e[k])
