@@ -203,15 +203,20 @@ def render(artifact: Path, out: Path, frames: int | None, size_text: str | None,
     writable(out, [artifact])
     sheet = kind == ".png"
     size = _size(size_text) if size_text else ((320, 240) if sheet else (480, 360))
+    from humo.export import images, pictures
+    from humo.export.render import check_size
+
+    check_size(size, aa or (2 if sheet else 1), (frames or pictures.SHEET_FRAMES) if sheet else 1)
     cam_view = parse_view(view) if view else None
     timings = Timings()
     src = _load(artifact, scene, no_scene, timings)
     coloring = _coloring(color_by, src)
 
-    from humo.export import images, pictures
     from humo.export.timing import timeline
 
     times = timeline(len(src.Q), src.t, fps if src.t is None else None)
+    if not sheet:
+        check_size(size, aa or 1, len(pictures.gif_times(times, frames)))
     kw = dict(obstacles=src.obstacles, floor_z=src.floor_z, size=size, aa=aa or (2 if sheet else 1),
               view=cam_view, coloring=coloring)
     with timings("render"), Progress("render") as bar:

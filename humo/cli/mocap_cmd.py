@@ -61,9 +61,11 @@ def index_cmd(folder, output, threshold, joint_map, no_clip, keep_broken, jobs, 
     """Index a folder tree of ASF/AMC, BVH or DeepMimic files into a posture database.
 
     FOLDER may also be the word 'deepmimic': the DeepMimic clips shipped with pybullet."""
+    from humo.cli.outputs import writable
     from humo.errors import MocapError
     from humo.mocap import database, deepmimic, library
 
+    writable(output, [folder])
     files = None
     if folder == "deepmimic" and not Path(folder).exists():
         files = deepmimic.pybullet_clips()

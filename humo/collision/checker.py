@@ -34,6 +34,7 @@ from humo.collision.inside import Solids
 from humo.collision.narrow import TriangleSet
 from humo.model.kinematics import capsules_soa, pose_soa
 from humo.model.skeleton import DOF, HumanModel
+from humo.errors import ConfigError
 
 log = logging.getLogger(__name__)
 
@@ -95,7 +96,10 @@ class Checker:
         hi = np.minimum(hi_b + reach, self.tri.hi + 0.3)
         lo[2] = max(lo[2], self.floor_z - 0.1)
         hi = np.maximum(hi, lo + 1e-3)
-        self.field = fieldmod.build(tris, self.solids, lo, hi, h_min=h_min, cache_dir=cache_dir)
+        try:
+            self.field = fieldmod.build(tris, self.solids, lo, hi, h_min=h_min, cache_dir=cache_dir)
+        except ConfigError as exc:
+            raise ConfigError(f"{scene.path}: {exc}") from None
         self.build_seconds = time.perf_counter() - t0
         log.info("collision scene %s: %d triangles, field %s h=%.4f m (%s, %.2f s), build %.2f s",
                  scene.name, len(tris), self.field.shape, self.field.h,

@@ -19,11 +19,13 @@ of overlapping closed parts).  Distances are stored as uint16 in units of 0.1 mm
 """
 from __future__ import annotations
 
+import fcntl
 import hashlib
 import logging
 import os
 import time
 import zipfile
+from contextlib import contextmanager
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
@@ -36,6 +38,9 @@ log = logging.getLogger(__name__)
 UNIT = 1e-4            # [m] per stored count
 FORMAT_VERSION = 4
 MAX_VOXELS = 16_000_000
+#: Surface samples at most (about 60 bytes each while binning): obstacle triangles far
+#: larger than the grid spacing (a 100 m slab at h = 1 cm) would need billions.
+MAX_SAMPLES = 40_000_000
 
 
 @dataclass(frozen=True, eq=False)
@@ -161,6 +166,13 @@ def surface_samples(tris: np.ndarray, spacing: float) -> tuple[np.ndarray, float
     ii = np.arange(int(rows.sum())) - np.repeat(np.cumsum(rows) - rows, rows)
     nn, mm = n[tri_r], m[tri_r]
     per_row = (mm * (nn - ii)) // nn + 1
+    total = int(per_row.sum()) + len(corners)
+    if total > MAX_SAMPLES:
+        from humo.errors import ConfigError
+
+        raise ConfigError(f"the obstacles' triangles need {total:,} surface samples at a spacing of "
+                          f"{spacing * 1e3:.1f} mm, more than {MAX_SAMPLES:,}: the obstacles are too large "
+                          f"for the scene's bounds (split large faces, or shrink the obstacles)")
     tri = np.repeat(tri_r, per_row)
     jj = np.arange(int(per_row.sum())) - np.repeat(np.cumsum(per_row) - per_row, per_row)
     u = (np.repeat(ii, per_row) / n[tri]).astype(np.float32)[:, None]
@@ -195,43 +207,28 @@ def build(tris: np.ndarray, solids, lo: np.ndarray, hi: np.ndarray, h_min: float
     if solids is not None:
         key.update(solids.digest().encode())
     digest = key.hexdigest()
-    folder = _cache_folder(cache_dir)
-    fpath = folder / f"field-{digest[:32]}.npz" if folder is not None else None
-    if fpath is not None and fpath.is_file():
-        try:
-            with np.load(fpath) as z:
-                counts, rho = z["counts"], float(z["rho"])
-            if counts.shape == shape:
-                counts.setflags(write=False)
-                return DistanceField(origin, h, counts, rho, time.perf_counter() - t0, cached=True)
-        except (OSError, KeyError, ValueError, EOFError, zipfile.BadZipFile) as exc:
-            # truncated, empty or foreign: rebuilt (and rewritten) below
-            log.warning("ignoring unreadable field cache %s: %s", fpath, exc)
+    shape_ok = lambda z: z["counts"].shape == shape  # noqa: E731  (a foreign file of the same name)
 
-    pts, rho = surface_samples(tris, 0.5 * h)
-    marked = np.zeros(shape, bool)
-    idx = np.floor((pts - origin) / h + 0.5).astype(np.intp)  # nearest voxel centre
-    ok = np.all((idx >= 0) & (idx < np.array(shape)), axis=1)
-    idx = idx[ok]
-    marked[idx[:, 0], idx[:, 1], idx[:, 2]] = True
-    if solids is not None:
-        _fill_solids(marked, origin, h, solids)
-    if marked.any():
-        e = ndimage.distance_transform_edt(~marked, sampling=h)
-    else:
-        e = np.full(shape, 65535 * UNIT)
-    counts = np.minimum(np.floor(e / UNIT), 65535).astype(np.uint16)  # floor keeps it a lower value
-    del e
-    if fpath is not None:
-        try:
-            folder.mkdir(parents=True, exist_ok=True)
-            tmp = fpath.with_suffix(f".tmp{os.getpid()}.npz")
-            np.savez(tmp, counts=counts, rho=np.float64(rho))
-            os.replace(tmp, fpath)
-        except OSError as exc:
-            log.warning("cannot write the field cache %s: %s", fpath, exc)
+    def compute() -> dict:
+        pts, rho = surface_samples(tris, 0.5 * h)
+        marked = np.zeros(shape, bool)
+        idx = np.floor((pts - origin) / h + 0.5).astype(np.intp)  # nearest voxel centre
+        ok = np.all((idx >= 0) & (idx < np.array(shape)), axis=1)
+        idx = idx[ok]
+        marked[idx[:, 0], idx[:, 1], idx[:, 2]] = True
+        if solids is not None:
+            _fill_solids(marked, origin, h, solids)
+        if marked.any():
+            e = ndimage.distance_transform_edt(~marked, sampling=h)
+        else:
+            e = np.full(shape, 65535 * UNIT)
+        counts = np.minimum(np.floor(e / UNIT), 65535).astype(np.uint16)  # floor keeps it a lower value
+        return {"counts": counts, "rho": np.float64(rho)}
+
+    arrays, cached = _cached(f"field-{digest[:32]}", compute, cache_dir, check=shape_ok, what="field cache")
+    counts = arrays["counts"]
     counts.setflags(write=False)
-    return DistanceField(origin, h, counts, rho, time.perf_counter() - t0, cached=False)
+    return DistanceField(origin, h, counts, float(arrays["rho"]), time.perf_counter() - t0, cached=cached)
 
 
 def _fill_solids(marked: np.ndarray, origin: np.ndarray, h: float, solids) -> None:
@@ -253,24 +250,70 @@ def _fill_solids(marked: np.ndarray, origin: np.ndarray, h: float, solids) -> No
 def cached_arrays(name: str, builder, cache_dir=None) -> dict:
     """Arrays from ``<cache>/<name>.npz``, or ``builder()`` (a dict of arrays) saved there.
     ``name`` must carry a content hash of everything the arrays depend on."""
+    return _cached(name, builder, cache_dir)[0]
+
+
+def _cached(name: str, builder, cache_dir=None, check=None, what: str = "cache") -> tuple[dict, bool]:
+    """(arrays, whether they came from the cache) for ``<cache>/<name>.npz``.
+
+    A cold cache is built under an exclusive lock on ``<name>.lock``: of several processes
+    starting at once, one builds while the others wait and then read its file, so the cost
+    is paid once.  The file is written under a temporary name and renamed into place, so a
+    reader never sees half of it.  A truncated, empty or foreign file (``check(npz)``
+    false) is rebuilt with a warning; an unwritable cache folder only costs the saving."""
     folder = _cache_folder(cache_dir)
-    path = folder / f"{name}.npz" if folder is not None else None
-    if path is not None and path.is_file():
+    if folder is None:
+        return builder(), False
+    path = folder / f"{name}.npz"
+    arrays = _read(path, check, what)
+    if arrays is not None:
+        return arrays, True
+    with _lock(folder / f"{name}.lock"):
+        arrays = _read(path, check, what)  # built by another process while this one waited
+        if arrays is not None:
+            return arrays, True
+        arrays = builder()
         try:
-            with np.load(path) as z:
-                return {k: z[k] for k in z.files}
-        except (OSError, KeyError, ValueError, EOFError, zipfile.BadZipFile) as exc:
-            log.warning("ignoring unreadable cache %s: %s", path, exc)
-    arrays = builder()
-    if path is not None:
-        try:
-            folder.mkdir(parents=True, exist_ok=True)
             tmp = path.with_suffix(f".tmp{os.getpid()}.npz")
             np.savez(tmp, **arrays)
             os.replace(tmp, path)
         except OSError as exc:
-            log.warning("cannot write the cache %s: %s", path, exc)
-    return arrays
+            log.warning("cannot write the %s %s: %s", what, path, exc)
+    return arrays, False
+
+
+def _read(path: Path, check, what: str) -> dict | None:
+    if not path.is_file():
+        return None
+    try:
+        with np.load(path) as z:
+            if check is not None and not check(z):
+                log.warning("ignoring the %s %s: it does not fit this scene (rebuilt)", what, path)
+                return None
+            return {k: z[k] for k in z.files}
+    except (OSError, KeyError, ValueError, EOFError, zipfile.BadZipFile) as exc:
+        log.warning("ignoring unreadable %s %s: %s", what, path, exc)  # truncated, empty or foreign
+        return None
+
+
+@contextmanager
+def _lock(path: Path):
+    """An exclusive advisory lock (flock) on ``path`` for the block; no lock (and no error)
+    where the folder cannot be written or the file system has no locks."""
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o666)
+    except OSError:
+        yield
+        return
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX)
+        except OSError:
+            pass
+        yield
+    finally:
+        os.close(fd)  # releases the lock
 
 
 def _cache_folder(cache_dir: Path | None) -> Path | None:

@@ -13,6 +13,26 @@ import numpy as np
 
 from humo.collision import geometry as geo
 
+#: Cells of a grid, and (triangle, cell) entries, at most (8 bytes each, a few arrays of
+#: them while binning): a scene larger or with larger triangles than the default spacing
+#: allows for gets coarser cells rather than a grid that cannot be allocated.
+MAX_CELLS = 2**24
+MAX_ENTRIES = 2**24
+
+
+def cell_size(lo: np.ndarray, hi: np.ndarray, tlo: np.ndarray, thi: np.ndarray, g: float) -> float:
+    """``g`` [m], or the smallest of g * 1.25^k that keeps the grid over [lo, hi] within
+    MAX_CELLS cells and the triangles' boxes (tlo, thi) (T, 3) within MAX_ENTRIES entries
+    (or two per triangle, for a scene of that many triangles)."""
+    limit = max(MAX_ENTRIES, 2 * len(tlo))
+    while True:
+        shape = np.maximum(1, np.ceil((hi - lo) / g))
+        i0 = np.clip(np.floor((tlo - lo) / g), 0, shape - 1)
+        i1 = np.clip(np.floor((thi - lo) / g), 0, shape - 1)
+        if float(np.prod(shape)) <= MAX_CELLS and float(np.prod(i1 - i0 + 1, axis=1).sum()) <= limit:
+            return g
+        g *= 1.25
+
 
 class _Grid:
     """Triangles binned by cell: CSR ``start`` (cells + 1,), ``ids`` (pairs,)."""
@@ -120,6 +140,8 @@ class TriangleSet:
         tlo, thi = np.minimum(np.minimum(v0, v1), v2), np.maximum(np.maximum(v0, v1), v2)
         lo, hi = tlo.min(0) - 1e-6, thi.max(0) + 1e-6
         self.lo, self.hi = lo, hi
+        fine = cell_size(lo, hi, tlo, thi, fine)
+        coarse = cell_size(lo, hi, tlo, thi, max(coarse, fine))
         from humo.collision.field import cached_arrays
 
         def build_fine():

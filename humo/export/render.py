@@ -30,6 +30,28 @@ _SKY_TOP = srgb_to_linear(np.array([0.70, 0.80, 0.92]))
 _SKY_HORIZON = srgb_to_linear(np.array([0.95, 0.96, 0.97]))
 _GRID = 0.5          # floor grid spacing [m]
 _BODY_ID = 1 << 20   # id buffer: -1 sky, 0 floor, 1 + k obstacle k, _BODY_ID + c capsule c
+#: Rays per frame (pixels x aa^2): the static pass holds about 300 bytes per ray, so this
+#: keeps one frame near 2.5 GB (1920x1080 with aa 2 fits).
+MAX_RAYS = 2**23
+#: Pixels of all frames kept for a sheet or a GIF (3 bytes each: 400 MB).
+MAX_PIXELS = 2**27
+
+
+def check_size(size: tuple[int, int], aa: int = 1, frames: int = 1) -> None:
+    """Refuse, before anything is allocated, a picture ``size`` (width, height) [px] whose
+    ``aa`` x ``aa`` supersampled frame casts more than MAX_RAYS rays, or whose ``frames``
+    frames hold more than MAX_PIXELS pixels together."""
+    from humo.errors import HumoError
+
+    w, h = (int(x) for x in size)
+    rays = w * h * aa * aa
+    if rays > MAX_RAYS:
+        sa = f" with --aa {aa}" if aa > 1 else ""
+        raise HumoError(f"--size {w}x{h}{sa}: {rays:,} rays per frame, more than the {MAX_RAYS:,} humo renders "
+                        f"(about {300 * rays / 2**30:.0f} GB); e.g. 2048x2048, or 1920x1080 with --aa 2")
+    if w * h * frames > MAX_PIXELS:
+        raise HumoError(f"--size {w}x{h} for {frames} frames: {w * h * frames:,} pixels in all, more than "
+                        f"{MAX_PIXELS:,}; give fewer --frames or a smaller --size")
 
 
 @dataclass(frozen=True)

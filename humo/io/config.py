@@ -17,17 +17,41 @@ import yaml
 from humo.errors import ConfigError
 
 
+#: A YAML file larger than this is refused unread: humo's scenes and configs are a few KB,
+#: and PyYAML takes about 10 s and 170 MB per MB of text.
+MAX_YAML_BYTES = 1 * 2**20
+#: Deepest nesting of mappings and lists (the scenes need 5; PyYAML recurses per level).
+MAX_YAML_DEPTH = 50
+
+
 def read_yaml(path: str | Path) -> "Node":
-    """Parse ``path`` into a :class:`Node` at the document root."""
+    """Parse ``path`` into a :class:`Node` at the document root.  ConfigError for a file
+    that is missing, larger than MAX_YAML_BYTES, not UTF-8, not YAML, or nested deeper than
+    MAX_YAML_DEPTH."""
     path = Path(path)
     try:
-        text = path.read_text()
+        with open(path, "rb") as fh:
+            raw = fh.read(MAX_YAML_BYTES + 1)
     except FileNotFoundError:
         raise ConfigError(f"{path}: no such file") from None
+    except IsADirectoryError:
+        raise ConfigError(f"{path}: is a folder, not a YAML file") from None
     except OSError as exc:
         raise ConfigError(f"{path}: cannot read ({exc.strerror})") from None
+    if len(raw) > MAX_YAML_BYTES:
+        raise ConfigError(f"{path}: larger than {MAX_YAML_BYTES // 2**20} MB; not a humo YAML file")
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = raw[:exc.start].count(b"\n") + 1
+        raise ConfigError(f"{path}: line {line}: not UTF-8 text (byte 0x{raw[exc.start]:02x} at offset "
+                          f"{exc.start}); is this a YAML file?") from None
+    if "\0" in text:
+        raise ConfigError(f"{path}: holds NUL characters; is this a YAML file?")
     try:
         data = yaml.load(text, Loader=_StrictLoader)
+    except RecursionError:
+        raise ConfigError(f"{path}: nested too deeply (at most {MAX_YAML_DEPTH} levels)") from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" line {mark.line + 1}" if mark is not None else ""
@@ -40,7 +64,20 @@ def read_yaml(path: str | Path) -> "Node":
 
 class _StrictLoader(yaml.SafeLoader):
     """SafeLoader that refuses a key given twice in one mapping (PyYAML keeps the last one
-    silently, which would hide a typo-level mistake in a scene)."""
+    silently, which would hide a typo-level mistake in a scene), and nesting deeper than
+    MAX_YAML_DEPTH (PyYAML recurses once per level: 500 levels are a RecursionError)."""
+
+    _depth = 0
+
+    def compose_node(self, parent, index):
+        self._depth += 1
+        try:
+            if self._depth > MAX_YAML_DEPTH:
+                raise yaml.composer.ComposerError(None, None, f"nested deeper than {MAX_YAML_DEPTH} levels",
+                                                  self.peek_event().start_mark)
+            return super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
 
 
 def _construct_mapping(loader, node, deep=False):

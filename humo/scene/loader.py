@@ -24,6 +24,11 @@ log = logging.getLogger(__name__)
 DEFAULT_TIME_LIMIT = 60.0   # [s] when neither the scene nor configs/ give one
 DEFAULT_SEED = 0
 MESH_SUFFIXES = (".obj", ".stl", ".ply", ".glb", ".gltf", ".off")
+MIN_LENGTH = 1e-4           # [m] every length-like parameter is at least this (0.1 mm)
+MAX_LENGTH = 100.0          # [m] and at most this
+WORLD_LIMIT = 1e4           # [m] translations and posed obstacle coordinates stay within +-this
+SCALE_RANGE = (1e-6, 1e6)   # of each scale factor
+MAX_TRIANGLES = 2_000_000   # a scene's obstacles, all together (Table 1's largest: 372,609)
 
 # Primitive parameters: name -> (kind of value, default or None when required).
 _V3, _NUM, _INT, _AXIS = "vec3", "number", "integer", "axis"
@@ -76,12 +81,14 @@ def load(path: str | Path, model: HumanModel | None = None) -> Scene:
 
     obstacles = []
     names = set()
+    triangles = 0
     for onode in top["obstacles"].sequence():
-        ob = _obstacle(onode, path.parent, digest)
+        ob = _obstacle(onode, path.parent, digest, MAX_TRIANGLES - triangles)
         if ob.name in names:
             raise onode.error(f"duplicate obstacle name {ob.name!r}")
         names.add(ob.name)
         obstacles.append(ob)
+        triangles += len(ob.mesh.faces)
     if not obstacles:
         raise top["obstacles"].error("a scene needs at least one obstacle")
 
@@ -122,7 +129,8 @@ def load(path: str | Path, model: HumanModel | None = None) -> Scene:
 
 
 # -- obstacles -----------------------------------------------------------------------------
-def _obstacle(node: Node, folder: Path, digest) -> Obstacle:
+def _obstacle(node: Node, folder: Path, digest, budget: int = MAX_TRIANGLES) -> Obstacle:
+    """One obstacle; ``budget``: how many triangles the scene may still take."""
     o = node.mapping(["name", "type", "file", "params", "pose", "scale"], required=["name", "type"])
     name = o["name"].string()
     kind = o["type"].string(KINDS)
@@ -131,13 +139,20 @@ def _obstacle(node: Node, folder: Path, digest) -> Obstacle:
             raise o["params"].error("a mesh obstacle takes no params (give 'file', 'pose', 'scale')")
         if "file" not in o:
             raise node.error("missing required key 'file' (a mesh obstacle needs a mesh file)")
-        parts, source = _mesh_file(o["file"], folder, digest)
+        parts, source = _mesh_file(o["file"], folder, digest, budget)
     else:
         if "file" in o:
             raise o["file"].error(f"only type 'mesh' takes a file; {kind!r} is generated from params")
         fn, spec = PRIMITIVES[kind]
-        kwargs = _params(o["params"] if "params" in o else None, spec, node)
+        kwargs = _params(o["params"] if "params" in o else None, spec, node, prim.POSITIONS.get(kind, ()))
         where = o["params"] if "params" in o else node
+        full = {k: d for k, (_, d) in spec.items() if d is not None} | kwargs
+        estimate = prim.TRIANGLES[kind](**full)
+        if estimate > budget:
+            about = f"about {estimate:,}" if estimate < 10**15 else "more than 10^15"
+            raise where.error(f"these parameters give {about} triangles, more than the "
+                              f"{budget:,} the scene has left (at most {MAX_TRIANGLES:,} in all); "
+                              f"lower detail, sections, subdivisions or count")
         try:
             with np.errstate(all="ignore"):
                 parts = fn(**kwargs)
@@ -151,11 +166,19 @@ def _obstacle(node: Node, folder: Path, digest) -> Obstacle:
     T = _pose(o["pose"]) if "pose" in o else np.eye(4)
     S = np.eye(4)
     if "scale" in o:
-        s = o["scale"].number(1e-6, 1e6) if not isinstance(o["scale"].value, list) else o["scale"].vector(3)
-        if np.any(np.asarray(s) <= 0):
-            raise o["scale"].error(f"scale must be positive, got {s}")
+        sn = o["scale"]
+        s = sn.number(*SCALE_RANGE) if not isinstance(sn.value, list) else sn.vector(3)
+        if np.any(np.asarray(s) < SCALE_RANGE[0]) or np.any(np.asarray(s) > SCALE_RANGE[1]):
+            raise sn.error(f"every scale factor must lie in [{SCALE_RANGE[0]:g}, {SCALE_RANGE[1]:g}], got {np.asarray(s).tolist()}")
         S[:3, :3] = np.diag(np.broadcast_to(s, (3,)))
     M = T @ S
+    lo = np.min([p.bounds[0] for p in parts], axis=0)
+    hi = np.max([p.bounds[1] for p in parts], axis=0)
+    corners = np.array([[x, y, z, 1.0] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+    reach = np.abs(corners @ M.T)[:, :3].max()
+    if not reach <= WORLD_LIMIT:
+        raise node.error(f"after its pose and scale the obstacle reaches {reach:.3g} m from the origin; "
+                         f"scenes must fit within {WORLD_LIMIT:g} m")
     posed = []
     for p in parts:
         p = p.copy()
@@ -173,21 +196,43 @@ def _is_solid(m: trimesh.Trimesh) -> bool:
     return bool(m.is_watertight and m.is_winding_consistent and m.volume > 0)
 
 
-def _mesh_file(node: Node, folder: Path, digest) -> tuple[list[trimesh.Trimesh], str]:
+MAX_MESH_BYTES = 256 * 2**20   # a mesh file larger than this is refused unread
+_TEXT_FORMATS = (".obj", ".off", ".gltf")
+
+
+def _mesh_file(node: Node, folder: Path, digest, budget: int = MAX_TRIANGLES) -> tuple[list[trimesh.Trimesh], str]:
     rel = node.string()
     p = (folder / rel).resolve()
     if p.suffix.lower() not in MESH_SUFFIXES:
         raise node.error(f"{rel!r}: unsupported mesh format; expected one of {', '.join(MESH_SUFFIXES)}")
     if not p.is_file():
         raise node.error(f"mesh file {rel!r} not found (looked for {p})")
+    size = p.stat().st_size
+    if size > MAX_MESH_BYTES:
+        raise node.error(f"mesh {rel!r} is {size / 2**20:.0f} MB, more than the {MAX_MESH_BYTES // 2**20} MB humo reads")
     try:
-        m = trimesh.load(p, force="mesh", process=True)
-    except Exception as exc:  # trimesh raises many types on bad files
-        raise node.error(f"cannot read mesh {rel!r}: {exc}") from None
+        data = p.read_bytes()
+    except OSError as exc:
+        raise node.error(f"cannot read mesh {rel!r} ({exc.strerror})") from None
+    problem = _mesh_bytes_problem(data, p.suffix.lower(), budget)
+    if problem:
+        raise node.error(f"mesh {rel!r} {problem}")
+    try:
+        with np.errstate(all="ignore"):
+            m = trimesh.load(p, force="mesh", process=False)
+    except Exception as exc:  # trimesh raises many types (even ImportError) on bad files
+        raise node.error(f"cannot read mesh {rel!r}: not a valid {p.suffix.lower()[1:].upper()} file "
+                         f"({type(exc).__name__}: {str(exc)[:120]})") from None
     if not isinstance(m, trimesh.Trimesh) or len(m.faces) == 0:
         raise node.error(f"mesh {rel!r} has no triangles")
-    if not np.all(np.isfinite(m.vertices)):
-        raise node.error(f"mesh {rel!r} has non-finite vertices")
+    if len(m.faces) > budget:
+        raise node.error(f"mesh {rel!r} has {len(m.faces):,} triangles, more than the {budget:,} the scene "
+                         f"has left (at most {MAX_TRIANGLES:,} in all)")
+    bad = np.flatnonzero(~np.isfinite(m.vertices).all(axis=1))
+    if len(bad):
+        raise node.error(f"mesh {rel!r} has {len(bad)} non-finite vertices (the first is vertex {bad[0] + 1}: "
+                         f"{m.vertices[bad[0]].tolist()})")
+    m = trimesh.Trimesh(m.vertices, m.faces, process=True)
     keep = m.nondegenerate_faces(height=1e-9)
     if not keep.all():
         log.warning("%s: dropping %d zero-area faces", rel, int((~keep).sum()))
@@ -199,7 +244,7 @@ def _mesh_file(node: Node, folder: Path, digest) -> tuple[list[trimesh.Trimesh],
     ext = m.extents
     if not np.all(np.isfinite(ext)) or ext.max() <= 1e-9:
         raise node.error(f"mesh {rel!r} is degenerate: it has no extent")
-    digest.update(p.read_bytes())
+    digest.update(data)
     if _is_solid(m):
         pass
     elif m.is_watertight and m.volume < 0:
@@ -207,7 +252,41 @@ def _mesh_file(node: Node, folder: Path, digest) -> tuple[list[trimesh.Trimesh],
     return [m], str(p)
 
 
-def _params(node: Node | None, spec: dict, owner: Node) -> dict:
+def _mesh_bytes_problem(data: bytes, suffix: str, budget: int) -> str:
+    """What is wrong with a mesh file's bytes before any parser sees them ("" if nothing):
+    a binary STL whose header disagrees with its size, or a text format that is not text."""
+    if suffix == ".stl":
+        if len(data) >= 84:
+            n = int.from_bytes(data[80:84], "little")
+            if 84 + 50 * n == len(data):
+                if n > budget:
+                    return f"holds {n:,} triangles, more than the {budget:,} the scene has left"
+                return ""
+        head = data[:1024].lstrip()
+        if head[:5].lower() == b"solid" and _is_text(data):
+            return ""
+        if len(data) < 84:
+            return f"is not an STL file: {len(data)} bytes, shorter than a binary STL header, and not ASCII STL"
+        return (f"is not an STL file: a binary STL of {len(data):,} bytes would hold {(len(data) - 84) / 50:,.1f} "
+                f"triangles, but its header says {n:,}; and it is not ASCII STL ('solid ...' text) either")
+    if suffix in _TEXT_FORMATS and not _is_text(data):
+        return f"is not a {suffix[1:].upper()} file: it is not UTF-8 text"
+    return ""
+
+
+def _is_text(data: bytes) -> bool:
+    if b"\0" in data:
+        return False
+    try:
+        data.decode("utf-8")
+    except UnicodeDecodeError:
+        return False
+    return True
+
+
+def _params(node: Node | None, spec: dict, owner: Node, positions=()) -> dict:
+    """Checked parameters of a generator; numbers are lengths in [MIN_LENGTH, MAX_LENGTH]
+    [m] unless named in ``positions`` (coordinates, which may be zero or negative)."""
     given = node.mapping(list(spec)) if node is not None else {}
     out = {}
     for key, (kind, default) in spec.items():
@@ -218,15 +297,17 @@ def _params(node: Node | None, spec: dict, owner: Node) -> dict:
         v = given[key]
         if kind == _V3:
             val = v.vector(3)
-            if np.any(val <= 0):
-                raise v.error(f"expected three positive sizes, got {val.tolist()}")
+            if np.any(val < MIN_LENGTH) or np.any(val > MAX_LENGTH):
+                raise v.error(f"expected three sizes in [{MIN_LENGTH:g}, {MAX_LENGTH:g}] m, got {val.tolist()}")
             out[key] = val
         elif kind == _INT:
             out[key] = v.integer(1, 512)
         elif kind == _AXIS:
             out[key] = v.string(["x", "y", "z"])
+        elif key in positions:
+            out[key] = v.number(-MAX_LENGTH, MAX_LENGTH)
         else:
-            out[key] = v.number(-100.0, 100.0)
+            out[key] = v.number(MIN_LENGTH, MAX_LENGTH)
     return out
 
 
@@ -241,7 +322,10 @@ def _pose(node: Node) -> np.ndarray:
     p = node.mapping(["translation", "rotation"])
     T = np.eye(4)
     if "translation" in p:
-        T[:3, 3] = p["translation"].vector(3)
+        t = p["translation"].vector(3)
+        if np.any(np.abs(t) > WORLD_LIMIT):
+            raise p["translation"].error(f"expected coordinates within +-{WORLD_LIMIT:g} m, got {t.tolist()}")
+        T[:3, 3] = t
     if "rotation" in p:
         T[:3, :3] = _rotation(p["rotation"])
     return T

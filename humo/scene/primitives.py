@@ -221,3 +221,32 @@ GENERATORS = {
     "lamp": lamp,
     "car": car,
 }
+
+
+# -- sizes before building -----------------------------------------------------------------
+def _rb_tris(detail: int = 4, flat: int = 1) -> int:
+    return 12 * (2 * detail + flat) ** 2
+
+
+def _grate_bars(width: float, spacing: float) -> int:
+    return max(2, int(round(width / spacing)) + 1)
+
+
+#: Triangle counts (upper bounds) of each generator from its parameters, so that a scene
+#: asking for millions of triangles is refused before the memory goes (``detail: 512``).
+TRIANGLES = {
+    "box": lambda **kw: 12,
+    "rounded_box": lambda detail=4, flat=1, **kw: _rb_tris(detail, flat),
+    "cylinder": lambda sections=24, **kw: 4 * sections,
+    "capsule": lambda count=16, **kw: 2 * count * count,
+    "sphere": lambda subdivisions=3, **kw: 20 * 4 ** subdivisions,
+    "grate": lambda width, spacing=0.1, sections=16, **kw: 24 + _grate_bars(width, spacing) * 4 * sections,
+    "table": lambda detail=8, flat=1, **kw: _rb_tris(detail, flat) + 48,
+    "shelf": lambda boards=4, detail=3, **kw: (2 + boards) * _rb_tris(detail, 1) + 12,
+    "chair": lambda detail=6, sections=24, **kw: 2 * _rb_tris(detail, 1) + 24 * sections,
+    "lamp": lambda sections=48, **kw: 4 * sections + 4 * (sections // 2) + 4 * sections,
+    "car": lambda detail=24, flat=6, **kw: 10 * _rb_tris(detail, flat) + 32 * detail,
+}
+
+#: Composite parameters that are positions, not lengths (may be zero or negative).
+POSITIONS = {"car": ("door_front", "door_rear")}

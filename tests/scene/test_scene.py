@@ -126,8 +126,12 @@ def test_bad_values_name_file_and_key(tmp_path, model, edit, where, what):
 
 
 def test_degenerate_generated_obstacle(tmp_path, model):
-    text = GOOD.replace("    type: box\n    params: {size: [0.4, 0.4, 0.4]}", "    type: table\n    params: {length: 0.0, width: 1.0, height: 0.7}")
+    # lengths in range, but a top thicker than the table is high leaves legs of no volume
+    text = GOOD.replace("    type: box\n    params: {size: [0.4, 0.4, 0.4]}", "    type: table\n    params: {length: 1.0, width: 1.0, height: 0.7, thickness: 0.8}")
     with pytest.raises(ConfigError, match=r"obstacles\[0\]\.params: .*degenerate table"):
+        scene_mod.load(_write(tmp_path, text), model)
+    text = GOOD.replace("    type: box\n    params: {size: [0.4, 0.4, 0.4]}", "    type: table\n    params: {length: 0.0, width: 1.0, height: 0.7}")
+    with pytest.raises(ConfigError, match=r"obstacles\[0\]\.params\.length: expected a number in \[0.0001, 100.0\], got 0.0"):
         scene_mod.load(_write(tmp_path, text), model)
 
 
