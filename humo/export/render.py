@@ -12,6 +12,7 @@ Images are (H, W, 3) uint8 sRGB.  World frame z up, metres.
 from __future__ import annotations
 
 import logging
+import math
 from dataclasses import dataclass, field
 from typing import Sequence
 
@@ -47,8 +48,9 @@ def check_size(size: tuple[int, int], aa: int = 1, frames: int = 1) -> None:
     rays = w * h * aa * aa
     if rays > MAX_RAYS:
         sa = f" with --aa {aa}" if aa > 1 else ""
+        side = math.isqrt(MAX_RAYS // (aa * aa))
         raise HumoError(f"--size {w}x{h}{sa}: {rays:,} rays per frame, more than the {MAX_RAYS:,} humo renders "
-                        f"(about {300 * rays / 2**30:.0f} GB); e.g. 2048x2048, or 1920x1080 with --aa 2")
+                        f"(about {300 * rays / 2**30:.0f} GB); at --aa {aa} the largest square is {side}x{side}")
     if w * h * frames > MAX_PIXELS:
         raise HumoError(f"--size {w}x{h} for {frames} frames: {w * h * frames:,} pixels in all, more than "
                         f"{MAX_PIXELS:,}; give fewer --frames or a smaller --size")

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import difflib
 import math
+import re
 from pathlib import Path
 from typing import Any, Iterable
 
@@ -96,6 +97,9 @@ def _construct_mapping(loader, node, deep=False):
 _StrictLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
 
 
+_NUMBER_TEXT = re.compile(r"^[-+]?(\d+\.?\d*|\.\d+)[eE][-+]?\d+$")
+
+
 class Node:
     """A value inside a YAML document, with its file and key path for error messages."""
 
@@ -146,6 +150,9 @@ class Node:
     # -- scalars --------------------------------------------------------------------------
     def number(self, lo: float = -math.inf, hi: float = math.inf) -> float:
         v = self.value
+        if isinstance(v, str) and _NUMBER_TEXT.match(v):
+            raise self.error(f"expected a number, got the string {v!r}: YAML reads an exponent without a "
+                             f"dot and a sign as text; write {float(v):.1e}")
         if isinstance(v, bool) or not isinstance(v, (int, float)):
             raise self.error(f"expected a number, got {_type_name(v)}")
         v = float(v)
