@@ -8,7 +8,7 @@ OUT    := out/demo
 MOCAP  ?= deepmimic
 JOBS   ?= 2
 
-.PHONY: install test test-blender demo bench bench-ompl clean
+.PHONY: install test fuzz test-blender demo bench bench-ompl clean
 
 install: $(STAMP)
 
@@ -21,6 +21,13 @@ $(STAMP): pyproject.toml
 
 test: install
 	$(BIN)/python -m pytest -q -n $(JOBS) tests
+
+# Longer Hypothesis fuzzing of the scene loader and the mocap readers (make test runs them
+# with 60 and 120 examples per test); FUZZ_EXAMPLES=20000 for a night.
+FUZZ_EXAMPLES ?= 2000
+fuzz: install
+	HUMO_FUZZ_EXAMPLES=$(FUZZ_EXAMPLES) $(BIN)/python -m pytest -q -n $(JOBS) -p no:cacheprovider \
+	  tests/reliability/test_fuzz_scene.py tests/mocap/test_fuzz.py
 
 # Blender's own importers on humo's BVH and glTF (tests/export/test_blender.py).  The
 # `blender` extra (bpy, ~800 MB) goes into .venv on first use, with --no-deps (see
