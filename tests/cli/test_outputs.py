@@ -81,11 +81,28 @@ def test_written_files_follow_the_umask_or_keep_the_replaced_mode(tmp_path):
         os.umask(old)
 
 
+def _wait_for_handler(pid: int, sig: int, timeout: float = 60.0) -> None:
+    """Wait until process ``pid`` catches ``sig`` (Linux: SigCgt in /proc/PID/status); a
+    signal sent before then kills it with the default action, which is not what is tested."""
+    status = Path(f"/proc/{pid}/status")
+    t0 = time.perf_counter()
+    while time.perf_counter() - t0 < timeout:
+        if not status.exists():
+            time.sleep(3.0)  # not Linux: the old fixed wait
+            return
+        caught = [int(line.split()[1], 16) for line in status.read_text().splitlines() if line.startswith("SigCgt:")]
+        if caught and caught[0] >> (sig - 1) & 1:
+            return
+        time.sleep(0.05)
+    raise AssertionError(f"process {pid} did not install a handler for signal {sig} in {timeout} s")
+
+
 def test_sigterm_leaves_nothing_half_written(tmp_path):
     out = tmp_path / "hmp.npz"
     proc = subprocess.Popen([sys.executable, "-m", "humo.cli.main", "-q", "plan", str(REPO / "scenes" / "walk_bend.yaml"),
                              "-o", str(out)], stderr=subprocess.PIPE, text=True, cwd=REPO)
-    time.sleep(3.0)  # loading and searching (Walk & Bend plans for about 30 s)
+    _wait_for_handler(proc.pid, signal.SIGTERM)  # imports done: under load they can take seconds
+    time.sleep(1.5)  # loading and searching (Walk & Bend plans for about 30 s)
     proc.send_signal(signal.SIGTERM)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 128 + signal.SIGTERM

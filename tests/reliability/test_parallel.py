@@ -3,7 +3,7 @@ benchmark (Picking), sharing one cold collision cache.
 
 Two runs to distinct outputs give byte-identical ``q``, ``t`` and arrays, and meta equal but
 for wall-clock seconds and the command line (README, "Errors, exit codes and reliability");
-two runs to the same output leave one complete artifact equal to the others.
+two runs to the same output leave one complete artifact (equal to the third run's).
 """
 from __future__ import annotations
 
@@ -13,7 +13,6 @@ import sys
 from pathlib import Path
 
 import numpy as np
-import pytest
 
 from humo.io import artifacts
 
@@ -45,34 +44,27 @@ def differences(a, b, path=""):
     return [] if a == b else [path]
 
 
-@pytest.fixture(scope="module")
-def runs(tmp_path_factory):
-    """Four concurrent plans (2 cores): a.npz, b.npz, and c.npz twice."""
-    d = tmp_path_factory.mktemp("parallel")
+def _plan_concurrently(d: Path, outs: list[str]) -> list[tuple[int, str]]:
     env = dict(os.environ, HUMO_CACHE=str(d / "cache"))  # cold: the lock makes one process build
-    outs = ["a.npz", "b.npz", "c.npz", "c.npz"]
     procs = [subprocess.Popen([str(HUMO), "-q", "plan", str(REPO / "scenes" / "picking.yaml"), "--seed", "5",
-                               "-o", str(d / o)], env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                               "-o", str(d / o)], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
              for o in outs]
     results = [(p.wait(timeout=600), p.stderr.read()) for p in procs]
     for p in procs:
-        p.stdout.close()
         p.stderr.close()
-    return d, results
+    return results
 
 
-def test_concurrent_plans_all_succeed(runs):
-    d, results = runs
-    for rc, err in results:
+def test_concurrent_plans_reproduce_and_share_an_output(tmp_path):
+    """Three concurrent plans (2 cores; one test, so that one worker runs them): a.npz, and
+    b.npz twice."""
+    for rc, err in _plan_concurrently(tmp_path, ["a.npz", "b.npz", "b.npz"]):
         assert rc == 0, err
-    names = sorted(p.name for p in d.iterdir())
-    assert names == ["a.npz", "b.npz", "c.npz", "cache"]  # no temporary file left beside them
-    assert not [p.name for p in (d / "cache").iterdir() if ".tmp" in p.name]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.npz", "b.npz", "cache"]  # no temporary left
+    assert not [p.name for p in (tmp_path / "cache").iterdir() if ".tmp" in p.name]
 
-
-def test_same_seed_same_bytes_across_processes(runs):
-    d, _ = runs
-    a, b = artifacts.load(d / "a.npz"), artifacts.load(d / "b.npz")
+    # same seed, same bytes across processes: a.npz against b.npz (whichever writer renamed last)
+    a, b = artifacts.load(tmp_path / "a.npz"), artifacts.load(tmp_path / "b.npz")
     assert a.kind == b.kind == "HMP"
     assert a.q.tobytes() == b.q.tobytes() and a.t.tobytes() == b.t.tobytes()
     assert sorted(a.arrays) == sorted(b.arrays) and a.arrays
@@ -82,9 +74,6 @@ def test_same_seed_same_bytes_across_processes(runs):
     assert a.meta["command"] != b.meta["command"]  # the one non-timing field that differs here
     assert "seconds" in a.meta
 
-
-def test_two_writers_of_one_output_leave_one_complete_artifact(runs):
-    d, _ = runs
-    a, c = artifacts.load(d / "a.npz"), artifacts.load(d / "c.npz")
-    assert c.q.tobytes() == a.q.tobytes() and c.t.tobytes() == a.t.tobytes()
-    assert differences(stable_meta(a.meta), stable_meta(c.meta)) == []
+    # two writers of b.npz left one complete artifact (it loaded above, every member whole)
+    assert b.q.shape == (len(b.t), 38) and np.isfinite(b.q).all()
+    assert b.meta["command"].endswith(f"-o {tmp_path / 'b.npz'}")
