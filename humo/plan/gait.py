@@ -130,6 +130,12 @@ def looped_gait(model, clip_q: np.ndarray, fps: float, first: int, last: int, le
     step = max(int(round(fps / rate)), 1)
     Q = np.asarray(clip_q, float)[::step]
     f = fps / step
+    up = int(np.floor(rate / f + 0.25))
+    if up > 1:  # a clip at 30 Hz: frames in between, so the pinned frames stay close together
+        Q = _upsample(Q, up)
+        f *= up
+        first, last = first * up, last * up
+        step = 1
     i, j, _ = find_cycle(model, Q, f, (first // step, last // step))
     per = float(travel(Q[i:j + 1])[-1])
     copies = max(int(np.ceil(length / (per * scale_range[0]))) + 1, 2)
@@ -145,4 +151,16 @@ def looped_gait(model, clip_q: np.ndarray, fps: float, first: int, last: int, le
     pick = cand[inside] if inside.any() else cand
     k = int(pick[np.argmin(np.abs(np.log(length / np.maximum(d[pick], 1e-9) / target)))])
     s = float(length / d[k])
-    return Gait(G[:k + 1], np.arange(k + 1) / f, d[:k + 1] * s, s, (i * step, j * step), copies)
+    cycle = (i // up, j // up) if up > 1 else (i * step, j * step)  # in the clip's own frames
+    return Gait(G[:k + 1], np.arange(k + 1) / f, d[:k + 1] * s, s, cycle, copies)
+
+
+def _upsample(Q: np.ndarray, k: int) -> np.ndarray:
+    """Frames Q (n, 38) with k - 1 frames linearly interpolated between each pair (the
+    heading unwrapped first): ((n - 1) * k + 1, 38)."""
+    Y = Q.copy()
+    Y[:, 3] = np.unwrap(Q[:, 3])
+    xi = np.arange((len(Q) - 1) * k + 1) / k
+    j = np.minimum(np.floor(xi).astype(int), len(Q) - 2)
+    w = (xi - j)[:, None]
+    return (1 - w) * Y[j] + w * Y[j + 1]

@@ -201,7 +201,27 @@ def gait_on_path(model, clip, Q1: np.ndarray, Qh: np.ndarray, feet=("lfoot", "rf
             m[k1 - 1:k1 + max(n1 // 4, 1)] = True
             m[len(s) - max(n1 // 4, 1):] = True
         on[f] = m
+    # at least one foot stands in every frame (a walk has no flight; a clip's stance test may
+    # miss a frame or two): a gap extends the stance of the foot that stood before it
+    on = _fill_gaps(on)
     return model.clip(Q), t, on, H, g
+
+
+def _fill_gaps(on: dict) -> dict:
+    """Stance masks (foot -> (n,) bool) with every frame where no foot stands given to the
+    foot that stood last before it (the first foot at the start)."""
+    feet = list(on)
+    M = np.stack([on[f] for f in feet], axis=1)  # (n, feet)
+    none = ~M.any(axis=1)
+    if not none.any():
+        return on
+    n = len(M)
+    # for each frame, the foot that stood most recently (the one whose stance ended last)
+    last = np.where(M, np.arange(n)[:, None], -1)
+    last = np.maximum.accumulate(last, axis=0)            # (n, feet) last frame each stood
+    who = np.argmax(last, axis=1)
+    M[none, who[none]] = True
+    return {f: M[:, k] for k, f in enumerate(feet)}
 
 
 def _interp_frames(x: np.ndarray, xp: np.ndarray, F: np.ndarray) -> np.ndarray:
@@ -321,27 +341,35 @@ def replan_walk(ctx: StepContext, Q1: np.ndarray, t1: np.ndarray, Qh: np.ndarray
         _log_failures(ctx, Q, bad, support, "upper body")
     # ducking: the head brought DUCK_STEP lower per round where the walk collides, by IK on
     # the lower body and the torso with the feet held (the pelvis lowers, the knees and the
-    # trunk bend); a round that makes more frames fail is not kept
+    # trunk bend); the round with the fewest failing frames is kept
     duck = np.zeros(n)
     bend = np.concatenate([A1, np.asarray(m.components["A2"])])
+    best = (int(bad.sum()), Q, bad, duck)
     for _ in range(DUCK_STEPS):
         if not bad.any() or duck.max() >= DUCK_MAX:
             break
         w = DUCK_STEP * _dilate(bad, t, cfg.walk_blend)
         goal = kin.frame_points(m, Q, "head")
         goal[:, 2] -= w
-        Qd = _pin(m, Q, targets, bend, margin=cfg.margin, extra={"head": goal}, only=w > 0,
-                  keep_failed=True)
-        bad_d = failing_frames(ctx, Qd)
-        log.debug("walk: ducking %.2f m: %d -> %d failing frames", (duck + w).max(), int(bad.sum()), int(bad_d.sum()))
-        if bad_d.sum() > bad.sum():
-            break
-        Q, bad, duck = Qd, bad_d, duck + w
+        Q = _pin(m, Q, targets, bend, margin=cfg.margin, extra={"head": goal}, only=w > 0, keep_failed=True,
+                 iterations=80)
+        duck = duck + w
+        bad = failing_frames(ctx, Q)
+        log.debug("walk: ducking %.2f m: %d failing frames", duck.max(), int(bad.sum()))
+        if bad.sum() < best[0]:
+            best = (int(bad.sum()), Q, bad, duck)
+    _, Q, bad, duck = best  # the round with the fewest failing frames
+    if duck.any():
         replaced["ducked"] = int((duck > 0).sum())
         replaced["duck_depth"] = float(duck.max())
     if bad.any():
         _log_failures(ctx, Q, bad, support, "ducking")
-        log.debug("walk: still failing after ducking: frames %s", np.flatnonzero(bad).tolist())
+        if log.isEnabledFor(logging.DEBUG):
+            from humo.plan.spaces import check_configurations
+            ii = np.flatnonzero(bad)
+            log.debug("walk: still failing after ducking: frames %s; alone %s; step %s", ii.tolist(),
+                      check_configurations(ctx, Q[ii], None).astype(int).tolist(),
+                      np.round(np.abs(Q[np.minimum(ii + 1, n - 1)] - Q[ii]) @ ctx.weights, 3).tolist())
     for _ in range(8):  # the last resort, wider each time: the HMP's whole frame (its feet glide)
         if not bad.any():
             break
@@ -443,7 +471,8 @@ def _balance_on_contacts(ctx, Q: np.ndarray, support, floor: float, margin: floa
 
 
 def _pin(m, Q: np.ndarray, targets: dict, movable_dofs: np.ndarray, margin: float | None = None,
-         extra: dict | None = None, only: np.ndarray | None = None, keep_failed: bool = False) -> np.ndarray:
+         extra: dict | None = None, only: np.ndarray | None = None, keep_failed: bool = False,
+         iterations: int = 40) -> np.ndarray:
     """Frames with every foot at its target (``targets``: foot -> (positions (n, 3),
     orientations (n, 3, 3), stance (n,)) of :func:`foot_targets`), by IK on ``movable_dofs``;
     the walk's end frames are not moved.  With ``margin`` [m] the CoM is also brought that far
@@ -465,7 +494,7 @@ def _pin(m, Q: np.ndarray, targets: dict, movable_dofs: np.ndarray, margin: floa
         names = tuple(f for f, v in zip(feet, key) if v)
         tg = [ik.FrameTarget(f, targets[f][0][idx], targets[f][1][idx]) for f in feet]
         tg += [ik.FrameTarget(f, x[idx]) for f, x in (extra or {}).items()]
-        r = ik.solve(m, Q[idx], targets=tg, movable=movable, iterations=40, target_tol=2e-3,
+        r = ik.solve(m, Q[idx], targets=tg, movable=movable, iterations=iterations, target_tol=2e-3,
                      support=names if margin is not None and names else None,
                      margin=margin if names else None)
         Q[idx] = np.where(r.ok[:, None], r.q, Q[idx]) if keep_failed else r.q

@@ -120,3 +120,11 @@ def test_foot_targets_pin_stances_and_blend_swings_without_jumps(model):
     assert np.ptp(X[0:15], axis=0).max() == 0 and np.ptp(X[30:45], axis=0).max() == 0
     assert np.abs(np.diff(X[:45, :2], axis=0)).max() < 0.05        # no frame jumps
     assert X[22, 2] > X[14, 2] + 0.03                                # lifted clear mid-swing
+
+
+def test_stance_gaps_go_to_the_foot_that_stood_last():
+    on = {"lfoot": np.array([1, 1, 0, 0, 0, 0, 1, 1], bool), "rfoot": np.array([0, 0, 0, 1, 1, 0, 0, 0], bool)}
+    out = walk_mod._fill_gaps(on)
+    assert out["lfoot"].tolist() == [1, 1, 1, 0, 0, 0, 1, 1]
+    assert out["rfoot"].tolist() == [0, 0, 0, 1, 1, 1, 0, 0]
+    assert (out["lfoot"] | out["rfoot"]).all()
