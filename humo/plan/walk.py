@@ -57,6 +57,10 @@ MIN_STANCE_TIME = 0.1  # [s] shortest stance of a clip's gait
 DUCK_STEP = 0.03      # [m] the pelvis lowered this much more per round where the walk collides
 DUCK_MAX = 0.25       # [m] ... at most
 DUCK_STEPS = 8
+MIN_SWING = 0.1       # [s] shortest swing of a foot
+MIN_STEP = 0.4        # [s] shortest first or last step
+DOUBLE_SUPPORT = 0.1  # [s] shortest double support when the weight passes to the other foot
+STEP_HALF_WIDTH = 0.05  # [m] a stance foot at least this far to its side of the path
 SWING_LIFT = 0.05     # [m] a swinging foot lifted this much more at mid-swing than the clip's
 TURN_RATE = 1.5        # [rad/s] fastest heading change of a walk (a brisk turn on the spot)
 WALK_SPEED = 1.4       # [m/s] fastest root speed of a walk
@@ -150,7 +154,8 @@ def gait_on_path(model, clip, Q1: np.ndarray, Qh: np.ndarray, feet=("lfoot", "rf
     # even acceleration from rest to the gait's speed over s_open: T = 2 s / v
     T0 = 2 * s_open / max(v0, 0.2)
     T1 = 2 * s_close / max(v1, 0.2)
-    n0, n1 = max(int(round(T0 / dt)), 1), max(int(round(T1 / dt)), 1)
+    # a step takes MIN_STEP at least (a short one would leave the swing too brief to lift)
+    n0, n1 = (max(int(round(T / dt)), int(round(MIN_STEP / dt)), 1) for T in (T0, T1))
     T0, T1 = n0 * dt, n1 * dt
     u0 = np.arange(n0) * dt / T0                  # opening frames 0..n0-1 (the gait's first is n0)
     u1 = np.arange(1, n1 + 1) * dt / T1           # closing frames after the gait's last
@@ -184,27 +189,58 @@ def gait_on_path(model, clip, Q1: np.ndarray, Qh: np.ndarray, feet=("lfoot", "rf
     Q[0], Q[-1] = Qh[0], Qh[-1]
     H[0], H[-1] = Qh[0], Qh[-1]
     # stances: the gait's, plus the steps at the ends (a quarter of the step to shift the
-    # weight, half of it swinging, a quarter to settle)
+    # weight or to settle)
     on = {}
     for k, f in enumerate(feet):
         m = np.zeros(len(s), bool)
         for ra, rb in stances_world(model, C, tg, f):
             m[n0 + ra:n0 + rb + 1] = True
-        if k == rear:
+        if k == rear:   # stands through the first step
             m[:n0 + 1] = True
-        else:
+        else:           # shifts the weight, then swings until its first stance of the gait
             m[:max(n0 // 4, 1)] = True
-            m[n0 - max(n0 // 4, 1):n0 + 1] = True
-        if k == lead:
+        if k == lead:   # stands through the last step
             m[k1 - 1:] = True
-        else:
-            m[k1 - 1:k1 + max(n1 // 4, 1)] = True
+        else:           # settles if it stands, then swings up beside the lead foot
+            if m[k1 - 1]:
+                m[k1 - 1:k1 + max(n1 // 4, 1)] = True
             m[len(s) - max(n1 // 4, 1):] = True
         on[f] = m
     # at least one foot stands in every frame (a walk has no flight; a clip's stance test may
     # miss a frame or two): a gap extends the stance of the foot that stood before it
-    on = _fill_gaps(on)
+    # a foot does not lift for less than MIN_SWING (the gait's stance and the steps' ends
+    # may leave a frame between them): it stays on its pin
+    k = max(int(round(MIN_SWING / dt)), 1)
+    on = _overlap(_fill_gaps(on), max(int(round(DOUBLE_SUPPORT / dt)), 1))
+    on = {f: _close(v, k) for f, v in on.items()}
     return model.clip(Q), t, on, H, g
+
+
+def _overlap(on: dict, k: int) -> dict:
+    """Stance masks (foot -> (n,) bool) where a foot that stood until the other landed stands
+    ``k`` frames more: the weight passes from one foot to the other in double support (a
+    quasi-static walk cannot move the CoM from one foot to the other between two frames)."""
+    out = {f: v.copy() for f, v in on.items()}
+    for a_foot, va in on.items():
+        starts = np.flatnonzero(np.diff(va.astype(np.int8)) == 1) + 1  # landings
+        for b_foot, vb in on.items():
+            if b_foot == a_foot:
+                continue
+            for s in starts:  # a few landings per walk
+                if vb[s - 1]:
+                    out[b_foot][s:s + k] = True
+    return out
+
+
+def _close(flag: np.ndarray, k: int) -> np.ndarray:
+    """(n,) bool ``flag`` with every run of False shorter than ``k`` between two Trues set True."""
+    out = flag.copy()
+    edges = np.diff(np.concatenate([[1], flag.astype(np.int8), [1]]))
+    starts, stops = np.flatnonzero(edges == -1), np.flatnonzero(edges == 1)
+    for a, b in zip(starts, stops):  # a few gaps per walk
+        if 0 < a and b < len(flag) and b - a < k:
+            out[a:b] = True
+    return out
 
 
 def _fill_gaps(on: dict) -> dict:
@@ -224,6 +260,19 @@ def _fill_gaps(on: dict) -> dict:
     return {f: M[:, k] for k, f in enumerate(feet)}
 
 
+def _step_width(x: np.ndarray, root: np.ndarray, side: float, half: float = None) -> np.ndarray:
+    """Foot position x (3,) moved sideways, if need be, to at least ``half`` [m] on its ``side``
+    (+1 left, -1 right) of the path through ``root`` (38,) (its x, y and heading): a clip's
+    narrow steps, pinned under a pelvis that shifts over each stance foot, cross the legs."""
+    half = STEP_HALF_WIDTH if half is None else half
+    c, s = np.cos(root[3]), np.sin(root[3])
+    lat = -s * (x[0] - root[0]) + c * (x[1] - root[1])
+    short = side * half - lat
+    if side * short <= 0:
+        return x
+    return x + short * np.array([-s, c, 0.0])
+
+
 def _interp_frames(x: np.ndarray, xp: np.ndarray, F: np.ndarray) -> np.ndarray:
     """Frames F (n, 38) at xp (n,) increasing, linearly interpolated at x (k,): (k, 38)."""
     j = np.clip(np.searchsorted(xp, x, side="right") - 1, 0, len(xp) - 2)
@@ -232,13 +281,15 @@ def _interp_frames(x: np.ndarray, xp: np.ndarray, F: np.ndarray) -> np.ndarray:
 
 
 def foot_targets(model, Q: np.ndarray, runs: list[tuple[int, int]], foot: str, floor: float,
-                 first: np.ndarray, last: np.ndarray):
+                 first: np.ndarray, last: np.ndarray, place=None):
     """Where ``foot`` must be in every frame of Q (n, 38), given its stance runs: in a stance
     it stays where it landed (position and orientation of the run's first frame, put on the
     floor; a run that holds an end of the walk stays where the end frame ``first`` / ``last``
     (38,) puts it); in a swing it follows Q's own foot, offset from where it lifted off to
     where it lands, blended by a minimum-jerk ramp (so no frame jumps at a lift-off or a
-    touch-down).  Returns positions (n, 3), orientations (n, 3, 3) and the stance mask (n,)."""
+    touch-down).  ``place``: a function (frame, position (3,)) -> position that moves an inner
+    stance's pin (e.g. to keep the step width).  Returns positions (n, 3), orientations
+    (n, 3, 3) and the stance mask (n,)."""
     from scipy.spatial.transform import Rotation, Slerp
 
     n = len(Q)
@@ -253,6 +304,8 @@ def foot_targets(model, Q: np.ndarray, runs: list[tuple[int, int]], foot: str, f
         r = kin.frame_rotation(model, src, foot)
         if 0 < a and b < n - 1:  # on the floor
             x = x + np.array([0.0, 0.0, floor - kin.contact_points(model, src, foot)[:, 2].min()])
+            if place is not None:
+                x = place(a, x)
         PX[a:b + 1], PR[a:b + 1] = x, r
         stance[a:b + 1] = True
         pins.append((a, b, x, r))
@@ -321,7 +374,10 @@ def replan_walk(ctx: StepContext, Q1: np.ndarray, t1: np.ndarray, Qh: np.ndarray
     n = len(Q)
     # 2.+4. stances and pinning: every foot has a target in every frame
     counts = {f: len(runs[f]) for f in feet}
-    targets = {f: foot_targets(m, Q, runs[f], f, floor, Qh[0], Qh[-1]) for f in feet}
+    place = None
+    if mode == "clip gait":
+        place = lambda f: (lambda i, x: _step_width(x, H[i], +1.0 if f.startswith("l") else -1.0))  # noqa: E731
+    targets = {f: foot_targets(m, Q, runs[f], f, floor, Qh[0], Qh[-1], place(f) if place else None) for f in feet}
     skate_before = _skate(m, Q, targets)
     A1 = np.asarray(m.components["A1"])
     for _ in range(2):  # the second pass measures the polygon where the first put the feet

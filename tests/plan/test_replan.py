@@ -128,3 +128,16 @@ def test_stance_gaps_go_to_the_foot_that_stood_last():
     assert out["lfoot"].tolist() == [1, 1, 1, 0, 0, 0, 1, 1]
     assert out["rfoot"].tolist() == [0, 0, 0, 1, 1, 1, 0, 0]
     assert (out["lfoot"] | out["rfoot"]).all()
+
+
+def test_short_swings_are_closed():
+    f = np.array([1, 1, 0, 1, 1, 0, 0, 0, 1, 0], bool)
+    assert walk_mod._close(f, 2).tolist() == [1, 1, 1, 1, 1, 0, 0, 0, 1, 0]   # the 1-frame gap only, not the open end
+    assert walk_mod._close(f, 4).tolist() == [1, 1, 1, 1, 1, 1, 1, 1, 1, 0]
+
+
+def test_the_weight_passes_in_double_support():
+    on = {"lfoot": np.array([1, 1, 1, 0, 0, 0, 0, 0], bool), "rfoot": np.array([0, 0, 0, 1, 1, 1, 1, 1], bool)}
+    out = walk_mod._overlap(on, 2)
+    assert out["lfoot"].tolist() == [1, 1, 1, 1, 1, 0, 0, 0]   # the left foot stands 2 frames after the right lands
+    assert out["rfoot"].tolist() == on["rfoot"].tolist()
