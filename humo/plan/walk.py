@@ -61,6 +61,7 @@ MIN_SWING = 0.1       # [s] shortest swing of a foot
 MIN_STEP = 0.4        # [s] shortest first or last step
 DOUBLE_SUPPORT = 0.1  # [s] shortest double support when the weight passes to the other foot
 STEP_HALF_WIDTH = 0.05  # [m] a stance foot at least this far to its side of the path
+SWING_HOLD = 0.1     # share of a swing at each end where the foot only lifts or lowers
 SWING_LIFT = 0.05     # [m] a swinging foot lifted this much more at mid-swing than the clip's
 TURN_RATE = 1.5        # [rad/s] fastest heading change of a walk (a brisk turn on the spot)
 WALK_SPEED = 1.4       # [m/s] fastest root speed of a walk
@@ -327,11 +328,25 @@ def foot_targets(model, Q: np.ndarray, runs: list[tuple[int, int]], foot: str, f
         PX[k] = X[k] + (1 - w)[:, None] * off0 + w[:, None] * off1
         # never below the height the foot has flat on the floor, and lifted clear in between
         # (the raw foot follows the pelvis, which the pinning moves)
-        base = min(x0[2] if x0 is not None else np.inf, x1[2] if x1 is not None else np.inf)
-        if np.isfinite(base) and x0 is not None and x1 is not None:
-            PX[k, 2] = np.maximum(PX[k, 2], base) + SWING_LIFT * 4 * u * (1 - u)
         offs = Slerp([0.0, 1.0], Rotation.concatenate([o0, o1]))(w)
         PR[k] = (offs * Rotation.from_matrix(R[k])).as_matrix()
+        if x0 is not None and x1 is not None:
+            # Between two pins the foot goes up first and comes down last: near either end
+            # of the swing it stays over its pin, so it never slides near the floor; it is
+            # never lower than flat on the floor, and lifted clear.
+            base = min(x0[2], x1[2])
+            PX[k, 2] = np.maximum(PX[k, 2], base) + SWING_LIFT * 4 * u * (1 - u)
+            # e: 0 within SWING_HOLD of either end (the foot at its pin's place and turn),
+            # 1 in the middle (the clip's own swing, offset), smooth in between
+            d = np.minimum(u, 1 - u)
+            v = np.clip((d - SWING_HOLD) / SWING_HOLD, 0.0, 1.0)
+            e = v ** 3 * (10 - 15 * v + 6 * v ** 2)
+            end_x = np.where((u < 0.5)[:, None], x0[:2], x1[:2])
+            PX[k, :2] = (1 - e)[:, None] * end_x + e[:, None] * PX[k, :2]
+            ends = Rotation.from_matrix(np.where((u < 0.5)[:, None, None], r0, r1))
+            mid = Rotation.from_matrix(PR[k])
+            rel = (ends.inv() * mid).as_rotvec()
+            PR[k] = (ends * Rotation.from_rotvec(e[:, None] * rel)).as_matrix()
     return PX, PR, stance
 
 
@@ -379,9 +394,11 @@ def replan_walk(ctx: StepContext, Q1: np.ndarray, t1: np.ndarray, Qh: np.ndarray
         place = lambda f: (lambda i, x: _step_width(x, H[i], +1.0 if f.startswith("l") else -1.0))  # noqa: E731
     targets = {f: foot_targets(m, Q, runs[f], f, floor, Qh[0], Qh[-1], place(f) if place else None) for f in feet}
     skate_before = _skate(m, Q, targets)
+    # frames this far apart are written next to each other (HMT-II's rate)
+    er = max(int(round(1.0 / max(float(np.median(np.diff(t))) * cfg.fps, 1e-9))), 1) if n > 2 else 0
     A1 = np.asarray(m.components["A1"])
     for _ in range(2):  # the second pass measures the polygon where the first put the feet
-        Q = _pin(m, Q, targets, A1, margin=cfg.margin)
+        Q = _pin(m, Q, targets, A1, margin=cfg.margin, erode=er)
     # 5. collision: the HMP's upper body where the walk collides; then ducking (the pelvis
     # lowered, the feet held); then the HMP's whole frame
     upper = np.arange(18, DOF)
@@ -392,7 +409,7 @@ def replan_walk(ctx: StepContext, Q1: np.ndarray, t1: np.ndarray, Qh: np.ndarray
         w = _dilate(bad, t, cfg.walk_blend)
         Q[:, upper] = (1 - w[:, None]) * Q[:, upper] + w[:, None] * H[:, upper]
         replaced["upper body"] = int((w > 0).sum())
-        Q = _pin(m, Q, targets, A1, margin=cfg.margin)
+        Q = _pin(m, Q, targets, A1, margin=cfg.margin, erode=er)
         bad = failing_frames(ctx, Q)
         _log_failures(ctx, Q, bad, support, "upper body")
     # ducking: the head brought DUCK_STEP lower per round where the walk collides, by IK on
@@ -407,7 +424,7 @@ def replan_walk(ctx: StepContext, Q1: np.ndarray, t1: np.ndarray, Qh: np.ndarray
         w = DUCK_STEP * _dilate(bad, t, cfg.walk_blend)
         goal = kin.frame_points(m, Q, "head")
         goal[:, 2] -= w
-        Q = _pin(m, Q, targets, bend, margin=cfg.margin, extra={"head": goal}, only=w > 0, keep_failed=True,
+        Q = _pin(m, Q, targets, bend, margin=cfg.margin, extra={"head": goal}, only=w > 0, keep_failed=True, erode=er,
                  iterations=80)
         duck = duck + w
         bad = failing_frames(ctx, Q)
@@ -528,33 +545,71 @@ def _balance_on_contacts(ctx, Q: np.ndarray, support, floor: float, margin: floa
 
 def _pin(m, Q: np.ndarray, targets: dict, movable_dofs: np.ndarray, margin: float | None = None,
          extra: dict | None = None, only: np.ndarray | None = None, keep_failed: bool = False,
-         iterations: int = 40) -> np.ndarray:
+         iterations: int = 40, erode: int = 0) -> np.ndarray:
     """Frames with every foot at its target (``targets``: foot -> (positions (n, 3),
     orientations (n, 3, 3), stance (n,)) of :func:`foot_targets`), by IK on ``movable_dofs``;
     the walk's end frames are not moved.  With ``margin`` [m] the CoM is also brought that far
     inside the polygon of the frame's stance feet (a quasi-static walk: the check holds every
     frame to static balance).  ``extra``: more frame targets, name -> positions (n, 3);
     ``only``: (n,) bool, the frames to solve (default all); ``keep_failed``: a frame whose IK
-    does not meet every target keeps its input.  Frames are grouped by which feet stand."""
+    does not meet every target keeps its input; ``erode``: a foot carries the CoM in frame i
+    only if it stands from i - erode to i + erode (``humo check`` holds the piece between two
+    written frames to the feet down at both ends).  Frames are grouped by which feet stand."""
     movable = np.zeros(DOF, bool)
     movable[movable_dofs] = True
     n = len(Q)
     feet = list(targets)
     on = np.stack([targets[f][2] for f in feet], axis=1)  # (n, feet)
+    carry = on.copy()
+    for d in range(1, erode + 1):
+        carry[d:] &= on[:-d]
+        carry[:-d] &= on[d:]
+    carry[~carry.any(axis=1)] = on[~carry.any(axis=1)]   # a frame keeps its own feet if none is left
+    sup, offset = weight_shift(carry, np.stack([targets[f][0][:, :2] for f in feet], axis=1))
     Q = Q.copy()
     inner = np.arange(1, n - 1)
     if only is not None:
         inner = inner[np.asarray(only)[inner]]
-    for key in {tuple(r) for r in on[inner]}:
-        idx = inner[(on[inner] == np.array(key)).all(axis=1)]
+    for key in {tuple(r) for r in sup[inner]}:
+        idx = inner[(sup[inner] == np.array(key)).all(axis=1)]
         names = tuple(f for f, v in zip(feet, key) if v)
         tg = [ik.FrameTarget(f, targets[f][0][idx], targets[f][1][idx]) for f in feet]
         tg += [ik.FrameTarget(f, x[idx]) for f, x in (extra or {}).items()]
         r = ik.solve(m, Q[idx], targets=tg, movable=movable, iterations=iterations, target_tol=2e-3,
                      support=names if margin is not None and names else None,
-                     margin=margin if names else None)
+                     margin=margin if names else None, com_offset=offset[idx])
         Q[idx] = np.where(r.ok[:, None], r.q, Q[idx]) if keep_failed else r.q
     return Q
+
+
+def weight_shift(carry: np.ndarray, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The polygon that holds the CoM in each frame, moving smoothly from foot to foot.
+
+    carry (n, F) bool: the feet that may carry each frame; X (n, F, 2): where each foot is.
+    In single support the stance foot's polygon holds the CoM.  In a double support between a
+    single support on foot A and one on foot B, B's polygon holds the CoM shifted by
+    (1 - a) (x_B - x_A), a rising from 0 to 1 across the double support: the polygon slides
+    from A's place to B's (both inside the hull of the two feet) instead of switching, so the
+    pelvis does not jump at a lift-off.  Double supports at the ends keep both feet.
+    Returns the support mask (n, F) and the CoM offsets (n, 2) [m] (see ``ik.solve``)."""
+    n, F = carry.shape
+    sup = carry.copy()
+    off = np.zeros((n, 2))
+    single = carry.sum(axis=1) == 1
+    both = carry.sum(axis=1) > 1
+    edges = np.diff(np.concatenate([[0], both.astype(np.int8), [0]]))
+    for a, b in zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)):  # a few per walk
+        if a == 0 or b >= n or not (single[a - 1] and single[b]):
+            continue
+        fa, fb = int(np.argmax(carry[a - 1])), int(np.argmax(carry[b]))
+        if fa == fb:
+            continue
+        k = np.arange(a, b)
+        alpha = (k - a + 1) / (b - a + 1)
+        sup[k] = False
+        sup[k, fb] = True
+        off[k] = (1 - alpha)[:, None] * (X[k, fb] - X[k, fa])
+    return sup, off
 
 
 def _frames_path(Q: np.ndarray, weights: np.ndarray) -> Path:

@@ -141,3 +141,13 @@ def test_the_weight_passes_in_double_support():
     out = walk_mod._overlap(on, 2)
     assert out["lfoot"].tolist() == [1, 1, 1, 1, 1, 0, 0, 0]   # the left foot stands 2 frames after the right lands
     assert out["rfoot"].tolist() == on["rfoot"].tolist()
+
+
+def test_the_balance_polygon_slides_from_foot_to_foot():
+    carry = np.array([[1, 0], [1, 0], [1, 1], [1, 1], [1, 1], [0, 1], [0, 1]], bool)
+    X = np.zeros((7, 2, 2))
+    X[:, 1] = [0.4, 0.0]                        # the right foot 40 cm ahead of the left
+    sup, off = walk_mod.weight_shift(carry, X)
+    assert sup[2:5].tolist() == [[False, True]] * 3            # the new foot's polygon ...
+    assert np.allclose(off[2:5, 0], [0.3, 0.2, 0.1])           # ... slid back, less each frame
+    assert np.allclose(off[[0, 1, 5, 6]], 0) and sup[0].tolist() == [True, False]
