@@ -54,6 +54,8 @@ TIMED = ("MAP", "CRITERIA", "HMT-I", "HMT-II")
 def validate(art: Artifact, where: str = "") -> Artifact:
     """Check an artifact's arrays against its kind's schema; returns it."""
     T = len(art.q)
+    if T == 0 and art.kind in SCHEMAS:
+        raise ArtifactError(f"{where}: the {art.kind} artifact holds no frames (q has shape (0, 38))")
     if art.kind in TIMED and (art.t is None or len(art.t) != T):
         raise ArtifactError(f"{where}: a {art.kind} artifact must hold the times t of its {T} frames")
     for name, (shape, meaning) in SCHEMAS.get(art.kind, {}).items():
@@ -71,6 +73,32 @@ def validate(art: Artifact, where: str = "") -> Artifact:
 def load(path, kind) -> Artifact:
     """:func:`humo.io.artifacts.load` and :func:`validate`."""
     return validate(artifacts.load(path, kind), str(path))
+
+
+def _a(kind: str) -> str:
+    return "an" if kind.startswith("H") else "a"
+
+
+def check_made_from(child: Artifact, child_path, parent: Artifact, parent_path) -> None:
+    """Refuse ``child`` (e.g. a MAP given with an HMP, a CRITERIA with its MAP) unless it was
+    made from ``parent``: ``child.meta["made_from"]`` must hold ``parent``'s kind with its
+    :func:`~humo.io.artifacts.digest`.  A child that records no ``made_from`` (written before
+    humo kept it) must at least have the parent's frames ``q``."""
+    rec = child.meta.get("made_from")
+    if not isinstance(rec, dict) or not rec:
+        if child.q.shape != parent.q.shape or not np.allclose(child.q, parent.q):
+            raise ArtifactError(f"{child_path}: this {child.kind} was not made from {parent_path} "
+                                f"(its frames differ); make it again from {parent_path}")
+        return
+    if parent.kind not in rec:
+        made = " and ".join(f"{_a(k)} {k}" for k in sorted(rec))
+        raise ArtifactError(f"{child_path}: this {child.kind} was made from {made}, not from the "
+                            f"{parent.kind} {parent_path}")
+    want = artifacts.digest(parent)
+    if rec[parent.kind] != want:
+        raise ArtifactError(f"{child_path}: this {child.kind} was made from another {parent.kind}, not from "
+                            f"{parent_path} (digest {str(rec[parent.kind])[:12]}, not {want[:12]}); make it "
+                            f"again from {parent_path}")
 
 
 def balance_report(model, Q: np.ndarray, t: np.ndarray, support_of_frame: np.ndarray, groups) -> dict:
@@ -148,6 +176,7 @@ def replan_stage(hmt1: Artifact, ctx, *, seed: int, time_limit: float, config=No
     }
     meta = artifacts.make_meta(scene_path=ctx.scene_path, model=ctx.base, seed=seed, seconds=seconds,
                                parent=hmt1.meta, replan=res.stats, hmt2=report,
+                               made_from={"HMT-I": artifacts.digest(hmt1)},
                                replan_config={k: v for k, v in dataclasses.asdict(cfg).items()
                                               if not isinstance(v, dict)})
     arrays = {"phase": res.phase, **bal}

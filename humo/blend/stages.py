@@ -12,6 +12,10 @@ and ``blend`` are thin wrappers around them).
   component, ``qm``, ``hmp`` (T, 38) the HMP's frames (replanning starts and ends on them),
   ``s``, ``phase``; ``meta["hmt1"]`` reports collision frames and CoM
   margins (HMT-I may collide; replanning fixes it).
+
+Each output's ``meta["made_from"]`` maps the kind of each input to its
+:func:`humo.io.artifacts.digest`, so ``humo blend --map --criteria`` can refuse a MAP or
+CRITERIA of another HMP (:func:`humo.pipeline.check_made_from`).
 """
 from __future__ import annotations
 
@@ -66,7 +70,7 @@ def map_stage(hmp: Artifact, ctx, db, spec, settings: BlendSettings) -> Artifact
                "segments": p.segments, "fitted": p.fitted, "evaluations": p.evaluations} for p in mp.phases]
     meta = artifacts.make_meta(scene_path=ctx.scene_path, model=ctx.base, seed=hmp.meta.get("seed"),
                                seconds=seconds, parent=hmp.meta, mocap=_db_meta(db, spec), mapping=phases,
-                               settings=settings.source)
+                               settings=settings.source, made_from={"HMP": artifacts.digest(hmp)})
     return Artifact("MAP", hmp.q, mp.t, meta, arrays)
 
 
@@ -91,7 +95,8 @@ def criteria_stage(art: Artifact, ctx, db, spec, settings: BlendSettings, rng: n
     meta = artifacts.make_meta(scene_path=ctx.scene_path, model=ctx.base, seed=art.meta.get("seed"),
                                seconds=c.seconds, parent=art.meta, scored=scored, mocap=_db_meta(db, spec),
                                mean=summary, settings=settings.source,
-                               criteria=dataclasses.asdict(settings.criteria))
+                               criteria=dataclasses.asdict(settings.criteria),
+                               made_from={art.kind: artifacts.digest(art)})
     return Artifact("CRITERIA", art.q, art.t, meta, arrays)
 
 
@@ -124,7 +129,8 @@ def blend_stage(hmp: Artifact, mapped: Artifact, crit: Artifact, ctx, db, spec, 
     meta = artifacts.make_meta(scene_path=ctx.scene_path, model=ctx.base, seed=hmp.meta.get("seed"),
                                seconds=seconds, parent=hmp.meta, mocap=_db_meta(db, spec), hmt1=report,
                                mapping=mapped.meta.get("mapping"), settings=settings.source,
-                               rule=dataclasses.asdict(settings.rule), blend=dataclasses.asdict(settings.blend))
+                               rule=dataclasses.asdict(settings.rule), blend=dataclasses.asdict(settings.blend),
+                               made_from={a.kind: artifacts.digest(a) for a in (hmp, mapped, crit)})
     arrays = {"rule": rule, "rule_names": np.array(RULE_NAMES), "mu": res.mu, "chosen": res.chosen,
               "qm": mapped.arrays["qm"], "hmp": hmp.q, "s": mapped.arrays.get("s", np.linspace(0, 1, T)),
               "phase": mapped.arrays.get("phase", np.ones(T, int))}

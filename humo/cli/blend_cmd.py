@@ -40,6 +40,23 @@ def _context(path, art, scene, timings):
         return Context.from_artifact(path, dict(art.meta), scene)
 
 
+def _load(path, kind):
+    """The artifact at ``path``, of ``kind``, checked against its kind's schema."""
+    from humo.pipeline import load
+
+    return load(path, kind)
+
+
+def _map(map_stage, hmp, hmp_path, ctx, db, spec, cfg):
+    """``map_stage``; when no clip matches (exit 1), the message names the HMP and --mocap."""
+    from humo.blend.mapping import MappingFailed
+
+    try:
+        return map_stage(hmp, ctx, db, spec, cfg)
+    except MappingFailed as exc:
+        raise MappingFailed(f"{hmp_path} with --mocap {spec}: {exc}") from None
+
+
 def _mocap_of(art, mocap):
     if mocap is not None:
         return mocap
@@ -90,11 +107,11 @@ def map_cmd(hmp_path, mocap, output, config_path, scene):
     timings = Timings()
     writable(output, [hmp_path])
     cfg = _settings(config_path)
-    hmp = artifacts.load(hmp_path, "HMP")
+    hmp = _load(hmp_path, "HMP")
     ctx = _context(hmp_path, hmp, scene, timings)
     db = _database(ctx, mocap, timings)
     with timings("search_mapping"):
-        out = map_stage(hmp, ctx, db, mocap, cfg)
+        out = _map(map_stage, hmp, hmp_path, ctx, db, mocap, cfg)
     with timings("write"):
         artifacts.save(output, out)
     m = out.meta["mapping"]
@@ -118,7 +135,7 @@ def criteria_cmd(path, mocap, output, seed, config_path, scene):
     timings = Timings()
     writable(output, [path])
     cfg = _settings(config_path)
-    art = artifacts.load(path, MOTION_WITH_TIME)
+    art = _load(path, MOTION_WITH_TIME)
     spec = _mocap_of(art, mocap)
     ctx = _context(path, art, scene, timings)
     db = _database(ctx, spec, timings)
@@ -154,16 +171,22 @@ def blend_cmd(hmp_path, mocap, output, map_path, criteria_path, seed, config_pat
     timings = Timings()
     writable(output, [hmp_path, map_path, criteria_path])
     cfg = _settings(config_path)
-    hmp = artifacts.load(hmp_path, "HMP")
-    mapped = artifacts.load(map_path, "MAP") if map_path else None
-    crit = artifacts.load(criteria_path, "CRITERIA") if criteria_path else None
+    hmp = _load(hmp_path, "HMP")
+    mapped = _load(map_path, "MAP") if map_path else None
+    crit = _load(criteria_path, "CRITERIA") if criteria_path else None
     if crit is not None and mapped is None:
         raise click.UsageError("--criteria needs the --map it was computed from")
+    if mapped is not None:  # before any work: a MAP or CRITERIA of another HMP is refused
+        from humo.pipeline import check_made_from
+
+        check_made_from(mapped, map_path, hmp, hmp_path)
+        if crit is not None:
+            check_made_from(crit, criteria_path, mapped, map_path)
     ctx = _context(hmp_path, hmp, scene, timings)
     db = _database(ctx, mocap, timings)
     if mapped is None:
         with timings("search_mapping"):
-            mapped = map_stage(hmp, ctx, db, mocap, cfg)
+            mapped = _map(map_stage, hmp, hmp_path, ctx, db, mocap, cfg)
     if crit is None:
         crit = _criteria(mapped, ctx, db, mocap, cfg, hmp.meta.get("seed") if seed is None else seed, timings)
         timings.seconds.update({k: v for k, v in crit.meta["seconds"].items() if k in ("clr", "ps", "tv")})

@@ -50,6 +50,7 @@ def run_cmd(scene_path, mocap, outdir, config_path, no_pictures, replan_config, 
     every artifact, summary.json, the renders of HMT-II, Fig 7, a BVH and a glTF to OUTDIR."""
     from humo import model as model_mod, pipeline, scene as scene_mod
     from humo.blend import settings as blend_settings
+    from humo.blend.mapping import MappingFailed
     from humo.blend.stages import blend_stage, criteria_stage, map_stage
     from humo.check.validate import check_motion
     from humo.context import Context
@@ -103,7 +104,11 @@ def run_cmd(scene_path, mocap, outdir, config_path, no_pictures, replan_config, 
     hmp = save("hmp.npz", Artifact("HMP", res.q, res.t, meta, {"s": res.s, "phase": res.phase}), "HMP")
     # map, criteria, blend
     with timings("search_mapping"):
-        mapped = save("map.npz", map_stage(hmp, ctx, db, mocap, cfg), "MAP")
+        try:
+            mapped = map_stage(hmp, ctx, db, mocap, cfg)
+        except MappingFailed as exc:  # exit 1; hmp.npz stays
+            raise MappingFailed(f"{scene_path} with --mocap {mocap}: {exc} ({out / 'hmp.npz'} is kept)") from None
+        save("map.npz", mapped, "MAP")
     crit = save("criteria-hmp.npz", criteria_stage(mapped, ctx, db, mocap, cfg, np.random.default_rng(seed)),
                 "CRITERIA of the HMP")
     for k in ("clr", "ps", "tv"):

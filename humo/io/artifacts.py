@@ -91,6 +91,9 @@ def load(path: str | Path, kind: str | Iterable[str] | None = None) -> Artifact:
             data = {k: z[k] for k in z.files}
     except (zipfile.BadZipFile, ValueError, OSError, EOFError) as exc:
         raise ArtifactError(f"{path}: not a readable .npz artifact ({exc})") from None
+    if not any(isinstance(v, np.ndarray) for v in data.values()):
+        members = ", ".join(sorted(data)[:5]) or "nothing"
+        raise ArtifactError(f"{path}: a zip archive, not a numpy .npz artifact (it holds no arrays: {members})")
     for key in ("kind", "schema_version", "q", "meta"):
         if key not in data:
             raise ArtifactError(f"{path}: missing key {key!r}; is this a humo artifact?")
@@ -133,6 +136,28 @@ def sha256_file(path: str | Path) -> str:
     with open(path, "rb") as fh:
         for chunk in iter(lambda: fh.read(1 << 20), b""):
             h.update(chunk)
+    return h.hexdigest()
+
+
+def digest(art: Artifact) -> str:
+    """sha256 (hex) of what ``art`` holds: kind, ``q``, ``t`` and every extra array (dtype,
+    shape and bytes), not ``meta`` (its command line and timings vary between equal runs).
+
+    A stage records the digest of each input in ``meta["made_from"]`` ({kind: digest}), so a
+    later stage can refuse an input that belongs to another artifact.  The same artifact in
+    memory and loaded from its file has the same digest."""
+    h = hashlib.sha256(art.kind.encode())
+
+    def add(name: str, a) -> None:
+        a = np.ascontiguousarray(np.asarray(a))
+        h.update(f"|{name}|{a.dtype.str}|{a.shape}|".encode())
+        h.update(a.tobytes())
+
+    add("q", art.q)
+    if art.t is not None:
+        add("t", art.t)
+    for name in sorted(art.arrays):
+        add(name, art.arrays[name])
     return h.hexdigest()
 
 
