@@ -373,3 +373,28 @@ def test_no_matching_clip(capsys, tmp_path, shared_dir):
     assert (out / "map.npz").read_bytes() == SENTINEL
     # the plan that stays is whole: the scene and seed of the HMP above, the same bytes
     assert artifacts.load(out / "hmp.npz", "HMP").q.tobytes() == artifacts.load(hmp).q.tobytes()
+
+
+def test_digest_of_an_artifact_in_memory_matches_its_file(tmp_path, model):
+    """What ``humo run`` records (digests of artifacts in memory) is what ``humo blend``
+    recomputes from the files: int8, int32, list and string arrays included."""
+    q = np.repeat(model.postures["stand"][None], 3, axis=0).astype(np.float32)
+    art = Artifact("HMP", q, [0.0, 0.1, 0.2], {}, {"phase": np.array([0, 1, 1], np.int8), "n": np.arange(3, dtype=np.int32),
+                                                   "s": [0.0, 0.5, 1.0], "names": np.array(["a", "bc"]),
+                                                   "strided": np.arange(12.0).reshape(3, 4)[:, ::2]})
+    loaded = artifacts.load(artifacts.save(tmp_path / "a.npz", art))
+    assert artifacts.digest(art) == artifacts.digest(loaded)
+
+
+@pytest.mark.realdata
+def test_a_real_map_of_another_plan_is_refused(capsys, tmp_path, shared_dir):
+    """Two plans of Picking (seeds 1 and 2), a MAP of the first with the CMU clips: it records
+    the first HMP's digest, and blending the second with it is refused before any work."""
+    scene = REPO / "scenes" / "picking.yaml"
+    h1, h2, m1 = tmp_path / "in" / "hmp1.npz", tmp_path / "in" / "hmp2.npz", tmp_path / "in" / "map1.npz"
+    for seed, h in ((1, h1), (2, h2)):
+        assert main(["-q", "plan", str(scene), "--seed", str(seed), "-o", str(h)]) == 0
+    assert main(["-q", "map", str(h1), "--mocap", str(shared_dir / "cmu"), "-o", str(m1)]) == 0
+    assert artifacts.load(m1).meta["made_from"] == {"HMP": artifacts.digest(artifacts.load(h1))}
+    _refused(capsys, tmp_path, ["blend", h2, "--mocap", shared_dir / "cmu", "--map", m1], tmp_path / "out" / "hmt1.npz",
+             f"error: {m1}: this MAP was made from another HMP, not from {h2}", seconds=2.0)
