@@ -1,7 +1,7 @@
 """`humo run` on the benchmark scenes over seeds: HMT-II against the HMP, and the time per
 module beside the paper's Table 2.
 
-    python benchmarks/bench_run.py [--seeds 3] [--jobs 2] [SCENE ...]
+    python benchmarks/bench_run.py [--seeds 3] [--jobs 2] [--out DIR] [--json FILE] [SCENE ...]
 
 The posture database is built from ../shared/cmu *without subject 14* (everyday behaviours),
 which is held out: "closer to real people" is the per-component RMS joint-angle distance of
@@ -9,7 +9,9 @@ each motion's frames to the nearest frame of subject 14's clips (which the pipel
 saw).  Per scene it prints: HMT-II's pass rate of `humo check`; mean PS per component (HMP /
 HMT-II); mean TV per elbow and knee; the held-out distance per component; the dimensionless
 squared jerk after a 6 Hz low-pass (the biomechanics convention, Hogan & Sternad 2009), HMP /
-HMT-II; and the seconds per Table 2 column, median over the seeds, with the paper's.
+HMT-II; and the seconds per Table 2 column, median over the seeds, beside the paper's with
+the ratio paper / humo per column (benchmarks/table2.py; ``--json`` saves that table, with the
+machine, its cores and the command).  ``make bench-table2`` runs this.
 """
 from __future__ import annotations
 
@@ -24,16 +26,12 @@ from pathlib import Path
 
 import common  # noqa: F401
 import numpy as np
+import table2
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 SCENES = ("picking", "placing", "walk_bend", "more_bending")
-PAPER_SUM = {"picking": 35.32, "placing": 43.83, "walk_bend": 79.46}
-PAPER = {"picking": (0.339, 0.188, 0.516, 4.235, 26.79, 2.844, 0.412),
-         "placing": (2.402, 0.188, 0.625, 3.157, 28.95, 3.578, 4.930),
-         "walk_bend": (9.765, 6.419, 0.779, 6.784, 30.67, 10.52, 14.53)}
-COLS = ("planning", "search_mapping", "ps", "tv", "clr", "blend", "replanning")
 HELD_OUT = "14"
 
 
@@ -108,6 +106,7 @@ def main() -> None:
     ap.add_argument("--shared", default=str(ROOT.parent / "shared"))
     ap.add_argument("--out", default=None, help="keep the runs here (default: a temporary folder)")
     ap.add_argument("--reuse", action="store_true", help="read the runs already in --out instead of running them")
+    ap.add_argument("--json", default=None, help="save the Table 2 reproduction (medians, paper, ratios) here")
     args = ap.parse_args()
     shared = Path(args.shared)
     if not (shared / "cmu").exists():
@@ -173,23 +172,24 @@ def main() -> None:
             a, b = (np.mean([x[2] for x in q[k]], axis=0) for k in ("HMP", "HMT-II"))
             ja, jb = (np.median([x[3] for x in q[k]]) for k in ("HMP", "HMT-II"))
             print(f"| {s} | " + " | ".join(f"{x:.3f} / {y:.3f}" for x, y in zip(a, b)) + f" | {ja:.3g} / {jb:.3g} |")
-    print("\n| scene | " + " | ".join(f"{c} humo / paper" for c in COLS) + " | sum humo / paper | paper / humo |")
-    print("|---" * (len(COLS) + 3) + "|")
-    for s, (_, _, done, _) in rows.items():
-        if not done:
-            continue
-        med = {c: float(np.median([r["summary"]["seconds"][c] for r in done])) for c in COLS}
-        tot = float(np.median([r["summary"]["seconds"]["sum"] for r in done]))
-        p = PAPER.get(s)
-        cells = [f"{med[c]:.3f} / {p[i]:.3f}" if p else f"{med[c]:.3f} / -" for i, c in enumerate(COLS)]
-        ps = PAPER_SUM.get(s)
-        print(f"| {s} | " + " | ".join(cells) + (f" | {tot:.2f} / {ps:.2f} | {ps / tot:.1f}x |" if ps else
-                                                   f" | {tot:.2f} / - | - |"))
+    t2 = table2.rows({(r["scene"], r["seed"]): r["summary"] for r in results})
+    print(f"\n## Table 2: seconds per module, median over seeds {0}..{args.seeds - 1}, beside the paper's")
+    print(f"machine: {common.machine()} ({len(os.sched_getaffinity(0))} usable), {args.jobs} runs at a time\n")
+    print(table2.markdown(t2))
     print("\ntargets: HMT-II passes humo check in >= 95 % of runs; PS higher, TV lower, held-out distance lower,"
           " jerk cost no higher than the HMP's; sum at most a tenth of the paper's")
     (work / "bench_run.json").write_text(json.dumps([{k: v for k, v in r.items() if k != "summary"} |
                                                      {"seconds": r["summary"]["seconds"] if r["summary"] else None}
                                                      for r in results], indent=1))
+    if args.json:
+        about = {"what": "Table 2 (seconds per module), median over seeds", "machine": common.machine(),
+                 "cores": os.cpu_count(), "cores_usable": len(os.sched_getaffinity(0)), "jobs": args.jobs,
+                 "load_average_end": os.getloadavg(), "seeds": list(range(args.seeds)),
+                 "mocap": f"{shared / 'cmu'} without subject {HELD_OUT}",
+                 "command": " ".join([Path(sys.executable).name, *sys.argv])}
+        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.json).write_text(json.dumps(table2.to_json(t2, **about), indent=1) + "\n")
+        print(f"\nTable 2 saved to {args.json}")
     print(f"\nruns kept in {work}")
 
 
