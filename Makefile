@@ -8,7 +8,8 @@ OUT    := out/demo
 MOCAP  ?= deepmimic
 JOBS   ?= 2
 
-.PHONY: install test fuzz test-blender demo bench bench-ompl clean
+.PHONY: install test fuzz test-blender demo clean \
+        bench bench-kernels bench-table2 bench-fig7 bench-scale bench-stages bench-ompl
 
 install: $(STAMP)
 
@@ -63,11 +64,61 @@ demo: install
 	$(BIN)/humo scene check scenes/picking.yaml
 	$(BIN)/humo run scenes/picking.yaml --mocap $(MOCAP) -o $(OUT)
 
-bench-ompl: install
-	$(BIN)/python benchmarks/bench_ompl.py --seeds 5 --time-limit 60 --jobs $(JOBS)
+# Benchmarks: `make bench` runs each target below in turn (never in parallel: they time the
+# machine); `make test` runs none.  README.md's Performance section says what each prints.
+#   SEEDS   the seeds of bench-table2, as for the study (default here: 0 1 2 3 4)
+#   JOBS    runs at a time (bench-table2, bench-ompl) and the largest make -j of bench-scale
+#   SHARED  the folder that holds cmu/ (the CMU clips, read in place)
+#   BENCH_OUT  runs, tables and JSON (the figures land in docs/img/)
+ifeq ($(filter command line environment environment override,$(origin SEEDS)),)
+BENCH_SEEDS := 0 1 2 3 4
+else
+BENCH_SEEDS := $(SEEDS)
+endif
+SHARED    ?= $(abspath ../shared)
+BENCH_OUT ?= out/bench
+BENCH_TARGETS := bench-kernels bench-table2 bench-fig7 bench-scale bench-stages bench-ompl
 
 bench: install
-	$(BIN)/python benchmarks/run_all.py
+	@for t in $(BENCH_TARGETS); do echo "== make $$t"; $(MAKE) --no-print-directory $$t || exit 1; done
+
+# FK, collision checking (Walk & Bend, uniform and near surfaces), CLR and the scene build,
+# each beside its target.
+bench-kernels: install
+	$(BIN)/python benchmarks/run_all.py kinematics collision
+
+# Table 2: `humo run` per scene x seed, the median seconds per module beside the paper's,
+# with paper / humo per column; Markdown on stdout and in table2.md, JSON in table2.json.
+bench-table2: install
+	$(BIN)/python benchmarks/bench_run.py $(addprefix --seed ,$(BENCH_SEEDS)) --jobs $(JOBS) \
+	  --shared $(SHARED) --out $(BENCH_OUT)/table2 --json $(BENCH_OUT)/table2.json --md $(BENCH_OUT)/table2.md
+
+# Fig 7: PS (A4, A5) and TV (elbows) along the Picking trajectory, HMP against HMT-II.
+FIG7_SEED ?= 0
+FIG7_RUN  := $(BENCH_OUT)/fig7/picking-seed$(FIG7_SEED)
+bench-fig7: install
+	$(BIN)/humo -q run scenes/picking.yaml --mocap $(SHARED)/cmu --seed $(FIG7_SEED) -o $(FIG7_RUN) --no-pictures
+	@mkdir -p docs/img
+	$(BIN)/humo plot $(FIG7_RUN)/criteria-hmp.npz --compare $(FIG7_RUN)/criteria-hmt2.npz \
+	  --label HMP --label HMT-II --title "Picking, seed $(FIG7_SEED): HMP against HMT-II (paper Fig 7)" \
+	  -o docs/img/fig7-picking.png
+	$(BIN)/humo plot $(FIG7_RUN)/criteria-hmp.npz --compare $(FIG7_RUN)/criteria-hmt2.npz \
+	  --label HMP --label HMT-II --x seconds --tv-scale log \
+	  --title "Picking, seed $(FIG7_SEED): HMP against HMT-II, in seconds, TV on a log axis" \
+	  -o docs/img/fig7-picking-seconds.png
+
+# The pipeline (pipeline.mk) under make -j 1 .. JOBS, and peak memory per stage on Walk & Bend.
+bench-scale: install
+	$(BIN)/python benchmarks/bench_scale.py --jobs $(shell seq -s, 1 $(JOBS)) --cmu $(SHARED)/cmu \
+	  --out $(BENCH_OUT)/scale --json $(BENCH_OUT)/scale.json
+
+# The rest, stage by stage: planning, blend stages, mocap, rendering.
+bench-stages: install
+	$(BIN)/python benchmarks/run_all.py plan blend mocap render
+
+# humo's planner against OMPL RRT-Connect, whole body (tens of minutes).
+bench-ompl: install
+	$(BIN)/python benchmarks/bench_ompl.py --seeds 5 --time-limit 60 --jobs $(JOBS)
 
 clean:
 	rm -rf out .pytest_cache .hypothesis

@@ -1,7 +1,11 @@
 """Collision checking on the Walk & Bend scene (7 obstacles, ~372k triangles in the paper;
-365k here): scene build time (target <= 2 s) cold and warm, and ``in_collision`` throughput
-for 10,000 random configurations (target >= 100,000 configurations/s on one core), beside
-coal (hpp-fcl) on the same batch, measured in the same run.
+365k here): scene build time (target <= 2 s) cold and warm, ``in_collision`` throughput for
+10,000 uniform random configurations and for 10,000 near start and goal, mostly within
+centimetres of surfaces (target >= 100,000 configurations/s on one core, both), beside coal
+(hpp-fcl) on the same batch, measured in the same run; and CLR, the blend criterion
+(``humo.blend.clearance.clearance_ratio``, the criteria stage's settings), on as many nodes
+near start and goal as one motion's CLR has at most (target: under 1 s, Table 2's CLR column
+is 27-31 s).
 
 coal does less work than the checker here: only capsule-vs-obstacle tests (a box cull, then
 coal.collide per capsule and obstacle, stopping at the first hit), no floor, no
@@ -24,6 +28,8 @@ sys.path.insert(0, str(ROOT))
 
 from humo import model as model_mod  # noqa: E402
 from humo import scene as scene_mod  # noqa: E402
+from humo.blend import settings as blend_settings  # noqa: E402
+from humo.blend.clearance import clearance_ratio  # noqa: E402
 from humo.collision import Checker  # noqa: E402
 from humo.model.kinematics import capsules_soa, pose_soa  # noqa: E402
 
@@ -108,6 +114,11 @@ def main() -> None:
     t_near = common.best_of(lambda: ch.in_collision(Qn))
     t_fk = common.best_of(lambda: capsules_soa(m, pose_soa(m, Q)))
     t_clr = common.best_of(lambda: ch.clearance(Qn[:2000]), repeat=3)
+    clr = blend_settings.load().criteria.clr
+    nodes = Qn[:clr.max_frames]
+    t_ratio = common.best_of(lambda: clearance_ratio(m, ch, nodes, np.random.default_rng(0), samples=clr.samples,
+                                                     reach=clr.reach, sobol=clr.sobol), repeat=3)
+    n_samples = len(nodes) * len(m.components) * clr.samples
     mine = ch.in_collision(Q)
     hit_coal, t_coal = coal_in_collision(sc, m, Q)
     ratio = (N / t_col) / (N / t_coal)
@@ -118,11 +129,14 @@ def main() -> None:
         ("build, cold (field computed)", f"{t_cold:.2f} s", "<= 2 s", "yes" if t_cold <= 2 else "NO"),
         ("in_collision, 10,000 uniform random", f"{N / t_col:,.0f} configs/s ({mine.mean():.0%} colliding)",
          ">= 100,000", "yes" if N / t_col >= 1e5 else "NO"),
-        ("in_collision, 10,000 near start/goal", f"{N / t_near:,.0f} configs/s", "-", "-"),
+        ("in_collision, 10,000 near start/goal (near surfaces)", f"{N / t_near:,.0f} configs/s",
+         ">= 100,000", "yes" if N / t_near >= 1e5 else "NO"),
         ("  (forward kinematics alone, same batch)", f"{N / t_fk:,.0f} configs/s", "-", "-"),
         ("coal capsule-vs-BVH, same 10,000", f"{N / t_coal:,.0f} configs/s (obstacles only)", "-", "-"),
         ("humo / coal", f"{ratio:.0f}x", "-", "-"),
-        ("clearance, 2,000 near start/goal", f"{2000 / t_clr:,.0f} configs/s", "-", "-"),
+        ("clearance [m], 2,000 near start/goal", f"{2000 / t_clr:,.0f} configs/s", "-", "-"),
+        (f"CLR, {len(nodes)} nodes x {len(m.components)} components x {clr.samples} samples",
+         f"{t_ratio:.2f} s ({n_samples / t_ratio:,.0f} samples/s)", "< 1 s", "yes" if t_ratio < 1 else "NO"),
     ]
     common.table("collision: Walk & Bend", rows)
     obstacle_only = sum(1 for n in np.flatnonzero(hit_coal & ~mine))

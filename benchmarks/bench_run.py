@@ -101,13 +101,17 @@ def held_out_distance(model, Q: np.ndarray, ref: np.ndarray) -> np.ndarray:
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("scenes", nargs="*", default=SCENES)
-    ap.add_argument("--seeds", type=int, default=3)
+    ap.add_argument("--seeds", type=int, default=3, help="seeds 0 .. N-1")
+    ap.add_argument("--seed", type=int, action="append", default=None,
+                    help="a seed to run (repeatable; replaces --seeds)")
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--shared", default=str(ROOT.parent / "shared"))
     ap.add_argument("--out", default=None, help="keep the runs here (default: a temporary folder)")
     ap.add_argument("--reuse", action="store_true", help="read the runs already in --out instead of running them")
     ap.add_argument("--json", default=None, help="save the Table 2 reproduction (medians, paper, ratios) here")
+    ap.add_argument("--md", default=None, help="save the Table 2 reproduction as Markdown here")
     args = ap.parse_args()
+    seeds = sorted(set(args.seed)) if args.seed else list(range(args.seeds))
     shared = Path(args.shared)
     if not (shared / "cmu").exists():
         print("bench_run: ../shared/cmu not found; skipped")
@@ -125,13 +129,13 @@ def main() -> None:
     if not args.reuse:
         subprocess.run([sys.executable, "-m", "humo.cli.main", "-q", "mocap", "index", str(train), "-o",
                         str(work / "db.npz")], cwd=ROOT, check=True)
-    jobs = [(s, k) for s in args.scenes for k in range(args.seeds)]
+    jobs = [(s, k) for s in args.scenes for k in seeds]
     if args.reuse:
         results = [_read(work, s, k) for s, k in jobs]
     else:
         with concurrent.futures.ThreadPoolExecutor(max_workers=args.jobs) as ex:
             results = list(ex.map(lambda j: one(j[0], j[1], work / "db.npz", work), jobs))
-    print(f"\n## humo run over {args.seeds} seeds per scene (database: ../shared/cmu without subject {HELD_OUT})")
+    print(f"\n## humo run over {len(seeds)} seeds per scene (database: ../shared/cmu without subject {HELD_OUT})")
     print(f"machine: {common.machine()}, {args.jobs} runs at a time\n")
     rows = {}
     for s in args.scenes:
@@ -173,7 +177,7 @@ def main() -> None:
             ja, jb = (np.median([x[3] for x in q[k]]) for k in ("HMP", "HMT-II"))
             print(f"| {s} | " + " | ".join(f"{x:.3f} / {y:.3f}" for x, y in zip(a, b)) + f" | {ja:.3g} / {jb:.3g} |")
     t2 = table2.rows({(r["scene"], r["seed"]): r["summary"] for r in results})
-    print(f"\n## Table 2: seconds per module, median over seeds {0}..{args.seeds - 1}, beside the paper's")
+    print(f"\n## Table 2: seconds per module, median over seeds {' '.join(map(str, seeds))}, beside the paper's")
     print(f"machine: {common.machine()} ({len(os.sched_getaffinity(0))} usable), {args.jobs} runs at a time\n")
     print(table2.markdown(t2))
     print("\ntargets: HMT-II passes humo check in >= 95 % of runs; PS higher, TV lower, held-out distance lower,"
@@ -181,10 +185,15 @@ def main() -> None:
     (work / "bench_run.json").write_text(json.dumps([{k: v for k, v in r.items() if k != "summary"} |
                                                      {"seconds": r["summary"]["seconds"] if r["summary"] else None}
                                                      for r in results], indent=1))
+    if args.md:
+        Path(args.md).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.md).write_text(f"Table 2: seconds per module, median over seeds {' '.join(map(str, seeds))}\n"
+                                 f"machine: {common.machine()}, {args.jobs} runs at a time\n\n"
+                                 + table2.markdown(t2) + "\n")
     if args.json:
         about = {"what": "Table 2 (seconds per module), median over seeds", "machine": common.machine(),
                  "cores": os.cpu_count(), "cores_usable": len(os.sched_getaffinity(0)), "jobs": args.jobs,
-                 "load_average_end": os.getloadavg(), "seeds": list(range(args.seeds)),
+                 "load_average_end": os.getloadavg(), "seeds": seeds,
                  "mocap": f"{shared / 'cmu'} without subject {HELD_OUT}",
                  "command": " ".join([Path(sys.executable).name, *sys.argv])}
         Path(args.json).parent.mkdir(parents=True, exist_ok=True)

@@ -1,6 +1,9 @@
 """Run every benchmarks/bench_*.py in its own process (so thread pinning holds) and print
-their tables.  ``python benchmarks/run_all.py [name ...]`` runs a subset.  The OMPL
-comparison (tens of minutes) runs only when named: ``run_all.py ompl`` or ``make bench-ompl``."""
+their tables, each with its default options.  ``python benchmarks/run_all.py [name ...]`` runs
+those whose name contains a given word (``make bench-kernels``: ``kinematics collision``).
+The OMPL comparison (tens of minutes) runs only when named: ``run_all.py ompl`` or ``make
+bench-ompl``.  ``make bench`` calls the Makefile's bench-* targets instead, which pass the
+Table 2, Fig 7 and scaling scripts their seeds, jobs and output folders."""
 from __future__ import annotations
 
 import subprocess

@@ -74,7 +74,9 @@ def _s(x: float | None) -> str:
 
 
 def _r(x: float | None) -> str:
-    return "–" if x is None else f"{x:.1f}x"
+    if x is None:
+        return "–"
+    return f"{x:.2f}x" if x < 1 else f"{x:.1f}x"
 
 
 def markdown(table: Iterable[Row]) -> str:
