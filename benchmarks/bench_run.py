@@ -121,6 +121,7 @@ def main() -> None:
     from humo.mocap import read_motion, retarget
 
     model = model_mod.load()
+    load_start = os.getloadavg()  # the machine may be shared: say how busy it was
     work = Path(args.out or tempfile.mkdtemp(prefix="humo-bench-run-"))
     work.mkdir(parents=True, exist_ok=True)
     train, held = mocap_split(shared, work)
@@ -178,7 +179,8 @@ def main() -> None:
             print(f"| {s} | " + " | ".join(f"{x:.3f} / {y:.3f}" for x, y in zip(a, b)) + f" | {ja:.3g} / {jb:.3g} |")
     t2 = table2.rows({(r["scene"], r["seed"]): r["summary"] for r in results})
     print(f"\n## Table 2: seconds per module, median over seeds {' '.join(map(str, seeds))}, beside the paper's")
-    print(f"machine: {common.machine()} ({len(os.sched_getaffinity(0))} usable), {args.jobs} runs at a time\n")
+    print(f"machine: {common.machine()} ({len(os.sched_getaffinity(0))} usable), {args.jobs} runs at a time, "
+          f"load average {load_start[0]:.2f} at the start, {os.getloadavg()[0]:.2f} at the end\n")
     print(table2.markdown(t2))
     print("\ntargets: HMT-II passes humo check in >= 95 % of runs; PS higher, TV lower, held-out distance lower,"
           " jerk cost no higher than the HMP's; sum at most a tenth of the paper's")
@@ -193,7 +195,7 @@ def main() -> None:
     if args.json:
         about = {"what": "Table 2 (seconds per module), median over seeds", "machine": common.machine(),
                  "cores": os.cpu_count(), "cores_usable": len(os.sched_getaffinity(0)), "jobs": args.jobs,
-                 "load_average_end": os.getloadavg(), "seeds": seeds,
+                 "load_average_start": load_start, "load_average_end": os.getloadavg(), "seeds": seeds,
                  "mocap": f"{shared / 'cmu'} without subject {HELD_OUT}",
                  "command": " ".join([Path(sys.executable).name, *sys.argv])}
         Path(args.json).parent.mkdir(parents=True, exist_ok=True)

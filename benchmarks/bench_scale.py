@@ -73,7 +73,7 @@ def parse_time_v(text: str) -> dict:
 
 def read_steps(logs: Path) -> list[dict]:
     out = []
-    for cmd in sorted(logs.glob("step.*.cmd")):
+    for cmd in sorted(logs.glob("step.*.cmd"), key=lambda p: p.stat().st_mtime_ns):  # in the order they started
         report = cmd.with_suffix("")
         text = report.read_text() if report.exists() else ""
         out.append({"stage": stage_name(cmd.read_text().strip()), **parse_time_v(text)})
