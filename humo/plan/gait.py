@@ -142,8 +142,10 @@ def looped_gait(model, clip_q: np.ndarray, fps: float, first: int, last: int, le
     G = loop(Q[i:j + 1], copies)
     d = travel(G)
     ds = double_support(model, G)
-    # double-support frames: the lowest higher-sole in each run of near-double-support
-    cand = np.flatnonzero((ds <= 0.5 * STANCE_HEIGHT) & (d > 0.25 * per))
+    # the walk is cut where a double support begins (a foot has just landed): the last step
+    # then starts with the whole weight transfer ahead of it
+    low = ds <= 0.5 * STANCE_HEIGHT
+    cand = np.flatnonzero(low & ~np.r_[False, low[:-1]] & (d > 0.25 * per))
     if not len(cand):
         cand = np.flatnonzero(d > 0.25 * per)
     scale = length / np.maximum(d[cand], 1e-9)

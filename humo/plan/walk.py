@@ -59,7 +59,8 @@ DUCK_MAX = 0.25       # [m] ... at most
 DUCK_STEPS = 8
 MIN_SWING = 0.1       # [s] shortest swing of a foot
 MIN_STEP = 0.4        # [s] shortest first or last step
-DOUBLE_SUPPORT = 0.1  # [s] shortest double support when the weight passes to the other foot
+DOUBLE_SUPPORT = 0.1  # [s] shortest double support when the weight passes to the other foot ...
+DOUBLE_SUPPORT_TIME = 0.3  # [s] ... slowed down to last this long (the CoM moves over while both feet stand)
 STEP_HALF_WIDTH = 0.05  # [m] a stance foot at least this far to its side of the path
 SWING_HOLD = 0.1     # share of a swing at each end where the foot only lifts or lowers
 SWING_LIFT = 0.05     # [m] a swinging foot lifted this much more at mid-swing than the clip's
@@ -214,7 +215,31 @@ def gait_on_path(model, clip, Q1: np.ndarray, Qh: np.ndarray, feet=("lfoot", "rf
     k = max(int(round(MIN_SWING / dt)), 1)
     on = _overlap(_fill_gaps(on), max(int(round(DOUBLE_SUPPORT / dt)), 1))
     on = {f: _close(v, k) for f, v in on.items()}
+    Q, H, on = _slow_double_support(Q, H, on, dt, DOUBLE_SUPPORT_TIME)
+    t = np.arange(len(Q)) * dt
     return model.clip(Q), t, on, H, g
+
+
+def _slow_double_support(Q: np.ndarray, H: np.ndarray, on: dict, dt: float, least: float):
+    """The walk slowed down in each double support (both feet standing) to last ``least``
+    seconds at least, resampled every ``dt``: frames Q, H (n, 38) and stance masks.
+
+    A quasi-static walk carries its CoM from one foot to the other while both stand; at the
+    clip's pace (a tenth of a second) that is a jump of the pelvis.  The swings keep the
+    clip's pace."""
+    M = np.stack(list(on.values()), axis=1)
+    both = M.all(axis=1)
+    w = np.ones(len(Q))
+    edges = np.diff(np.concatenate([[0], both.astype(np.int8), [0]]))
+    for a, b in zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)):  # a few per walk
+        if 0 < a and b < len(Q):  # the walk's standing ends are not slowed
+            w[a:b] = max(1.0, least / ((b - a) * dt))
+    tau = np.concatenate([[0.0], np.cumsum(w[:-1])]) * dt   # each frame's time, slowed
+    x = np.interp(np.arange(0.0, tau[-1] + 0.5 * dt, dt), tau, np.arange(len(Q), dtype=float))
+    x[-1] = len(Q) - 1
+    i = np.arange(len(Q), dtype=float)
+    return (_interp_frames(x, i, Q), _interp_frames(x, i, H),
+            {f: v[np.rint(x).astype(int)] for f, v in on.items()})
 
 
 def _overlap(on: dict, k: int) -> dict:
@@ -397,6 +422,8 @@ def replan_walk(ctx: StepContext, Q1: np.ndarray, t1: np.ndarray, Qh: np.ndarray
     # frames this far apart are written next to each other (HMT-II's rate)
     er = max(int(round(1.0 / max(float(np.median(np.diff(t))) * cfg.fps, 1e-9))), 1) if n > 2 else 0
     A1 = np.asarray(m.components["A1"])
+    # the feet first: the CoM's polygon is measured where the frames' feet are
+    Q = _pin(m, Q, targets, A1, erode=er)
     for _ in range(2):  # the second pass measures the polygon where the first put the feet
         Q = _pin(m, Q, targets, A1, margin=cfg.margin, erode=er)
     # 5. collision: the HMP's upper body where the walk collides; then ducking (the pelvis
