@@ -8,11 +8,9 @@ from __future__ import annotations
 from pathlib import Path
 
 import click
-import numpy as np
 
 from humo.cli.outputs import SEED, writable
 from humo.cli.summary import Timings, Wrote, report
-from humo.io import artifacts
 from humo.progress import Progress
 
 _MOCAP_HELP = ("Motion capture: a folder of clips (CMU ASF/AMC, BVH), a posture database .npz, or "
@@ -51,6 +49,8 @@ def _mocap_of(art, mocap):
 
 def _criteria(art, ctx, db, spec, cfg, seed, timings):
     """The criteria stage with its progress bar; the seed defaults to the artifact's."""
+    import numpy as np
+
     from humo.blend.stages import criteria_stage
 
     with timings("collision"):
@@ -86,6 +86,7 @@ def map_cmd(hmp_path, mocap, output, config_path, scene):
     matches (the message names the closest).
     """
     from humo.blend.stages import map_stage
+    from humo.io import artifacts
 
     timings = Timings()
     writable(output, [hmp_path])
@@ -114,6 +115,7 @@ def criteria_cmd(path, mocap, output, seed, config_path, scene):
     """Score a timed motion (MAP, HMT-I or HMT-II) per frame and component: space clearance
     CLR, posture similarity PS and torque variation TV (CRITERIA)."""
     from humo.blend.stages import MOTION_WITH_TIME
+    from humo.io import artifacts
 
     timings = Timings()
     writable(output, [path])
@@ -150,6 +152,7 @@ def blend_cmd(hmp_path, mocap, output, map_path, criteria_path, seed, config_pat
     'humo replan' makes it collision-free.
     """
     from humo.blend.stages import blend_stage, map_stage
+    from humo.io import artifacts
 
     timings = Timings()
     writable(output, [hmp_path, map_path, criteria_path])

@@ -10,7 +10,6 @@ from contextlib import contextmanager
 from pathlib import Path
 
 import click
-import numpy as np
 
 from humo.cli.summary import Timings, Wrote, report
 from humo.errors import HumoError
@@ -118,6 +117,8 @@ def _size(text: str) -> tuple[int, int]:
 
 
 def _coloring(color_by: str, src):
+    import numpy as np
+
     from humo.export.colors import VALUE_NAMES, normalise_values
     from humo.export.pictures import Coloring
 
@@ -148,6 +149,8 @@ RULE_NAMES = ("inference", "perturbation, open space", "perturbation, constraine
 def _categories(name: str, codes: np.ndarray, names, path):
     """A categorical colouring from integer ``codes`` (T, 5) named by the artifact's
     ``<name>_names`` array (code k -> names[k])."""
+    import numpy as np
+
     from humo.export.colors import CATEGORY_SRGB
     from humo.export.pictures import Coloring
 

@@ -58,7 +58,45 @@ class Terminated(BaseException):
         self.signum = signum
 
 
-def _on_signal(signum, _frame):
+#: A signal that arrived during an import, to raise once the import is over.
+_PENDING: dict[str, int | None] = {"signum": None}
+_RETRY_S = 0.02  # [s] how often a held signal looks again whether the import is over
+
+
+def _importing(frame) -> bool:
+    """Whether ``frame`` runs inside an import (a module body run by importlib)."""
+    while frame is not None:
+        if frame.f_code.co_filename.startswith("<frozen importlib"):
+            return True
+        frame = frame.f_back
+    return False
+
+
+def _on_signal(signum, frame):
+    # Each command imports its stage's modules when it runs, after these handlers are in place,
+    # and trimesh wraps its optional imports in ``except BaseException``, which would swallow
+    # Terminated.  So a signal that arrives during an import is held until the import is over.
+    if _importing(frame):
+        _hold(signum)
+        return
+    raise Terminated(signum)
+
+
+def _hold(signum: int) -> None:
+    import signal
+
+    _PENDING["signum"] = signum
+    signal.setitimer(signal.ITIMER_REAL, _RETRY_S)
+
+
+def _on_alarm(_signum, frame):
+    signum = _PENDING["signum"]
+    if signum is None:
+        return
+    if _importing(frame):
+        _hold(signum)
+        return
+    _PENDING["signum"] = None
     raise Terminated(signum)
 
 
@@ -73,6 +111,8 @@ def _install_signal_handlers() -> dict:
                 old[sig] = signal.signal(sig, _on_signal)
             except ValueError:  # not the main thread (the tests' runners): leave them alone
                 pass
+    if old and hasattr(signal, "SIGALRM"):
+        old[signal.SIGALRM] = signal.signal(signal.SIGALRM, _on_alarm)
     return old
 
 
@@ -84,11 +124,17 @@ def main(argv: list[str] | None = None) -> int:
     debug = "--debug" in argv
     previous = _install_signal_handlers()
     try:
-        return _main(argv, debug)
+        rc = _main(argv, debug)
+        if _PENDING["signum"] is not None:  # held during an import and not yet raised
+            raise Terminated(_PENDING["signum"])
+        return rc
     except Terminated as exc:
         click.echo(f"error: terminated by signal {exc.signum}; nothing half-written was left", err=True)
         return 128 + exc.signum
     finally:
+        if getattr(signal, "SIGALRM", None) in previous:
+            signal.setitimer(signal.ITIMER_REAL, 0)
+        _PENDING["signum"] = None
         for sig, handler in previous.items():
             signal.signal(sig, handler)
 

@@ -6,8 +6,6 @@ from pathlib import Path
 
 import click
 
-from humo import model as model_mod
-
 from humo.progress import Progress
 
 
@@ -17,6 +15,8 @@ def mocap() -> None:
 
 
 def _model(path, height, mass):
+    from humo import model as model_mod
+
     return model_mod.load(path, height=height, mass=mass)
 
 

@@ -2,9 +2,6 @@
 from __future__ import annotations
 
 import click
-import numpy as np
-
-from humo import model as model_mod
 
 
 @click.group("model")
@@ -19,6 +16,10 @@ def model() -> None:
 @click.option("--mass", type=float, default=None, help="Scale to this body mass [kg].")
 def info(model_path: str | None, height: float | None, mass: float | None) -> None:
     """Print the DOF table, the components, the bodies and the named postures."""
+    import numpy as np
+
+    from humo import model as model_mod
+
     m = model_mod.load(model_path, height=height, mass=mass)
     comp_of = m.component_of_dof()
     names = list(m.components)

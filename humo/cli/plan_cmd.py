@@ -6,8 +6,6 @@ from pathlib import Path
 
 import click
 
-from humo import model as model_mod
-from humo.io import artifacts
 from humo.cli.outputs import SEED, time_limit as check_limit, writable
 from humo.cli.summary import Timings, Wrote, report
 from humo.progress import Progress
@@ -27,7 +25,8 @@ def plan(scene_path: str, output: str, seed: int | None, time_limit: float | Non
     Exit 0 when solved, 1 when no path was found within the time limit (no artifact is
     written), 2 for bad input.
     """
-    from humo import scene as scene_mod
+    from humo import model as model_mod, scene as scene_mod
+    from humo.io import artifacts
     from humo.plan.planner import plan as run_plan
 
     timings = Timings()

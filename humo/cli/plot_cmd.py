@@ -11,7 +11,6 @@ import logging
 from pathlib import Path
 
 import click
-import numpy as np
 
 from humo.cli.summary import Timings, Wrote, report
 from humo.errors import ArtifactError, HumoError
@@ -43,6 +42,8 @@ def _array(path: Path, arrays: dict, name: str, shape: tuple[int, int], what: st
     if name not in arrays:
         have = ", ".join(sorted(arrays)) or "none"
         raise ArtifactError(f"{path}: missing array {name!r} ({what}); it has: {have}")
+    import numpy as np
+
     a = np.asarray(arrays[name])
     if a.shape != shape or not (np.issubdtype(a.dtype, np.floating) or np.issubdtype(a.dtype, np.integer)):
         raise ArtifactError(f"{path}: array {name!r} is {a.dtype} {a.shape}, expected numbers of shape "
@@ -52,6 +53,8 @@ def _array(path: Path, arrays: dict, name: str, shape: tuple[int, int], what: st
 
 def _read(path: Path, model, x: str):
     """(t (T,) [s], ps (T, 5), tv_joint (T, 32), meta) of a CRITERIA artifact, checked."""
+    import numpy as np
+
     from humo.io.artifacts import load
 
     art = load(path, "CRITERIA")

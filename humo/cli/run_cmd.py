@@ -22,17 +22,23 @@ import time
 from pathlib import Path
 
 import click
-import numpy as np
 
 from humo.cli.replan_cmd import replan_options
 from humo.cli.summary import Timings, Wrote, report
 from humo.errors import HumoError, PlanningFailed
-from humo.io import artifacts
 from humo.io.atomic import atomic_writer
-from humo.pipeline_report import TABLE2, summary as _summary  # noqa: F401 (TABLE2: kept for importers)
 from humo.progress import Progress
 
 log = logging.getLogger(__name__)
+
+
+def __getattr__(name: str):
+    # TABLE2 and _summary were imported here at start-up; kept for importers, loaded on use.
+    if name in ("TABLE2", "_summary"):
+        from humo import pipeline_report
+
+        return getattr(pipeline_report, "summary" if name == "_summary" else name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 @click.command("run")
@@ -48,13 +54,17 @@ log = logging.getLogger(__name__)
 def run_cmd(scene_path, mocap, outdir, config_path, no_pictures, replan_config, p_follow, fps, time_limit, seed):
     """Run the whole pipeline on SCENE: plan, map, criteria, blend, replan, check; write
     every artifact, summary.json, the renders of HMT-II, Fig 7, a BVH and a glTF to OUTDIR."""
+    import numpy as np
+
     from humo import model as model_mod, pipeline, scene as scene_mod
     from humo.blend import settings as blend_settings
     from humo.blend.stages import blend_stage, criteria_stage, map_stage
     from humo.check.validate import check_motion
     from humo.context import Context
+    from humo.io import artifacts
     from humo.io.artifacts import Artifact, make_meta
     from humo.plan.planner import plan
+    from humo.pipeline_report import summary as _summary
     from humo.plan.replan import load_config
 
     from humo.cli.outputs import time_limit as check_limit, writable

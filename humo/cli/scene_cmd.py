@@ -2,13 +2,6 @@
 from __future__ import annotations
 
 import click
-import numpy as np
-
-from humo import model as model_mod
-from humo.collision import Checker
-from humo.model import kinematics as kin
-from humo.motion.balance import com_margin
-from humo.scene import load
 
 MIN_MARGIN = 0.02  # [m] CoM margin asked of start and goal (GUIDE: statically balanced)
 
@@ -24,6 +17,13 @@ def check(scene_path: str) -> int:
     """Validate SCENE: obstacle and triangle counts, whether start and goal are
     collision-free (naming what collides), within joint limits and statically balanced.
     Exit 0 when all hold, 1 when one fails, 2 when the file is bad."""
+    import numpy as np
+
+    from humo import model as model_mod
+    from humo.collision import Checker
+    from humo.model import kinematics as kin
+    from humo.scene import load
+
     sc = load(scene_path)
     base = model_mod.load()
     model = sc.model(base)
@@ -50,6 +50,9 @@ def check(scene_path: str) -> int:
 
 
 def _report(label, q, support, model, checker, floor_z) -> bool:
+    from humo.model import kinematics as kin
+    from humo.motion.balance import com_margin
+
     hits = [c for c in checker.explain(q, support=support)]
     free = not bool(checker.in_collision(q[None], support=support)[0])
     if free:
