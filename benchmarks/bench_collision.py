@@ -1,7 +1,15 @@
 """Collision checking on the Walk & Bend scene (7 obstacles, ~372k triangles in the paper;
 365k here): scene build time (target <= 2 s) cold and warm, and ``in_collision`` throughput
-for 10,000 random configurations (target >= 100,000 configurations/s on one core), beside
-coal (hpp-fcl) on the same batch, measured in the same run.
+for 10,000 configurations near the start and goal postures, mostly within a few cm of a
+surface (the planner's real load; target >= 100,000 configurations/s on one core, issue 14)
+and for 10,000 uniform random ones, beside coal (hpp-fcl) on the same batches, measured in
+the same run.
+
+    .venv/bin/python benchmarks/bench_collision.py [--compare OLD]
+
+``--compare OLD`` also times ``in_collision`` of the humo package in the folder OLD (an
+earlier commit: ``git archive COMMIT humo | tar -x -C OLD``), alternating with this one in
+fresh processes, so that before and after share the machine's load.
 
 coal does less work than the checker here: only capsule-vs-obstacle tests (a box cull, then
 coal.collide per capsule and obstacle, stopping at the first hit), no floor, no
@@ -11,7 +19,11 @@ from __future__ import annotations
 
 import common  # noqa: F401  (pins one thread before numpy loads)
 
+import argparse
+import json
+import os
 import shutil
+import subprocess
 import sys
 import tempfile
 import time
@@ -20,7 +32,8 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+SRC = os.environ.get("HUMO_BENCH_SRC")  # set by --compare: the humo package to time
+sys.path.insert(0, SRC or str(ROOT))
 
 from humo import model as model_mod  # noqa: E402
 from humo import scene as scene_mod  # noqa: E402
@@ -85,7 +98,75 @@ def coal_in_collision(scene, model, Q):
     return hit, time.perf_counter() - t0
 
 
+def _throughput() -> dict:
+    """configs/s of in_collision on the near and the uniform batch (best of 5), and the
+    answers' digest (the same code answers the same)."""
+    import hashlib
+
+    base = model_mod.load()
+    sc = scene_mod.load(ROOT / "scenes" / "walk_bend.yaml", base)
+    m = sc.model(base)
+    ch = Checker(sc, m)
+    rng = np.random.default_rng(0)
+    Q = random_batch(sc, m, rng, N)
+    Qn = near_batch(sc, m, rng, N)
+    out = {}
+    for name, X in (("near", Qn), ("uniform", Q)):
+        out[name] = N / common.best_of(lambda: ch.in_collision(X))
+        out[name + "_cpu"] = N / _best_cpu(lambda: ch.in_collision(X))
+        out[name + "_answers"] = hashlib.sha256(np.packbits(ch.in_collision(X)).tobytes()).hexdigest()[:12]
+    return out
+
+
+def _best_cpu(fn, repeat: int = 5) -> float:
+    """Best CPU time [s] of this process over ``repeat`` calls, after one warm-up: on a shared
+    machine steadier than the wall time, which counts the other processes' turns too."""
+    fn()
+    best = float("inf")
+    for _ in range(repeat):
+        t0 = time.process_time()
+        fn()
+        best = min(best, time.process_time() - t0)
+    return best
+
+
+def compare(old: Path, rounds: int = 3) -> None:
+    """Before (OLD) and after (this checkout), alternating in fresh processes."""
+    best = {"before": {}, "after": {}}
+    for _ in range(rounds):
+        for label, src in (("before", str(old.resolve())), ("after", str(ROOT))):
+            env = {**os.environ, "HUMO_BENCH_SRC": src}
+            res = subprocess.run([sys.executable, __file__, "--throughput-json"], env=env, check=True,
+                                 capture_output=True, text=True).stdout
+            r = json.loads(res.strip().splitlines()[-1])
+            for k, v in r.items():
+                best[label][k] = max(best[label].get(k, 0.0), v) if isinstance(v, float) else v
+    b, a = best["before"], best["after"]
+    rows = []
+    for k in ("near", "uniform"):
+        c = k + "_cpu"
+        rows.append((f"in_collision, 10,000 {k}: before ({old})",
+                     f"{b[k]:,.0f} configs/s wall, {b[c]:,.0f} CPU", "-", "-"))
+        rows.append((f"in_collision, 10,000 {k}: after",
+                     f"{a[k]:,.0f} configs/s wall ({a[k] / b[k]:.2f}x), {a[c]:,.0f} CPU ({a[c] / b[c]:.2f}x)",
+                     ">= 100,000" if k == "near" else "-", ("yes" if a[k] >= 1e5 else "NO") if k == "near" else "-"))
+        rows.append((f"  same answers as before ({k})", "yes" if a[k + "_answers"] == b[k + "_answers"] else "NO",
+                     "yes", "yes" if a[k + "_answers"] == b[k + "_answers"] else "NO"))
+    common.table(f"collision before/after: Walk & Bend, best of {rounds} alternating rounds", rows)
+    print(f"\nload average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
+
+
 def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--compare", type=Path, default=None, help="Time the humo package in this folder too.")
+    ap.add_argument("--throughput-json", action="store_true", help=argparse.SUPPRESS)
+    args = ap.parse_args()
+    if args.throughput_json:
+        print(json.dumps(_throughput()))
+        return
+    if args.compare is not None:
+        compare(args.compare)
+        return
     path = ROOT / "scenes" / "walk_bend.yaml"
     base = model_mod.load()
     t0 = time.perf_counter()
@@ -109,24 +190,27 @@ def main() -> None:
     t_fk = common.best_of(lambda: capsules_soa(m, pose_soa(m, Q)))
     t_clr = common.best_of(lambda: ch.clearance(Qn[:2000]), repeat=3)
     mine = ch.in_collision(Q)
+    mine_near = ch.in_collision(Qn)
     hit_coal, t_coal = coal_in_collision(sc, m, Q)
+    hit_coal_near, _ = coal_in_collision(sc, m, Qn)
     ratio = (N / t_col) / (N / t_coal)
     rows = [
         ("scene", f"{sc.name}: {len(sc.obstacles)} obstacles, {sc.triangle_count():,} triangles", "-", "-"),
         ("scene load (YAML + mesh generation)", f"{t_load:.2f} s", "-", "-"),
         ("build, warm (field from cache)", f"{t_warm:.2f} s", "<= 2 s", "yes" if t_warm <= 2 else "NO"),
         ("build, cold (field computed)", f"{t_cold:.2f} s", "<= 2 s", "yes" if t_cold <= 2 else "NO"),
-        ("in_collision, 10,000 uniform random", f"{N / t_col:,.0f} configs/s ({mine.mean():.0%} colliding)",
-         ">= 100,000", "yes" if N / t_col >= 1e5 else "NO"),
-        ("in_collision, 10,000 near start/goal", f"{N / t_near:,.0f} configs/s", "-", "-"),
+        ("in_collision, 10,000 near start/goal", f"{N / t_near:,.0f} configs/s ({mine_near.mean():.0%} colliding)",
+         ">= 100,000", "yes" if N / t_near >= 1e5 else "NO"),
+        ("in_collision, 10,000 uniform random", f"{N / t_col:,.0f} configs/s ({mine.mean():.0%} colliding)", "-", "-"),
         ("  (forward kinematics alone, same batch)", f"{N / t_fk:,.0f} configs/s", "-", "-"),
         ("coal capsule-vs-BVH, same 10,000", f"{N / t_coal:,.0f} configs/s (obstacles only)", "-", "-"),
         ("humo / coal", f"{ratio:.0f}x", "-", "-"),
         ("clearance, 2,000 near start/goal", f"{2000 / t_clr:,.0f} configs/s", "-", "-"),
     ]
     common.table("collision: Walk & Bend", rows)
-    obstacle_only = sum(1 for n in np.flatnonzero(hit_coal & ~mine))
-    print(f"\ncoal finds an obstacle hit the checker calls free in {obstacle_only} of {N} configurations (must be 0)")
+    for what, theirs, ours in (("uniform", hit_coal, mine), ("near", hit_coal_near, mine_near)):
+        missed = int((theirs & ~ours).sum())
+        print(f"\n{what}: coal finds an obstacle hit the checker calls free in {missed} of {N} configurations (must be 0)")
 
 
 if __name__ == "__main__":

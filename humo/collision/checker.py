@@ -39,6 +39,9 @@ from humo.errors import ConfigError
 log = logging.getLogger(__name__)
 
 DEPTH_CAP = 0.25  # [m] how deep inside a solid the clearance looks for the surface
+#: Self-collision pair-configurations (pairs x batch) up to which the sphere test runs as one
+#: (P, n) pass; larger batches go pair by pair (measured crossover on Walk & Bend).
+SELF_VECTOR_LIMIT = 200_000
 
 
 class Checker:
@@ -230,23 +233,42 @@ class Checker:
         """(n,) bool for segments A, B (C, 3, n)."""
         r, hl = self.body.radius, self.body.half_length
         i, j = pairs[:, 0], pairs[:, 1]
+        n = A.shape[2]
+        A = np.ascontiguousarray(A)
         # Bounding spheres in float32 (half the memory traffic); the 1 mm pad covers rounding.
-        reach = (hl[i] + hl[j] + r[i] + r[j] + margin + 1e-3).astype(np.float32)[:, None]
-        dist2 = None
-        for k in range(3):
-            Mk = (0.5 * (A[:, k] + B[:, k])).astype(np.float32)  # (C, n)
-            dk = Mk[i] - Mk[j]                                   # (P, n)
-            dist2 = dk * dk if dist2 is None else dist2 + dk * dk
-        near = dist2 < reach * reach                             # (P, n)
-        out = np.zeros(A.shape[2], bool)
-        pk, nk = np.nonzero(near)
+        reach = (hl[i] + hl[j] + r[i] + r[j] + margin + 1e-3).astype(np.float32)
+        reach2 = reach * reach
+        M = (0.5 * (A + B)).astype(np.float32)                  # (C, 3, n)
+        if n * len(pairs) <= SELF_VECTOR_LIMIT:  # small batches: one pass over (P, n)
+            d2 = None
+            for k in range(3):
+                dk = M[i, k] - M[j, k]                          # (P, n)
+                d2 = dk * dk if d2 is None else d2 + dk * dk
+            pk, nk = np.nonzero(d2 < reach2[:, None])
+        else:  # large batches: pair by pair on contiguous rows, which stay in cache
+            Mx, My, Mz = M[:, 0], M[:, 1], M[:, 2]
+            near = []
+            for a, b, q in zip(i.tolist(), j.tolist(), reach2):
+                dx, dy, dz = Mx[a] - Mx[b], My[a] - My[b], Mz[a] - Mz[b]
+                dx *= dx
+                dy *= dy
+                dz *= dz
+                dx += dy
+                dx += dz
+                near.append(np.flatnonzero(dx < q))
+            nk = np.concatenate(near)
+            pk = np.repeat(np.arange(len(pairs)), [len(x) for x in near])
+        out = np.zeros(n, bool)
         if len(pk) == 0:
             return out
         ci, cj = i[pk], j[pk]
-        p1 = tuple(A[ci, k, nk] for k in range(3))
-        d1 = tuple(B[ci, k, nk] - A[ci, k, nk] for k in range(3))
-        p2 = tuple(A[cj, k, nk] for k in range(3))
-        d2 = tuple(B[cj, k, nk] - A[cj, k, nk] for k in range(3))
+        # Gather the segments from the flat (C, 3, n) arrays: one index per pair end.
+        Af, Df = A.reshape(-1), (B - A).reshape(-1)
+        fi, fj = ci * (3 * n) + nk, cj * (3 * n) + nk
+        p1 = tuple(Af.take(fi + k * n) for k in range(3))
+        d1 = tuple(Df.take(fi + k * n) for k in range(3))
+        p2 = tuple(Af.take(fj + k * n) for k in range(3))
+        d2 = tuple(Df.take(fj + k * n) for k in range(3))
         rs = r[ci] + r[cj] + margin
         touch = seg_seg_sq(p1, d1, p2, d2) <= rs * rs
         out[nk[touch]] = True
@@ -277,8 +299,7 @@ class Checker:
         if len(rest) == 0:
             return
         rr = r[cs[rest]] + margin
-        d = self.tri.batch_distance(a[rest], b[rest], rr)
-        touch = d <= rr
+        touch = self.tri.batch_touch(a[rest], b[rest], rr)
         hit[ns[rest[touch]]] = True
         left = rest[~touch]
         left = left[~hit[ns[left]]]

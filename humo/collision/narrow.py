@@ -18,6 +18,20 @@ from humo.collision import geometry as geo
 #: allows for gets coarser cells rather than a grid that cannot be allocated.
 MAX_CELLS = 2**24
 MAX_ENTRIES = 2**24
+#: [m] what :meth:`TriangleSet.batch_touch` adds to R before a bounding sphere proves a
+#: triangle out of reach: far above the rounding of dc - rho (about 1e-15 m in a 100 m scene).
+TOUCH_PAD = 1e-9
+
+
+def _centre_distance(P: np.ndarray, D: np.ndarray, center: np.ndarray, it: np.ndarray, tri: np.ndarray) -> np.ndarray:
+    """Distances (n,) from segments P[it] + t D[it], t in [0, 1], to the points center[tri]."""
+    p = tuple(P[:, k][it] for k in range(3))
+    d = tuple(D[:, k][it] for k in range(3))
+    w = tuple(center[:, k][tri] - p[k] for k in range(3))
+    L2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
+    t = np.clip((w[0] * d[0] + w[1] * d[1] + w[2] * d[2]) / np.where(L2 > 0, L2, 1.0), 0.0, 1.0)
+    x, y, z = w[0] - t * d[0], w[1] - t * d[1], w[2] - t * d[2]
+    return np.sqrt(x * x + y * y + z * z)
 
 
 def cell_size(lo: np.ndarray, hi: np.ndarray, tlo: np.ndarray, thi: np.ndarray, g: float) -> float:
@@ -138,6 +152,15 @@ class TriangleSet:
         self.center = c
         self.radius = np.sqrt(np.maximum(np.maximum(((v0 - c) ** 2).sum(1), ((v1 - c) ** 2).sum(1)), ((v2 - c) ** 2).sum(1)))
         tlo, thi = np.minimum(np.minimum(v0, v1), v2), np.maximum(np.maximum(v0, v1), v2)
+        self.box_lo = tuple(np.ascontiguousarray(tlo[:, k]) for k in range(3))
+        self.box_hi = tuple(np.ascontiguousarray(thi[:, k]) for k in range(3))
+        # Unit normals; a degenerate triangle gets 0, which proves nothing (h = 0 on both ends).
+        n = np.cross(v1 - v0, v2 - v0)
+        ln = np.sqrt((n * n).sum(1))
+        n = n / np.where(ln > 0.0, ln, 1.0)[:, None]
+        self.normal = tuple(np.ascontiguousarray(n[:, k]) for k in range(3))
+        # How far the vertices lie off that plane: rounding, or a sliver's ill-defined normal.
+        self.plane_dev = np.maximum(np.abs((n * (v1 - v0)).sum(1)), np.abs((n * (v2 - v0)).sum(1)))
         lo, hi = tlo.min(0) - 1e-6, thi.max(0) + 1e-6
         self.lo, self.hi = lo, hi
         fine = cell_size(lo, hi, tlo, thi, fine)
@@ -232,6 +255,69 @@ class TriangleSet:
             out[it[first]] = np.minimum(out[it[first]], np.sqrt(np.minimum.reduceat(sq, first)))
         out[out > R] = np.inf
         return out
+
+    def batch_touch(self, P: np.ndarray, Q: np.ndarray, R: np.ndarray, max_cells: int = 600) -> np.ndarray:
+        """(K,) bool: some triangle lies within R_k (K,) of segment [P_k, Q_k] (K, 3), i.e.
+        ``batch_distance(P, Q, R) <= R``, decided with less exact work.
+
+        A triangle lies within its bounding sphere (centre on the triangle, radius rho), so
+        with dc the segment's distance to the centre, dc - rho <= distance <= dc: dc <= R
+        proves a touch, dc - rho > R + TOUCH_PAD proves none.  The exact kernel runs only on
+        the triangles in between, of the segments that no triangle proved touching."""
+        P, Q, R = (np.asarray(x, float) for x in (P, Q, R))
+        K = len(P)
+        out = np.zeros(K, bool)
+        if K == 0:
+            return out
+        lo = np.minimum(P, Q) - R[:, None]
+        hi = np.maximum(P, Q) + R[:, None]
+        live = np.all((hi >= self.lo) & (lo <= self.hi), axis=1)
+        fine = self._fine
+        span = np.prod(np.floor((np.minimum(hi, self.hi) - np.maximum(lo, self.lo)) / fine.g) + 1, axis=1)
+        D = Q - P
+        for which, sel in ((0, live & (span <= max_cells)), (1, live & (span > max_cells))):
+            items = np.flatnonzero(sel)
+            if len(items) == 0:
+                continue
+            grid = fine if which == 0 else self.grids[1]
+            it, tri = grid.pairs(items, P[items], Q[items], R[items])
+            if len(it) == 0:
+                continue
+            dc = _centre_distance(P, D, self.center, it, tri)
+            Rk = R[it]
+            sure = dc <= Rk
+            out[it[sure]] = True
+            band = ~out[it] & (dc - self.radius[tri] <= Rk + TOUCH_PAD)
+            it, tri = it[band], tri[band]
+            keep = self._may_reach(P, Q, R, it, tri)
+            it, tri = it[keep], tri[keep]
+            if len(it) == 0:
+                continue
+            key = np.unique(it * len(self.tris) + tri)  # a triangle sits in several cells
+            it, tri = key // len(self.tris), key % len(self.tris)
+            sq = geo.seg_tri_sq(tuple(P[:, k][it] for k in range(3)), tuple(D[:, k][it] for k in range(3)),
+                                tuple(x[tri] for x in self.a), tuple(x[tri] for x in self.ab), tuple(x[tri] for x in self.ac))
+            out[it[np.sqrt(sq) <= R[it]]] = True
+        return out
+
+    def _may_reach(self, P, Q, R, it, tri) -> np.ndarray:
+        """(n,) bool, False where segment it (of P, Q (K, 3)) is proven farther than R[it] from
+        triangle tri: by the gap between their bounding boxes, or by both end points lying on
+        one side of the triangle's plane, farther than R + plane_dev from it (long slivers and
+        large faces, whose bounding spheres say little)."""
+        Rp = R[it] + TOUCH_PAD
+        g2 = np.zeros(len(it))
+        for k in range(3):
+            p, q = P[:, k][it], Q[:, k][it]
+            g = np.maximum(np.maximum(self.box_lo[k][tri] - np.maximum(p, q), np.minimum(p, q) - self.box_hi[k][tri]), 0.0)
+            g2 += g * g
+        hp = hq = 0.0
+        for k in range(3):
+            nk, ak = self.normal[k][tri], self.a[k][tri]
+            hp = hp + nk * (P[:, k][it] - ak)
+            hq = hq + nk * (Q[:, k][it] - ak)
+        off_plane = (hp * hq > 0.0) & (np.minimum(np.abs(hp), np.abs(hq)) > Rp + self.plane_dev[tri])
+        return (g2 <= Rp * Rp) & ~off_plane
 
     def nearest_obstacles(self, p: np.ndarray, q: np.ndarray, R: float, n_obstacles: int) -> np.ndarray:
         """Exact distance from segment [p, q] to every obstacle (n_obstacles,), inf beyond R."""

@@ -135,6 +135,25 @@ def test_self_collision_found(room, model, rng):
     assert any(b in model.capsule_names for _, b, _ in ch.explain(Q[n]))
 
 
+@pytest.mark.parametrize("limit", [0, 10**12])
+def test_self_collision_both_sphere_passes_agree(room, model, rng, limit, monkeypatch):
+    """The pair-by-pair sphere test (large batches) and the one-pass one (small) give the
+    same answers, the ones of the exact distances."""
+    from humo.collision import checker as checker_mod
+    from humo.collision.geometry import segment_segment_distance
+
+    sc, ch = room
+    Q = np.repeat(sc.start[None], 300, 0)
+    Q[:, 3:] = rng.uniform(model.lower[3:], model.upper[3:], (300, model.dof - 3))
+    A, B, r = kin.capsules(model, Q)
+    i, j = ch.body.pairs.T
+    expect = (segment_segment_distance(A[:, i], B[:, i], A[:, j], B[:, j]) <= r[i] + r[j]).any(1)
+    As, Bs = (np.ascontiguousarray(x.transpose(1, 2, 0)) for x in (A, B))  # (C, 3, n)
+    monkeypatch.setattr(checker_mod, "SELF_VECTOR_LIMIT", limit)
+    assert np.array_equal(ch._self_hits(As, Bs, ch.body.pairs, 0.0), expect)
+    assert 0.1 < expect.mean() < 0.95
+
+
 def test_edges(room, model):
     sc, ch = room
     q = sc.start

@@ -86,6 +86,36 @@ def test_batch_distance_matches_brute_force(rng):
     assert np.all(np.isinf(d[~within]))
 
 
+def _soup(rng):
+    """Small dense triangles, large faces, long slivers, degenerate ones (collinear, a point)."""
+    import trimesh
+
+    dense = np.asarray(trimesh.creation.icosphere(subdivisions=4, radius=0.2).triangles)
+    big = rng.uniform(-1.0, 1.0, (40, 3, 3))
+    sliver = big[:20].copy()
+    sliver[:, 2] = sliver[:, 0] + rng.uniform(1e-9, 1e-3, (20, 1)) * (sliver[:, 1] - sliver[:, 0])
+    flat = big[20:30].copy()
+    flat[:, 2] = 0.5 * (flat[:, 0] + flat[:, 1])  # collinear: zero area
+    point = np.repeat(rng.uniform(-0.5, 0.5, (5, 1, 3)), 3, axis=1)
+    return np.concatenate([dense, big, sliver, flat, point])
+
+
+def test_batch_touch_is_batch_distance_within_r(rng):
+    tris = _soup(rng)
+    ts = TriangleSet(tris, np.zeros(len(tris), int))
+    P = rng.uniform(-1.2, 1.2, (3000, 3))
+    Q = P + rng.normal(0, 0.15, (3000, 3))
+    Q[:100] = P[:100]  # points
+    R = rng.uniform(0.0, 0.15, 3000)
+    d = ts.batch_distance(P, Q, R)
+    touch = ts.batch_touch(P, Q, R)
+    assert np.array_equal(touch, d <= R)
+    assert 0.1 < touch.mean() < 0.9
+    # and exactly at the boundary: R set to the distance itself
+    near = np.isfinite(d)
+    assert np.array_equal(ts.batch_touch(P[near], Q[near], d[near]), np.ones(near.sum(), bool))
+
+
 def test_surface_samples_cover_every_triangle(rng):
     tris = rng.uniform(-0.5, 0.5, (200, 3, 3))
     tris[:20, 2] = tris[:20, 0] + 1e-4 * (tris[:20, 1] - tris[:20, 0])  # slivers
