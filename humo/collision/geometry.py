@@ -51,6 +51,16 @@ def seg_seg_sq(p1, d1, p2, d2, a=None, e=None):
     par = denom <= _EPS * (a * e + _EPS)
     s = np.clip((b * f - c * e) / np.where(par, 1.0, denom), 0.0, 1.0)
     s[par] = 0.0
+    if np.all(a > _EPS) and np.all(e > _EPS):  # no segment is a point (capsules): fewer passes, same values
+        t = (b * s + f) / e
+        lo = t < 0.0
+        hi = t > 1.0
+        s = np.where(lo, np.clip(-c / a, 0.0, 1.0), np.where(hi, np.clip((b - c) / a, 0.0, 1.0), s))
+        np.clip(t, 0.0, 1.0, out=t)
+        dx = r[0] + d1[0] * s - d2[0] * t
+        dy = r[1] + d1[1] * s - d2[1] * t
+        dz = r[2] + d1[2] * s - d2[2] * t
+        return dx * dx + dy * dy + dz * dz
     e_ok = e > _EPS
     a_ok = a > _EPS
     e_safe = np.where(e_ok, e, 1.0)
