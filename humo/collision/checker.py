@@ -144,6 +144,18 @@ class Checker:
         with the best of the eight surrounding centres (fine=2, what the checker uses)."""
         t = self.body.fine_samples[c] if fine else self.body.samples[c]
         spacing = self.body.fine_spacing[c] if fine else self.body.spacing[c]
+        n = a.shape[1]
+        if n * len(t) <= CHUNK:
+            return self._field_bounds_pass(a, b, t, fine, 0.5 * spacing, rr)
+        # In chunks of about CHUNK sample points, whose temporaries stay in cache.
+        lower, upper = np.empty(n), np.empty(n)
+        step = max(1, CHUNK // len(t))
+        for s0 in range(0, n, step):
+            sl = slice(s0, s0 + step)
+            lower[sl], upper[sl] = self._field_bounds_pass(a[:, sl], b[:, sl], t, fine, 0.5 * spacing, rr)
+        return lower, upper
+
+    def _field_bounds_pass(self, a, b, t, fine, half_spacing, rr):
         P = a[:, None, :] + t[None, :, None] * (b - a)[:, None, :]  # (3, K, n)
         if fine == 2:
             lo_pt, hi_pt, ok = self.field.corner_bounds(P)
@@ -154,9 +166,7 @@ class Checker:
         if not ok.all():
             out = ~ok
             lo_pt[out] = self._outside_lower(P[:, out])
-        lower = lo_pt.min(0) - 0.5 * spacing - rr
-        upper = hi_pt.min(0) - rr
-        return lower, upper
+        return lo_pt.min(0) - half_spacing - rr, hi_pt.min(0) - rr
 
     # -- the public checks -----------------------------------------------------------------
     def in_collision(self, Q, support=None, capsules=None, *, margin: float = 0.0,

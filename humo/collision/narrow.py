@@ -18,6 +18,9 @@ from humo.collision import geometry as geo
 #: allows for gets coarser cells rather than a grid that cannot be allocated.
 MAX_CELLS = 2**24
 MAX_ENTRIES = 2**24
+#: Segments per pass of :meth:`TriangleSet.batch_touch` (about 100 candidate triangles
+#: each): bounds the memory of a large batch; smaller passes measured no faster.
+TOUCH_ITEMS = 2048
 #: [m] what :meth:`TriangleSet.batch_touch` adds to R before a bounding sphere proves a
 #: triangle out of reach: far above the rounding of dc - rho (about 1e-15 m in a 100 m scene).
 TOUCH_PAD = 1e-9
@@ -276,29 +279,32 @@ class TriangleSet:
         span = np.prod(np.floor((np.minimum(hi, self.hi) - np.maximum(lo, self.lo)) / fine.g) + 1, axis=1)
         D = Q - P
         for which, sel in ((0, live & (span <= max_cells)), (1, live & (span > max_cells))):
-            items = np.flatnonzero(sel)
-            if len(items) == 0:
-                continue
-            grid = fine if which == 0 else self.grids[1]
-            it, tri = grid.pairs(items, P[items], Q[items], R[items])
-            if len(it) == 0:
-                continue
-            dc = _centre_distance(P, D, self.center, it, tri)
-            Rk = R[it]
-            sure = dc <= Rk
-            out[it[sure]] = True
-            band = ~out[it] & (dc - self.radius[tri] <= Rk + TOUCH_PAD)
-            it, tri = it[band], tri[band]
-            keep = self._may_reach(P, Q, R, it, tri)
-            it, tri = it[keep], tri[keep]
-            if len(it) == 0:
-                continue
-            key = np.unique(it * len(self.tris) + tri)  # a triangle sits in several cells
-            it, tri = key // len(self.tris), key % len(self.tris)
-            sq = geo.seg_tri_sq(tuple(P[:, k][it] for k in range(3)), tuple(D[:, k][it] for k in range(3)),
-                                tuple(x[tri] for x in self.a), tuple(x[tri] for x in self.ab), tuple(x[tri] for x in self.ac))
-            out[it[np.sqrt(sq) <= R[it]]] = True
+            grid = fine if which == 0 else None
+            every = np.flatnonzero(sel)
+            for s0 in range(0, len(every), TOUCH_ITEMS):
+                self._touch_pass(every[s0:s0 + TOUCH_ITEMS], P, Q, D, R, grid or self.grids[1], out)
         return out
+
+    def _touch_pass(self, items, P, Q, D, R, grid, out) -> None:
+        """:meth:`batch_touch` for ``items`` through ``grid``, setting ``out[items]``."""
+        it, tri = grid.pairs(items, P[items], Q[items], R[items])
+        if len(it) == 0:
+            return
+        dc = _centre_distance(P, D, self.center, it, tri)
+        Rk = R[it]
+        sure = dc <= Rk
+        out[it[sure]] = True
+        band = ~out[it] & (dc - self.radius[tri] <= Rk + TOUCH_PAD)
+        it, tri = it[band], tri[band]
+        keep = self._may_reach(P, Q, R, it, tri)
+        it, tri = it[keep], tri[keep]
+        if len(it) == 0:
+            return
+        key = np.unique(it * len(self.tris) + tri)  # a triangle sits in several cells
+        it, tri = key // len(self.tris), key % len(self.tris)
+        sq = geo.seg_tri_sq(tuple(P[:, k][it] for k in range(3)), tuple(D[:, k][it] for k in range(3)),
+                            tuple(x[tri] for x in self.a), tuple(x[tri] for x in self.ab), tuple(x[tri] for x in self.ac))
+        out[it[np.sqrt(sq) <= R[it]]] = True
 
     def _may_reach(self, P, Q, R, it, tri) -> np.ndarray:
         """(n,) bool, False where segment it (of P, Q (K, 3)) is proven farther than R[it] from

@@ -154,6 +154,26 @@ def test_self_collision_both_sphere_passes_agree(room, model, rng, limit, monkey
     assert 0.1 < expect.mean() < 0.95
 
 
+def test_chunked_passes_give_the_same_bits(room, model, rng, monkeypatch):
+    """The field bounds and the self-collision kernel run in cache-sized chunks; any chunk
+    size gives the same answers, bit for bit."""
+    from humo.collision import checker as checker_mod
+
+    sc, ch = room
+    Q = np.repeat(sc.start[None], 400, 0)
+    Q[:, :3] += rng.normal(0, 0.3, (400, 3))
+    Q[:, 3:] = rng.uniform(model.lower[3:], model.upper[3:], (400, model.dof - 3))
+    A, B = (np.ascontiguousarray(x.transpose(1, 2, 0)) for x in kin.capsules(model, Q)[:2])
+    c = int(np.argmax(ch.body.half_length))
+    whole = [ch._field_bounds(A[c], B[c], c, 0.05, fine=f) for f in (0, 2)]
+    hits = ch.in_collision(Q)
+    monkeypatch.setattr(checker_mod, "CHUNK", 7)
+    for f, (lo, hi) in zip((0, 2), whole):
+        lo2, hi2 = ch._field_bounds(A[c], B[c], c, 0.05, fine=f)
+        assert np.array_equal(lo, lo2) and np.array_equal(hi, hi2)
+    assert np.array_equal(ch.in_collision(Q), hits)
+
+
 def test_edges(room, model):
     sc, ch = room
     q = sc.start
