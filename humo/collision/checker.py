@@ -202,28 +202,27 @@ class Checker:
         if fl.any():
             low = np.minimum(A[fl, 2], B[fl, 2]) - (r[fl] + margin)[:, None]
             hit |= (low < self.floor_z).any(0)
-        # 3. obstacles through the field
+        # 3. obstacles through the field: first one lookup at every capsule's midpoint with
+        # its bounding sphere, for all capsules at once; then capsule by capsule, on what that
+        # left open and nothing has hit yet.
         open_items = []
-        for c in self._order[mask[self._order]]:
-            live = np.flatnonzero(~hit)
-            if len(live) == 0:
-                break
-            a, b = A[c][:, live], B[c][:, live]
-            rr = r[c] + margin
-            e, ok = self.field.lookup(0.5 * (a + b))
-            sure_free = ok & (e - self.field.slack_lo > self.body.half_length[c] + rr)
-            rest = live[~sure_free]
+        caps = self._order[mask[self._order]]
+        e, ok = self.field.lookup(0.5 * (A[caps] + B[caps]).transpose(1, 0, 2))  # (K, N)
+        reach = (self.body.half_length[caps] + (r[caps] + margin))[:, None]
+        maybe = ~(ok & (e - self.field.slack_lo > reach))
+        for k, c in enumerate(caps):
+            rest = np.flatnonzero(maybe[k] & ~hit)
             if len(rest) == 0:
                 continue
-            sel = ~sure_free
-            lower, upper = self._field_bounds(a[:, sel], b[:, sel], c, rr)
+            a, b = A[c][:, rest], B[c][:, rest]
+            rr = r[c] + margin
+            lower, upper = self._field_bounds(a, b, c, rr)
             hit[rest[upper < 0.0]] = True
             amb = np.flatnonzero((lower <= 0.0) & (upper >= 0.0))
-            sel = np.flatnonzero(~sure_free)
             for fine in (2,):  # then every centimetre, each with the best of 8 voxel centres
                 if len(amb) == 0:
                     break
-                lower, upper = self._field_bounds(a[:, sel[amb]], b[:, sel[amb]], c, rr, fine=fine)
+                lower, upper = self._field_bounds(a[:, amb], b[:, amb], c, rr, fine=fine)
                 hit[rest[amb[upper < 0.0]]] = True
                 amb = amb[(lower <= 0.0) & (upper >= 0.0)]
             if len(amb):
