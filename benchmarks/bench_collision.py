@@ -115,6 +115,10 @@ def _throughput() -> dict:
         out[name] = N / common.best_of(lambda: ch.in_collision(X))
         out[name + "_cpu"] = N / _best_cpu(lambda: ch.in_collision(X))
         out[name + "_answers"] = hashlib.sha256(np.packbits(ch.in_collision(X)).tobytes()).hexdigest()[:12]
+    # edge_free, the planner's other load: 50 edges between near configurations (about 15k checks)
+    qa, qb = Qn[:50], Qn[50:100]
+    out["edges"] = 50 / _best_cpu(lambda: ch.edge_free(qa, qb), 3)
+    out["edges_answers"] = hashlib.sha256(np.packbits(ch.edge_free(qa, qb)).tobytes()).hexdigest()[:12]
     return out
 
 
@@ -139,7 +143,7 @@ def compare(old: Path, rounds: int = 3) -> None:
             res = subprocess.run([sys.executable, __file__, "--throughput-json"], env=env, check=True,
                                  capture_output=True, text=True).stdout
             r = json.loads(res.strip().splitlines()[-1])
-            for k, v in r.items():
+            for k, v in r.items():  # rates: the best round; answers: must not change between rounds
                 best[label][k] = max(best[label].get(k, 0.0), v) if isinstance(v, float) else v
     b, a = best["before"], best["after"]
     rows = []
@@ -152,6 +156,11 @@ def compare(old: Path, rounds: int = 3) -> None:
                      ">= 100,000" if k == "near" else "-", ("yes" if a[k] >= 1e5 else "NO") if k == "near" else "-"))
         rows.append((f"  same answers as before ({k})", "yes" if a[k + "_answers"] == b[k + "_answers"] else "NO",
                      "yes", "yes" if a[k + "_answers"] == b[k + "_answers"] else "NO"))
+    rows.append((f"edge_free, 50 near edges: before", f"{b['edges']:,.1f} edges/s CPU", "-", "-"))
+    rows.append((f"edge_free, 50 near edges: after", f"{a['edges']:,.1f} edges/s CPU ({a['edges'] / b['edges']:.2f}x)",
+                 "-", "-"))
+    rows.append(("  same answers as before (edges)", "yes" if a["edges_answers"] == b["edges_answers"] else "NO", "yes",
+                 "yes" if a["edges_answers"] == b["edges_answers"] else "NO"))
     common.table(f"collision before/after: Walk & Bend, best of {rounds} alternating rounds", rows)
     print(f"\nload average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
 
