@@ -6,6 +6,7 @@ within the limits, 2 bad input or usage); ``--debug`` shows the traceback instea
 from __future__ import annotations
 
 import logging
+import signal
 import sys
 
 import click
@@ -58,8 +59,9 @@ class Terminated(BaseException):
         self.signum = signum
 
 
-#: A signal that arrived during an import, to raise once the import is over.
-_PENDING: dict[str, int | None] = {"signum": None}
+#: A signal that arrived during an import, to raise once the import is over, and the SIGALRM
+#: handler its retry timer displaced (SIGALRM is only touched while a signal is held).
+_PENDING: dict = {"signum": None, "alarm": None}
 _RETRY_S = 0.02  # [s] how often a held signal looks again whether the import is over
 
 
@@ -76,17 +78,26 @@ def _on_signal(signum, frame):
     # Each command imports its stage's modules when it runs, after these handlers are in place,
     # and trimesh wraps its optional imports in ``except BaseException``, which would swallow
     # Terminated.  So a signal that arrives during an import is held until the import is over.
-    if _importing(frame):
+    if _importing(frame) and hasattr(signal, "SIGALRM"):
         _hold(signum)
         return
     raise Terminated(signum)
 
 
 def _hold(signum: int) -> None:
-    import signal
-
     _PENDING["signum"] = signum
+    if _PENDING["alarm"] is None:
+        _PENDING["alarm"] = (signal.signal(signal.SIGALRM, _on_alarm),)
     signal.setitimer(signal.ITIMER_REAL, _RETRY_S)
+
+
+def _release() -> None:
+    """Drop a held signal and give SIGALRM back."""
+    _PENDING["signum"] = None
+    if _PENDING["alarm"] is not None:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, _PENDING["alarm"][0])
+        _PENDING["alarm"] = None
 
 
 def _on_alarm(_signum, frame):
@@ -101,8 +112,6 @@ def _on_alarm(_signum, frame):
 
 
 def _install_signal_handlers() -> dict:
-    import signal
-
     old = {}
     for name in ("SIGTERM", "SIGHUP"):
         sig = getattr(signal, name, None)
@@ -111,15 +120,11 @@ def _install_signal_handlers() -> dict:
                 old[sig] = signal.signal(sig, _on_signal)
             except ValueError:  # not the main thread (the tests' runners): leave them alone
                 pass
-    if old and hasattr(signal, "SIGALRM"):
-        old[signal.SIGALRM] = signal.signal(signal.SIGALRM, _on_alarm)
     return old
 
 
 def main(argv: list[str] | None = None) -> int:
     """Run the CLI; returns the exit code (also used by the tests)."""
-    import signal
-
     argv = sys.argv[1:] if argv is None else list(argv)
     debug = "--debug" in argv
     previous = _install_signal_handlers()
@@ -132,9 +137,7 @@ def main(argv: list[str] | None = None) -> int:
         click.echo(f"error: terminated by signal {exc.signum}; nothing half-written was left", err=True)
         return 128 + exc.signum
     finally:
-        if getattr(signal, "SIGALRM", None) in previous:
-            signal.setitimer(signal.ITIMER_REAL, 0)
-        _PENDING["signum"] = None
+        _release()
         for sig, handler in previous.items():
             signal.signal(sig, handler)
 

@@ -53,3 +53,13 @@ def test_a_signal_during_a_stage_import_still_terminates(tmp_path):
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert proc.returncode == 128 + 15, proc.stderr
     assert proc.stderr.strip().startswith("error: terminated by signal 15")
+
+
+def test_sigalrm_is_left_alone_when_no_signal_is_held(capsys):
+    import signal
+
+    from humo.cli.main import main
+
+    before = signal.getsignal(signal.SIGALRM)
+    assert main(["--help"]) == 0
+    assert signal.getsignal(signal.SIGALRM) is before
