@@ -39,6 +39,12 @@ from humo.errors import ConfigError
 log = logging.getLogger(__name__)
 
 DEPTH_CAP = 0.25  # [m] how deep inside a solid the clearance looks for the surface
+#: Self-collision pair-configurations (pairs x batch) up to which the sphere test runs as one
+#: (P, n) pass; larger batches go pair by pair (measured crossover on Walk & Bend).
+SELF_VECTOR_LIMIT = 200_000
+#: Elements per pass of the exact kernels: 16k float64 temporaries (128 kB) stay in cache,
+#: about 30 % faster than whole-batch passes (measured, 2-core Xeon).
+CHUNK = 16384
 
 
 class Checker:
@@ -138,6 +144,18 @@ class Checker:
         with the best of the eight surrounding centres (fine=2, what the checker uses)."""
         t = self.body.fine_samples[c] if fine else self.body.samples[c]
         spacing = self.body.fine_spacing[c] if fine else self.body.spacing[c]
+        n = a.shape[1]
+        if n * len(t) <= CHUNK:
+            return self._field_bounds_pass(a, b, t, fine, 0.5 * spacing, rr)
+        # In chunks of about CHUNK sample points, whose temporaries stay in cache.
+        lower, upper = np.empty(n), np.empty(n)
+        step = max(1, CHUNK // len(t))
+        for s0 in range(0, n, step):
+            sl = slice(s0, s0 + step)
+            lower[sl], upper[sl] = self._field_bounds_pass(a[:, sl], b[:, sl], t, fine, 0.5 * spacing, rr)
+        return lower, upper
+
+    def _field_bounds_pass(self, a, b, t, fine, half_spacing, rr):
         P = a[:, None, :] + t[None, :, None] * (b - a)[:, None, :]  # (3, K, n)
         if fine == 2:
             lo_pt, hi_pt, ok = self.field.corner_bounds(P)
@@ -148,9 +166,7 @@ class Checker:
         if not ok.all():
             out = ~ok
             lo_pt[out] = self._outside_lower(P[:, out])
-        lower = lo_pt.min(0) - 0.5 * spacing - rr
-        upper = hi_pt.min(0) - rr
-        return lower, upper
+        return lo_pt.min(0) - half_spacing - rr, hi_pt.min(0) - rr
 
     # -- the public checks -----------------------------------------------------------------
     def in_collision(self, Q, support=None, capsules=None, *, margin: float = 0.0,
@@ -186,28 +202,27 @@ class Checker:
         if fl.any():
             low = np.minimum(A[fl, 2], B[fl, 2]) - (r[fl] + margin)[:, None]
             hit |= (low < self.floor_z).any(0)
-        # 3. obstacles through the field
+        # 3. obstacles through the field: first one lookup at every capsule's midpoint with
+        # its bounding sphere, for all capsules at once; then capsule by capsule, on what that
+        # left open and nothing has hit yet.
         open_items = []
-        for c in self._order[mask[self._order]]:
-            live = np.flatnonzero(~hit)
-            if len(live) == 0:
-                break
-            a, b = A[c][:, live], B[c][:, live]
-            rr = r[c] + margin
-            e, ok = self.field.lookup(0.5 * (a + b))
-            sure_free = ok & (e - self.field.slack_lo > self.body.half_length[c] + rr)
-            rest = live[~sure_free]
+        caps = self._order[mask[self._order]]
+        e, ok = self.field.lookup(0.5 * (A[caps] + B[caps]).transpose(1, 0, 2))  # (K, N)
+        reach = (self.body.half_length[caps] + (r[caps] + margin))[:, None]
+        maybe = ~(ok & (e - self.field.slack_lo > reach))
+        for k, c in enumerate(caps):
+            rest = np.flatnonzero(maybe[k] & ~hit)
             if len(rest) == 0:
                 continue
-            sel = ~sure_free
-            lower, upper = self._field_bounds(a[:, sel], b[:, sel], c, rr)
+            a, b = A[c][:, rest], B[c][:, rest]
+            rr = r[c] + margin
+            lower, upper = self._field_bounds(a, b, c, rr)
             hit[rest[upper < 0.0]] = True
             amb = np.flatnonzero((lower <= 0.0) & (upper >= 0.0))
-            sel = np.flatnonzero(~sure_free)
             for fine in (2,):  # then every centimetre, each with the best of 8 voxel centres
                 if len(amb) == 0:
                     break
-                lower, upper = self._field_bounds(a[:, sel[amb]], b[:, sel[amb]], c, rr, fine=fine)
+                lower, upper = self._field_bounds(a[:, amb], b[:, amb], c, rr, fine=fine)
                 hit[rest[amb[upper < 0.0]]] = True
                 amb = amb[(lower <= 0.0) & (upper >= 0.0)]
             if len(amb):
@@ -220,7 +235,7 @@ class Checker:
             keep &= within[pairs[:, 0]] & within[pairs[:, 1]]
         pairs = pairs[keep]
         if len(live) and len(pairs):
-            hit[live[self._self_hits(A[:, :, live], B[:, :, live], pairs, 2.0 * margin)]] = True
+            hit[live[self._self_hits(A.take(live, axis=2), B.take(live, axis=2), pairs, 2.0 * margin)]] = True
         # 5. the exact narrow phase for what the field left open
         if open_items:
             self._narrow(A, B, open_items, hit, margin)
@@ -230,26 +245,46 @@ class Checker:
         """(n,) bool for segments A, B (C, 3, n)."""
         r, hl = self.body.radius, self.body.half_length
         i, j = pairs[:, 0], pairs[:, 1]
+        n = A.shape[2]
+        A = np.ascontiguousarray(A)
         # Bounding spheres in float32 (half the memory traffic); the 1 mm pad covers rounding.
-        reach = (hl[i] + hl[j] + r[i] + r[j] + margin + 1e-3).astype(np.float32)[:, None]
-        dist2 = None
-        for k in range(3):
-            Mk = (0.5 * (A[:, k] + B[:, k])).astype(np.float32)  # (C, n)
-            dk = Mk[i] - Mk[j]                                   # (P, n)
-            dist2 = dk * dk if dist2 is None else dist2 + dk * dk
-        near = dist2 < reach * reach                             # (P, n)
-        out = np.zeros(A.shape[2], bool)
-        pk, nk = np.nonzero(near)
+        reach = (hl[i] + hl[j] + r[i] + r[j] + margin + 1e-3).astype(np.float32)
+        reach2 = reach * reach
+        M = (0.5 * (A + B)).astype(np.float32)                  # (C, 3, n)
+        if n * len(pairs) <= SELF_VECTOR_LIMIT:  # small batches: one pass over (P, n)
+            d2 = None
+            for k in range(3):
+                dk = M[i, k] - M[j, k]                          # (P, n)
+                d2 = dk * dk if d2 is None else d2 + dk * dk
+            pk, nk = np.nonzero(d2 < reach2[:, None])
+        else:  # large batches: pair by pair on contiguous rows, which stay in cache
+            Mx, My, Mz = M[:, 0], M[:, 1], M[:, 2]
+            near = []
+            for a, b, q in zip(i.tolist(), j.tolist(), reach2):
+                dx, dy, dz = Mx[a] - Mx[b], My[a] - My[b], Mz[a] - Mz[b]
+                dx *= dx
+                dy *= dy
+                dz *= dz
+                dx += dy
+                dx += dz
+                near.append(np.flatnonzero(dx < q))
+            nk = np.concatenate(near)
+            pk = np.repeat(np.arange(len(pairs)), [len(x) for x in near])
+        out = np.zeros(n, bool)
         if len(pk) == 0:
             return out
-        ci, cj = i[pk], j[pk]
-        p1 = tuple(A[ci, k, nk] for k in range(3))
-        d1 = tuple(B[ci, k, nk] - A[ci, k, nk] for k in range(3))
-        p2 = tuple(A[cj, k, nk] for k in range(3))
-        d2 = tuple(B[cj, k, nk] - A[cj, k, nk] for k in range(3))
-        rs = r[ci] + r[cj] + margin
-        touch = seg_seg_sq(p1, d1, p2, d2) <= rs * rs
-        out[nk[touch]] = True
+        # Gather the segments from the flat (C, 3, n) arrays, one index per pair end, in
+        # chunks whose temporaries stay in cache.
+        Af, Df = A.reshape(-1), (B - A).reshape(-1)
+        for s0 in range(0, len(pk), CHUNK):
+            ci, cj, nc = i[pk[s0:s0 + CHUNK]], j[pk[s0:s0 + CHUNK]], nk[s0:s0 + CHUNK]
+            fi, fj = ci * (3 * n) + nc, cj * (3 * n) + nc
+            p1 = tuple(Af.take(fi + k * n) for k in range(3))
+            d1 = tuple(Df.take(fi + k * n) for k in range(3))
+            p2 = tuple(Af.take(fj + k * n) for k in range(3))
+            d2 = tuple(Df.take(fj + k * n) for k in range(3))
+            rs = r[ci] + r[cj] + margin
+            out[nc[seg_seg_sq(p1, d1, p2, d2) <= rs * rs]] = True
         return out
 
     def _narrow(self, A, B, open_items, hit, margin) -> None:
@@ -277,8 +312,7 @@ class Checker:
         if len(rest) == 0:
             return
         rr = r[cs[rest]] + margin
-        d = self.tri.batch_distance(a[rest], b[rest], rr)
-        touch = d <= rr
+        touch = self.tri.batch_touch(a[rest], b[rest], rr)
         hit[ns[rest[touch]]] = True
         left = rest[~touch]
         left = left[~hit[ns[left]]]
