@@ -98,6 +98,53 @@ def held_out_distance(model, Q: np.ndarray, ref: np.ndarray) -> np.ndarray:
     return np.array(out)
 
 
+def walk_stats(model, a, scene) -> dict | None:
+    """The walk phase (phase 0) of a motion artifact ``a``: its stances (humo check's foot
+    skate: a contact point's slide while on the floor), duration and root speed; None when
+    the motion does not walk."""
+    from humo.check.support import foot_skate, scene_groups
+
+    ph = a.arrays.get("phase")
+    if ph is None or not (np.asarray(ph) == 0).any() or len(np.unique(ph)) < 2:
+        return None
+    w = np.asarray(ph) == 0
+    Q, t = a.q[w], a.t[w]
+    travel = float(np.linalg.norm(np.diff(Q[:, :2], axis=0), axis=1).sum())
+    if travel < 0.5:
+        return None
+    st = foot_skate(model, Q, scene_groups(scene), scene.floor_z)
+    slide = np.array([s.slide for s in st])
+    v = np.linalg.norm(np.diff(Q[:, :2], axis=0), axis=1) / np.maximum(np.diff(t), 1e-9)
+    return {"stances": len(st), "under_2cm": int((slide < 0.02).sum()), "max_slide": float(slide.max()),
+            "duration": float(t[-1] - t[0]), "root_speed_max": float(v.max())}
+
+
+def walk_table(model, rows) -> None:
+    """Per scene that walks: HMP and HMT-II stances, the share with skate under 2 cm, the worst
+    slide, the walk's duration and its largest root speed."""
+    from humo import scene as scene_mod
+    from humo.io import artifacts
+
+    out = []
+    for s, (_, _, done, _) in rows.items():
+        sc = scene_mod.load(ROOT / "scenes" / f"{s}.yaml")
+        m = sc.model(model)
+        for r in done:
+            pair = [walk_stats(m, artifacts.load(Path(r["dir"]) / f), sc) for f in ("hmp.npz", "hmt2.npz")]
+            if pair[1] is not None:
+                out.append((s, r["seed"], *pair))
+    if not out:
+        return
+    print("\n| scene | seed | stances under 2 cm skate HMP / HMT-II | worst slide HMP / HMT-II [mm] | walk [s] | root speed max [m/s] |")
+    print("|---|---|---|---|---|---|")
+    for s, k, h, w in out:
+        hs = f"{h['under_2cm']}/{h['stances']}" if h else "-"
+        hm = f"{1000 * h['max_slide']:.0f}" if h else "-"
+        print(f"| {s} | {k} | {hs} / {w['under_2cm']}/{w['stances']} | {hm} / {1000 * w['max_slide']:.1f} | "
+              f"{w['duration']:.1f} | {w['root_speed_max']:.2f} |")
+    print("target: every stance's skate under 2 cm")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("scenes", nargs="*", default=SCENES)
@@ -177,6 +224,7 @@ def main() -> None:
             a, b = (np.mean([x[2] for x in q[k]], axis=0) for k in ("HMP", "HMT-II"))
             ja, jb = (np.median([x[3] for x in q[k]]) for k in ("HMP", "HMT-II"))
             print(f"| {s} | " + " | ".join(f"{x:.3f} / {y:.3f}" for x, y in zip(a, b)) + f" | {ja:.3g} / {jb:.3g} |")
+    walk_table(model, rows)
     t2 = table2.rows({(r["scene"], r["seed"]): r["summary"] for r in results})
     print(f"\n## Table 2: seconds per module, median over seeds {' '.join(map(str, seeds))}, beside the paper's")
     print(f"machine: {common.machine()} ({len(os.sched_getaffinity(0))} usable), {args.jobs} runs at a time, "
