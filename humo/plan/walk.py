@@ -63,7 +63,7 @@ DOUBLE_SUPPORT = 0.1  # [s] shortest double support when the weight passes to th
 DOUBLE_SUPPORT_TIME = 0.3  # [s] ... slowed down to last this long (the CoM moves over while both feet stand)
 STEP_HALF_WIDTH = 0.05  # [m] a stance foot at least this far to its side of the path
 SWING_HOLD = 0.1     # share of a swing at each end where the foot only lifts or lowers
-SWING_LIFT = 0.05     # [m] a swinging foot lifted this much more at mid-swing than the clip's
+SWING_LIFT = 0.08     # [m] a swinging foot lifted this much more at mid-swing than the clip's
 TURN_RATE = 1.5        # [rad/s] fastest heading change of a walk (a brisk turn on the spot)
 WALK_SPEED = 1.4       # [m/s] fastest root speed of a walk
 
