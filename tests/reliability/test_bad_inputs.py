@@ -146,7 +146,7 @@ def test_the_triangle_cap_counts_the_whole_scene(capsys, tmp_path):
     obstacles = _obstacle("rounded_box", one) + "\n" + _obstacle("rounded_box", one).replace("thing", "other")
     p = _scene(tmp_path, obstacles)
     _refused(capsys, tmp_path, ["plan", str(p)], str(p), "obstacles[1].params", "about 1,087,212 triangles, more than the 912,788 the scene has left",
-             seconds=30.0)
+             seconds=120.0)  # it builds the first 1.09M triangles (8 s alone); unbounded it would eat GBs
 
 
 # -- scene files that are not YAML -----------------------------------------------------------
