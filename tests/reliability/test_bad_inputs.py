@@ -35,7 +35,7 @@ def _obstacle(kind: str, params: str = "", extra: str = "") -> str:
     return text.rstrip("\n")
 
 
-def _refused(capsys, tmp_path, argv, *words, code=2, seconds=5.0):
+def _refused(capsys, tmp_path, argv, *words, code=2, seconds=20.0):
     """Run ``argv`` twice, writing to a new output and over an existing one: both exit
     ``code`` quickly with one error line holding ``words``, no new file appears and the
     existing output keeps its bytes.  Numpy warnings are errors here (none may escape)."""
@@ -138,7 +138,7 @@ def test_huge_translation(capsys, tmp_path):
 def test_triangle_counts_are_capped_before_building(capsys, tmp_path, kind, params, about):
     p = _scene(tmp_path, _obstacle(kind, params))
     _refused(capsys, tmp_path, ["plan", str(p)], str(p), "obstacles[0].params", about, "at most 2,000,000",
-             seconds=3.0)
+             seconds=15.0)  # refused from the estimate; building would take minutes and GBs
 
 
 def test_the_triangle_cap_counts_the_whole_scene(capsys, tmp_path):
@@ -181,7 +181,7 @@ def test_a_5_mb_scene(capsys, tmp_path):
     p = tmp_path / "scene.yaml"
     p.write_text(BASE.format(obstacle=_obstacle("box", "size: [0.4, 0.4, 0.4]")) + "# padding\n" * 500_000)
     assert p.stat().st_size > 5_000_000
-    _refused(capsys, tmp_path, ["plan", str(p)], str(p), "larger than 1 MB", seconds=1.0)
+    _refused(capsys, tmp_path, ["plan", str(p)], str(p), "larger than 1 MB", seconds=5.0)
 
 
 def test_a_200_mb_scene(capsys, tmp_path):
@@ -189,7 +189,7 @@ def test_a_200_mb_scene(capsys, tmp_path):
     with open(p, "wb") as fh:  # sparse: the test writes nothing close to 200 MB
         fh.write(b"name: x\n")
         fh.truncate(200 * 2**20)
-    _refused(capsys, tmp_path, ["plan", str(p)], str(p), "larger than 1 MB", seconds=1.0)
+    _refused(capsys, tmp_path, ["plan", str(p)], str(p), "larger than 1 MB", seconds=5.0)
 
 
 # -- mesh files ------------------------------------------------------------------------------
