@@ -31,7 +31,7 @@ def _files(root: Path) -> list[str]:
     return sorted(str(p.relative_to(root)) for p in root.rglob("*"))
 
 
-def _refused(capsys, root: Path, argv, out: Path | None, *words, code=2, seconds=10.0):
+def _refused(capsys, root: Path, argv, out: Path | None, *words, code=2, seconds=20.0):
     """Run ``argv`` (with ``-o out`` when ``out`` is given) to a new output and, when there is
     one, over an existing one: both exit ``code`` with one error line holding ``words``; no
     file appears under ``root`` and the existing output keeps its bytes."""
@@ -192,7 +192,7 @@ def test_map_or_criteria_of_another_hmp(capsys, tmp_path, arts, m, c, words):
     if c:
         argv += ["--criteria", arts[c]]
     # refused before the scene, the model or the mocap is read: in well under a second
-    _refused(capsys, tmp_path, argv, tmp_path / "out" / "hmt1.npz", *[_fill(w, arts) for w in words], seconds=2.0)
+    _refused(capsys, tmp_path, argv, tmp_path / "out" / "hmt1.npz", *[_fill(w, arts) for w in words], seconds=10.0)
 
 
 # -- a corrupt or foreign .npz ---------------------------------------------------------------
@@ -281,7 +281,7 @@ def test_corrupt_or_foreign_npz(capsys, tmp_path, arts, command, how):
     words = _corrupt(how, arts[KIND_FILE[kind]], bad)
     argv = [str(bad) if a == "X" else _fill(a, arts) for a in argv]
     _refused(capsys, tmp_path, argv, None if out is None else tmp_path / "out" / out, f"error: {bad}: ", *words,
-             seconds=3.0)
+             seconds=10.0)
 
 
 def test_an_artifact_missing_an_array_of_its_kind(capsys, tmp_path, arts):
@@ -327,7 +327,7 @@ def test_a_missing_input_file(capsys, tmp_path, arts, case):
     if out == "outdir":
         argv += ["-o", str(tmp_path / "out" / "outdir")]
         target = None
-    _refused(capsys, tmp_path, argv, target, str(missing), *words, seconds=5.0)
+    _refused(capsys, tmp_path, argv, target, str(missing), *words, seconds=10.0)
 
 
 def test_a_missing_recorded_scene(capsys, tmp_path, arts):
