@@ -151,3 +151,50 @@ def test_the_balance_polygon_slides_from_foot_to_foot():
     assert sup[2:5].tolist() == [[False, True]] * 3            # the new foot's polygon ...
     assert np.allclose(off[2:5, 0], [0.3, 0.2, 0.1])           # ... slid back, less each frame
     assert np.allclose(off[[0, 1, 5, 6]], 0) and sup[0].tolist() == [True, False]
+
+
+@pytest.mark.realdata
+def test_hmt2_walk_takes_steps_that_do_not_skate(model, shared_dir, tmp_path):
+    """A 3 m walk on an open floor with a real walking clip's gait: the feet step (stances
+    alternate), no stance skates 2 cm by humo check's measure, every frame stands statically
+    balanced on the feet that are down, and the walk ends where the HMP's does."""
+    from humo.check.support import foot_skate, on_floor
+    from humo.collision import Checker
+    from humo.mocap import load_database
+    from humo.motion.balance import com_margin
+    from humo.motion.metric import travel_weights
+    from humo.plan.replan import ReplanConfig
+
+    p = tmp_path / "open.yaml"
+    p.write_text("name: open\nfloor: {height: 0.0}\nbounds: {lo: [-0.5, -0.5, 0.5], hi: [3.5, 0.5, 1.1]}\n"
+                 "locomotion: walk\n"
+                 "obstacles:\n  - {name: far, type: box, params: {size: [0.2, 0.2, 0.2]}, pose: {translation: [0, 3, 0.1]}}\n"
+                 "start: {posture: stand, support: [lfoot, rfoot], root: {x: 0.0, y: 0.0}}\n"
+                 "goal: {posture: stand, support: [lfoot, rfoot], root: {x: 3.0, y: 0.0}}\n"
+                 "task: {time_limit: 30, seed: 0}\n")
+    sc = scene_mod.load(p)
+    m = sc.model(model)
+    ch = Checker(sc, m)
+    n = 120
+    Qh = np.repeat(m.postures["stand"][None], n, axis=0)
+    Qh[:, 0] = np.linspace(0.0, 3.0, n)   # the HMP's walk: the standing body glides 3 m
+    db = load_database(shared_dir / "cmu", m)
+    c = db.clips[db.clip_index("16_15")]
+    t1 = np.linspace(0.0, 2.5, n)
+    Q1 = Qh.copy()
+    Q1[1:-1, 18:] = np.asarray(c.q, float)[0, 18:]     # HMT-I: the clip's upper body, arms off the hips
+    ctx = StepContext(m, ch, ("lfoot", "rfoot"), Qh[0], 0.01, 0.02, travel_weights(m), balance=False)
+    Q, t, st = walk_mod.replan_walk(ctx, Q1, t1, Qh, None, ("lfoot", "rfoot"), ReplanConfig(),
+                                    clip=(np.asarray(c.q, float), float(c.fps), 0, len(c.q) - 1))
+    assert st["mode"] == "clip gait" and "whole frame" not in st["from_hmp_frames"]
+    assert np.allclose(Q[0], Qh[0]) and np.allclose(Q[-1], Qh[-1])
+    stances = foot_skate(m, Q, ("lfoot", "rfoot"), 0.0)
+    assert sum(s.foot == "lfoot" for s in stances) >= 3 and sum(s.foot == "rfoot" for s in stances) >= 3
+    assert max(s.slide for s in stances) < 0.02
+    down = on_floor(m, Q, ("lfoot", "rfoot"), 0.0)
+    assert down.any(axis=1).all()                       # a foot is always down ...
+    assert (~down).any(axis=0).all()                    # ... and each foot lifts
+    for k, feet in enumerate([("lfoot", "rfoot"), ("lfoot",), ("rfoot",)]):
+        rows = np.flatnonzero((down == np.array([f in feet for f in ("lfoot", "rfoot")])).all(axis=1))
+        if len(rows):
+            assert com_margin(m, Q[rows], feet).min() >= -1e-6
