@@ -441,7 +441,7 @@ def replan_walk(ctx: StepContext, Q1: np.ndarray, t1: np.ndarray, Qh: np.ndarray
         _log_failures(ctx, Q, bad, support, "upper body")
     # ducking: the head brought DUCK_STEP lower per round where the walk collides, by IK on
     # the lower body and the torso with the feet held (the pelvis lowers, the knees and the
-    # trunk bend); the round with the fewest failing frames is kept
+    # trunk bend); each ducked stretch is kept from the round where it fails least
     duck = np.zeros(n)
     bend = np.concatenate([A1, np.asarray(m.components["A2"])])
     best = (int(bad.sum()), Q, bad, duck)
@@ -456,9 +456,18 @@ def replan_walk(ctx: StepContext, Q1: np.ndarray, t1: np.ndarray, Qh: np.ndarray
         duck = duck + w
         bad = failing_frames(ctx, Q)
         log.debug("walk: ducking %.2f m: %d failing frames", duck.max(), int(bad.sum()))
-        if bad.sum() < best[0]:
-            best = (int(bad.sum()), Q, bad, duck)
-    _, Q, bad, duck = best  # the round with the fewest failing frames
+        # each stretch that was ducked is kept from the round where it fails least (one
+        # stretch may need to go deeper while another is done)
+        _, Qb, bad_b, duck_b = best
+        Qb, duck_b = Qb.copy(), duck_b.copy()
+        for a, b in _runs(w > 0, 1):
+            lo, hi = max(a - 1, 0), min(b + 2, n)
+            if bad[lo:hi].sum() < bad_b[lo:hi].sum():
+                Qb[a:b + 1], duck_b[a:b + 1] = Q[a:b + 1], duck[a:b + 1]
+        bad_b = failing_frames(ctx, Qb)
+        if bad_b.sum() <= best[0]:
+            best = (int(bad_b.sum()), Qb, bad_b, duck_b)
+    _, Q, bad, duck = best  # every stretch at its best round
     if duck.any():
         replaced["ducked"] = int((duck > 0).sum())
         replaced["duck_depth"] = float(duck.max())
@@ -470,10 +479,11 @@ def replan_walk(ctx: StepContext, Q1: np.ndarray, t1: np.ndarray, Qh: np.ndarray
             log.debug("walk: still failing after ducking: frames %s; alone %s; step %s", ii.tolist(),
                       check_configurations(ctx, Q[ii], None).astype(int).tolist(),
                       np.round(np.abs(Q[np.minimum(ii + 1, n - 1)] - Q[ii]) @ ctx.weights, 3).tolist())
-    for _ in range(8):  # the last resort, wider each time: the HMP's whole frame (its feet glide)
+    for k in range(8):  # the last resort, wider each time: the HMP's whole frame (its feet glide)
         if not bad.any():
             break
-        w = _dilate(bad, t, cfg.walk_blend)
+        # narrow first (a third of walk_blend), so that as few stances as can be glide
+        w = _dilate(bad, t, cfg.walk_blend * min(1.0, (k + 1) / 3))
         Q = (1 - w[:, None]) * Q + w[:, None] * H
         replaced["whole frame"] = replaced.get("whole frame", 0) + int((w > 0).sum())
         bad = failing_frames(ctx, Q)
