@@ -9,7 +9,7 @@ MOCAP  ?= deepmimic
 JOBS   ?= 2
 
 .PHONY: install test fuzz test-blender demo clean \
-        bench bench-kernels bench-table2 bench-fig7 bench-scale bench-stages bench-ompl
+        bench bench-kernels bench-table2 bench-fig7 bench-scale bench-scaling bench-stages bench-ompl
 
 install: $(STAMP)
 
@@ -77,7 +77,7 @@ BENCH_SEEDS := $(SEEDS)
 endif
 SHARED    ?= $(abspath ../shared)
 BENCH_OUT ?= out/bench
-BENCH_TARGETS := bench-kernels bench-table2 bench-fig7 bench-scale bench-stages bench-ompl
+BENCH_TARGETS := bench-kernels bench-table2 bench-fig7 bench-scale bench-scaling bench-stages bench-ompl
 
 bench: install
 	@for t in $(BENCH_TARGETS); do echo "== make $$t"; $(MAKE) --no-print-directory $$t || exit 1; done
@@ -111,6 +111,13 @@ bench-fig7: install
 bench-scale: install
 	$(BIN)/python benchmarks/bench_scale.py --jobs $(shell seq -s, 1 $(JOBS)) --cmu $(SHARED)/cmu \
 	  --out $(BENCH_OUT)/scale --json $(BENCH_OUT)/scale.json
+
+# Growth with size (issue 15, Scale): planning and criteria time against Walk & Bend refined
+# 1x, 4x, 16x in triangles; mapping and PS against ../shared/cmu repeated 1x, 4x, 16x in frames;
+# peak memory per case, each in its own process under an 8 GB address-space limit.
+bench-scaling: install
+	$(BIN)/python benchmarks/bench_scaling.py --cmu $(SHARED)/cmu --out $(BENCH_OUT)/scaling \
+	  --json $(BENCH_OUT)/scaling.json --png docs/img/scaling.png
 
 # The rest, stage by stage: planning, blend stages, mocap, rendering.
 bench-stages: install

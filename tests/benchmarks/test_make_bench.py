@@ -40,10 +40,12 @@ def test_table2_takes_seeds_and_jobs_from_the_command_line():
 def test_bench_calls_every_target_in_turn_and_test_runs_none():
     out = dry("bench")
     order = re.findall(r"^== make (bench-[a-z0-9]+)$", out, re.M)
-    assert order == ["bench-kernels", "bench-table2", "bench-fig7", "bench-scale", "bench-stages", "bench-ompl"]
-    for script in ("bench_run.py", "bench_scale.py", "bench_ompl.py", "run_all.py kinematics collision"):
+    assert order == ["bench-kernels", "bench-table2", "bench-fig7", "bench-scale", "bench-scaling",
+                     "bench-stages", "bench-ompl"]
+    for script in ("bench_run.py", "bench_scale.py", "bench_scaling.py", "bench_ompl.py",
+                   "run_all.py kinematics collision"):
         assert script in out
-    assert "docs/img/fig7-picking.png" in out
+    assert "docs/img/fig7-picking.png" in out and "--png docs/img/scaling.png" in out
     assert "benchmarks/" not in dry("test")
 
 

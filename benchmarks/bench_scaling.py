@@ -1,0 +1,470 @@
+"""How planning and criteria time grow with the scene's triangle count, and mapping and PS
+time with the mocap database's size (issue 15, "Scale"); peak memory per case.
+
+    python benchmarks/bench_scaling.py [--factors 1,4,16] [--db-factors 1,4,16] [--seed 0]
+                                       [--cmu DIR] [--mem-limit-gb 8] [--out DIR] [--json F]
+                                       [--png docs/img/scaling.png]
+
+1. Triangles.  scenes/walk_bend.yaml refined into a temporary folder, 1x, 4x and 16x its
+   triangles with the same geometry: every obstacle's tessellation parameters raised
+   (:func:`refine`: ``detail``, ``flat`` and ``count`` by sqrt(k), ``sections`` by k).  Per
+   case, in its own process: scene load, collision setup (distance field cold, a fresh
+   cache), ``humo.plan.planner.plan`` on a fixed seed (its own search: seconds and
+   configurations checked), and the criteria stage (CLR, PS, TV) on one fixed motion, the 1x
+   case's MAP, so that every case scores the same frames.  The scene loader refuses more
+   than ``humo.scene.loader.MAX_TRIANGLES`` (2,000,000); the child raises that cap for a case
+   above it and the table says so (``humo plan`` itself would refuse that scene).
+2. Mocap database.  ../shared/cmu indexed once (``humo mocap index``), then 1x, 4x and 16x its
+   frames by repeating every clip under other names and clustering the result again
+   (``humo.mocap.database.build``, what ``humo mocap index`` does on a folder of symlinked
+   copies, minus the retargeting).  Per case: the mapping stage on the 1x HMP and the
+   criteria stage on its MAP; also PS with the *kept postures* repeated k times (repeated
+   frames fall into the postures they repeat, so the clustered database does not grow).
+3. Peak memory: every case runs in a child process under ``RLIMIT_AS`` (``--mem-limit-gb``),
+   its maximum resident set size from ``os.wait4``; target under 2 GB.  A case that exceeds
+   the limit (MemoryError or killed) or ``--case-timeout`` is reported as such.
+
+Prints a table per study, a fitted exponent per curve (time ~ size^b, least squares in
+log-log) with one sentence each, the load average, and writes ``--png`` and ``--json``.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import resource
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+import common
+
+ROOT = Path(__file__).resolve().parents[1]
+BIN = Path(sys.executable).parent
+TARGET_GB = 2.0
+WALK_BEND = ROOT / "scenes" / "walk_bend.yaml"
+
+#: Tessellation parameters by how they multiply the triangle count: a surface grid
+#: (``detail``, ``flat``, ``count``: triangles ~ n^2) or a ring (``sections``: ~ n).
+GRID_PARAMS = ("detail", "flat", "count")
+RING_PARAMS = ("sections",)
+
+
+# -- pure helpers (tests/benchmarks/test_scaling.py) -------------------------------------------
+def refine_params(kind: str, params: dict, factor: int) -> dict:
+    """An obstacle's ``params`` with its tessellation raised ~``factor`` x in triangles, the
+    geometry unchanged.  Parameters the YAML leaves out take the generator's default."""
+    from humo.scene import loader
+
+    if factor == 1:
+        return dict(params)
+    spec = loader.PRIMITIVES[kind][1]
+    lin = math.sqrt(factor)
+    out = dict(params)
+    for name, (_, default) in spec.items():
+        value = params.get(name, default)
+        if name in GRID_PARAMS and isinstance(value, int):
+            out[name] = max(1, int(round(value * lin)))
+        elif name in RING_PARAMS and isinstance(value, int):
+            out[name] = int(value * factor)
+        elif name == "subdivisions" and isinstance(value, int):
+            out[name] = value + int(round(math.log(factor, 4)))
+    return out
+
+
+def estimate_triangles(doc: dict) -> int:
+    """Upper bound of a scene document's triangles from ``humo.scene.primitives.TRIANGLES``."""
+    from humo.scene import loader, primitives
+
+    total = 0
+    for ob in doc["obstacles"]:
+        spec = loader.PRIMITIVES[ob["type"]][1]
+        full = {k: d for k, (_, d) in spec.items() if d is not None} | dict(ob.get("params") or {})
+        total += primitives.TRIANGLES[ob["type"]](**full)
+    return total
+
+
+def refine(doc: dict, factor: int) -> dict:
+    """A scene document (parsed YAML) with every generated obstacle refined ``factor`` x."""
+    out = dict(doc)
+    obs = []
+    for ob in doc["obstacles"]:
+        ob = dict(ob)
+        if ob["type"] != "mesh":
+            ob["params"] = refine_params(ob["type"], dict(ob.get("params") or {}), factor)
+        obs.append(ob)
+    out["obstacles"] = obs
+    out["name"] = f"{doc['name']}_x{factor}"
+    return out
+
+
+def fit_exponent(sizes, seconds) -> float:
+    """b of seconds ~ a * size^b, least squares on log-log; nan with fewer than two finite,
+    positive points or a single size."""
+    x, y = np.asarray(sizes, float), np.asarray(seconds, float)
+    ok = np.isfinite(x) & np.isfinite(y) & (x > 0) & (y > 0)
+    if ok.sum() < 2 or np.ptp(np.log(x[ok])) == 0:
+        return float("nan")
+    return float(np.polyfit(np.log(x[ok]), np.log(y[ok]), 1)[0])
+
+
+def growth_sentence(what: str, unit: str, sizes, seconds) -> str:
+    """One sentence on how ``seconds`` grows with ``sizes``."""
+    pts = [(s, t) for s, t in zip(sizes, seconds) if t is not None and np.isfinite(t) and t > 0]
+    if len(pts) < 2:
+        return f"{what}: fewer than two measured cases, no fit."
+    b = fit_exponent(*zip(*pts))
+    (s0, t0), (s1, t1) = pts[0], pts[-1]
+    if b < 0.2:
+        kind = "about flat"
+    elif b < 0.8:
+        kind = "sublinear"
+    elif b < 1.2:
+        kind = "about linear"
+    else:
+        kind = "superlinear"
+    return (f"{what}: {kind}, time ~ size^{b:.2f} ({t0:.3g} s at {s0:,.0f} {unit} -> {t1:.3g} s at "
+            f"{s1:,.0f} {unit}, {s1 / s0:.1f}x the size, {t1 / t0:.2f}x the time).")
+
+
+# -- children ------------------------------------------------------------------------------
+def _limit_memory(gb: float):
+    def apply():
+        b = int(gb * 2**30)
+        resource.setrlimit(resource.RLIMIT_AS, (b, b))
+    return apply
+
+
+def run_case(spec: dict, mem_gb: float, timeout: float, env: dict) -> dict:
+    """Run one case (``spec``) in a child under RLIMIT_AS; its result with ``peak_mb`` and
+    ``status`` ("ok", "memory limit", "timeout", "failed: ...")."""
+    res_path = Path(spec["result"])
+    res_path.unlink(missing_ok=True)
+    err_path = res_path.with_suffix(".err")
+    load0 = os.getloadavg()[0]
+    t0 = time.perf_counter()
+    with open(err_path, "w") as err:
+        p = subprocess.Popen([sys.executable, __file__, "--child", json.dumps(spec)], stdout=err, stderr=err,
+                             env=env, preexec_fn=_limit_memory(mem_gb), cwd=ROOT)
+        status = None
+        while True:
+            pid, code, ru = os.wait4(p.pid, os.WNOHANG)
+            if pid:
+                break
+            if time.perf_counter() - t0 > timeout:
+                p.send_signal(signal.SIGKILL)
+                pid, code, ru = os.wait4(p.pid, 0)
+                status = f"timeout ({timeout:.0f} s)"
+                break
+            time.sleep(0.2)
+    p.returncode = 0  # reaped by wait4
+    wall = time.perf_counter() - t0
+    out = json.loads(res_path.read_text()) if res_path.exists() else {}
+    tail = err_path.read_text()[-1500:]
+    if status is None:
+        if os.WIFEXITED(code) and os.WEXITSTATUS(code) == 0 and out:
+            status = "ok"
+        elif "MemoryError" in tail or "bad_alloc" in tail or "Cannot allocate" in tail or \
+                (os.WIFSIGNALED(code) and os.WTERMSIG(code) in (signal.SIGSEGV, signal.SIGABRT, signal.SIGKILL)):
+            status = f"memory limit ({mem_gb:g} GB address space)" if "Memory" in tail or "alloc" in tail \
+                else f"killed by signal {os.WTERMSIG(code)} (memory limit {mem_gb:g} GB?)"
+        else:
+            last = [ln for ln in tail.strip().splitlines() if ln.strip()]
+            status = "failed: " + (last[-1][:200] if last else f"exit {code}")
+    out.update(status=out.get("status", status) if status == "ok" else status, wall=wall,
+               peak_mb=ru.ru_maxrss / 1024, load=[load0, os.getloadavg()[0]])
+    return out
+
+
+def _child(spec: dict) -> None:
+    """One case, in this process; writes its figures to ``spec["result"]`` as it goes."""
+    logging_setup()
+    from humo import model as model_mod
+    from humo import scene as scene_mod
+    from humo.blend import settings as blend_settings
+    from humo.blend.stages import criteria_stage, map_stage
+    from humo.collision import Checker
+    from humo.context import Context
+    from humo.io import artifacts
+    from humo.scene import loader
+
+    out: dict = {"mode": spec["mode"]}
+    res_path = Path(spec["result"])
+
+    def dump():
+        res_path.write_text(json.dumps(out, indent=1) + "\n")
+
+    if spec.get("raise_cap"):
+        loader.MAX_TRIANGLES = int(spec["raise_cap"])
+    base = model_mod.load()
+    t0 = time.perf_counter()
+    sc = scene_mod.load(spec["scene"], base)
+    out["load_s"] = time.perf_counter() - t0
+    out["triangles"] = int(sum(len(o.mesh.faces) for o in sc.obstacles))
+    t0 = time.perf_counter()
+    model = sc.model(base)
+    checker = Checker(sc, model)
+    out["setup_s"] = time.perf_counter() - t0
+    dump()
+    ctx = Context(Path(spec["scene"]), sc, base, model, _checker=checker)
+    cfg = blend_settings.load()
+    seed = int(spec["seed"])
+
+    def criteria(art):
+        t0 = time.perf_counter()
+        c = criteria_stage(art, ctx, db, spec["db"], cfg, np.random.default_rng(seed))
+        return {"criteria_s": time.perf_counter() - t0, **{k: float(c.meta["seconds"][k]) for k in ("clr", "ps", "tv")}}
+
+    if spec["mode"] == "scene":
+        from humo.errors import PlanningFailed
+        from humo.io.artifacts import Artifact, make_meta
+        from humo.plan.planner import plan
+
+        t0 = time.perf_counter()
+        try:
+            res = plan(sc, base, seed=seed, time_limit=float(spec["time_limit"]), checker=checker)
+        except PlanningFailed as exc:
+            out.update(plan_s=time.perf_counter() - t0, plan_ok=False, plan_error=str(exc)[:200])
+            res = None
+        else:
+            s = res.stats["seconds"]
+            out.update(plan_s=time.perf_counter() - t0, plan_ok=True, planning_s=float(s["planning"]),
+                       checked=int(sum(p.get("checked", 0) for p in res.stats["phases"])), frames=len(res.q))
+        dump()
+        db = ctx.database(spec["db"])
+        if spec.get("save") and res is not None:
+            meta = make_meta(scene_path=spec["scene"], model=base, seed=seed, seconds=res.stats["seconds"],
+                             planner=res.stats)
+            hmp = Artifact("HMP", res.q, res.t, meta, {"s": res.s, "phase": res.phase})
+            artifacts.save(spec["save"] + "/hmp.npz", hmp)
+            artifacts.save(spec["save"] + "/map.npz", map_stage(hmp, ctx, db, spec["db"], cfg))
+        fixed = spec.get("fixed_map") or (spec["save"] + "/map.npz" if spec.get("save") else None)
+        if fixed and Path(fixed).exists():
+            out.update(criteria(artifacts.load(fixed, "MAP")))
+    else:  # "mocap": the database repeated k times
+        from humo.blend.criteria import posture_similarity
+        from humo.mocap import load_database
+        from humo.mocap.database import PostureDB, build
+        from humo.mocap.database import Clip
+
+        k = int(spec["factor"])
+        db1 = load_database(spec["db"], model)
+        t0 = time.perf_counter()
+        clips = [Clip(c.name if r == 0 else f"{c.name}~{r}", c.source, c.fps, c.q, c.bad)
+                 for r in range(k) for c in db1.clips]
+        db = build(clips, model, threshold=db1.threshold, meta=dict(db1.meta)) if k > 1 else db1
+        out["index_s"] = time.perf_counter() - t0 if k > 1 else 0.0
+        out["frames"] = int(db.n_frames)
+        out["postures"] = int(sum(len(p) for p in db.postures.values()))
+        dump()
+        hmp = artifacts.load(spec["hmp"], "HMP")
+        t0 = time.perf_counter()
+        mapped = map_stage(hmp, ctx, db, spec["db"], cfg)
+        out["map_s"] = time.perf_counter() - t0
+        out["search_mapping"] = float(mapped.meta["seconds"]["search_mapping"])
+        dump()
+        out.update(criteria(mapped))
+        dump()
+        tiled = PostureDB(db1.clips, {c: np.tile(p, (k, 1)) for c, p in db1.postures.items()},
+                          {c: np.tile(n, k) for c, n in db1.counts.items()},
+                          {c: np.tile(s, (k, 1)) for c, s in db1.source.items()}, db1.threshold, db1.meta)
+        t0 = time.perf_counter()
+        posture_similarity(model, tiled, mapped.q, cfg.criteria.ps)
+        out["ps_tiled_s"] = time.perf_counter() - t0
+        out["postures_tiled"] = int(sum(len(p) for p in tiled.postures.values()))
+    dump()
+
+
+def logging_setup() -> None:
+    import logging
+
+    logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
+
+
+# -- the study -----------------------------------------------------------------------------
+def _fmt(v, spec=".2f"):
+    return "–" if v is None or (isinstance(v, float) and not np.isfinite(v)) else format(v, spec)
+
+
+def _mem(c):
+    return f"{c['peak_mb']:,.0f}" + ("" if c["peak_mb"] < TARGET_GB * 1024 else " (over 2 GB)")
+
+
+def plot(path: Path, tri: list[dict], mocap: list[dict], title: str) -> None:
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(11, 4.4), dpi=110)
+    FigureCanvasAgg(fig)
+    ax1, ax2 = fig.subplots(1, 2)
+    series1 = [("planning (search)", "planning_s", "o-"), ("collision setup (cold)", "setup_s", "s--"),
+               ("CLR", "clr", "^-"), ("criteria stage", "criteria_s", "d-")]
+    for label, key, style in series1:
+        pts = [(c["triangles"], c[key]) for c in tri if c.get(key)]
+        if pts:
+            b = fit_exponent(*zip(*pts))
+            ax1.plot(*zip(*pts), style, label=f"{label} (b = {b:.2f})")
+    ax1.set(xscale="log", yscale="log", xlabel="scene triangles (Walk & Bend refined)", ylabel="seconds",
+            title="time against triangles")
+    ax1.legend(fontsize=8)
+    series2 = [("search & mapping", "search_mapping", "o-"), ("PS (clips repeated)", "ps", "^-"),
+               ("PS (postures repeated)", "ps_tiled_s", "v--"), ("re-clustering", "index_s", "s:")]
+    for label, key, style in series2:
+        pts = [(c["frames"], c[key]) for c in mocap if c.get(key)]
+        if pts:
+            b = fit_exponent(*zip(*pts))
+            ax2.plot(*zip(*pts), style, label=f"{label} (b = {b:.2f})")
+    ax2.set(xscale="log", yscale="log", xlabel="mocap database frames (../shared/cmu repeated)", ylabel="seconds",
+            title="time against database size")
+    ax2.legend(fontsize=8)
+    fig.suptitle(title, fontsize=9)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--child", help=argparse.SUPPRESS)
+    ap.add_argument("--factors", default="1,4,16", help="triangle factors, comma separated ('' skips)")
+    ap.add_argument("--db-factors", default="1,4,16", help="database factors, comma separated ('' skips)")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--time-limit", type=float, default=300.0, help="of each plan [s]")
+    ap.add_argument("--case-timeout", type=float, default=1200.0, help="wall limit of each case [s]")
+    ap.add_argument("--mem-limit-gb", type=float, default=8.0, help="RLIMIT_AS of each case")
+    ap.add_argument("--cmu", default=str(ROOT.parent / "shared" / "cmu"))
+    ap.add_argument("--out", default=None, help="keep the work here (default: a temporary folder)")
+    ap.add_argument("--json", default=None)
+    ap.add_argument("--png", default=str(ROOT / "docs" / "img" / "scaling.png"), help="'' writes none")
+    args = ap.parse_args()
+    if args.child:
+        _child(json.loads(args.child))
+        return
+    if not Path(args.cmu).exists():
+        print("bench_scaling: needs ../shared/cmu; skipped")
+        return
+    factors = [int(x) for x in args.factors.split(",") if x]
+    db_factors = [int(x) for x in args.db_factors.split(",") if x]
+    work = Path(args.out or tempfile.mkdtemp(prefix="humo-bench-scaling-"))
+    work.mkdir(parents=True, exist_ok=True)
+    cache = work / "cache"
+    shutil.rmtree(cache, ignore_errors=True)  # every case builds its distance field cold
+    cache.mkdir()
+    env = {k: v for k, v in os.environ.items() if k not in ("MAKEFLAGS", "MFLAGS", "MAKELEVEL")}
+    env["HUMO_CACHE"] = str(cache)
+    t_start = time.perf_counter()
+    load_start = os.getloadavg()
+    from humo.scene import loader
+
+    db = work / "db.npz"
+    subprocess.run([str(BIN / "humo"), "-q", "mocap", "index", args.cmu, "-o", str(db)], check=True, env=env)
+    doc = yaml.safe_load(WALK_BEND.read_text())
+    base_dir = work / "x1"
+    tri = []
+    for k in sorted(set(factors) | ({1} if db_factors else set())):
+        d = refine(doc, k)
+        path = work / f"walk_bend_x{k}.yaml"
+        path.write_text(f"# scenes/walk_bend.yaml refined {k}x by benchmarks/bench_scaling.py\n"
+                        + yaml.safe_dump(d, sort_keys=False))
+        est = estimate_triangles(d)
+        cap = int(est * 1.1) if est > loader.MAX_TRIANGLES else None
+        spec = {"mode": "scene", "scene": str(path), "seed": args.seed, "time_limit": args.time_limit,
+                "db": str(db), "result": str(work / f"tri_x{k}.json")}
+        if k == 1:
+            base_dir.mkdir(exist_ok=True)
+            spec["save"] = str(base_dir)
+        else:
+            spec["fixed_map"] = str(base_dir / "map.npz")
+        if cap:
+            spec["raise_cap"] = cap
+        print(f"bench_scaling: triangles {k}x (estimate {est:,}) ...", file=sys.stderr, flush=True)
+        r = run_case(spec, args.mem_limit_gb, args.case_timeout, env)
+        r.update(factor=k, estimate=est, cap_raised=bool(cap))
+        if k in factors:
+            tri.append(r)
+        else:
+            tri_base = r  # noqa: F841  (only run for its HMP)
+    mocap = []
+    hmp = base_dir / "hmp.npz"
+    for k in db_factors if hmp.exists() else []:
+        spec = {"mode": "mocap", "scene": str(work / "walk_bend_x1.yaml"), "seed": args.seed, "db": str(db),
+                "hmp": str(hmp), "factor": k, "result": str(work / f"db_x{k}.json")}
+        print(f"bench_scaling: database {k}x ...", file=sys.stderr, flush=True)
+        r = run_case(spec, args.mem_limit_gb, args.case_timeout, env)
+        r.update(factor=k)
+        mocap.append(r)
+
+    total = time.perf_counter() - t_start
+    cores = len(os.sched_getaffinity(0))
+    print(f"\n## Scaling: Walk & Bend refined 1x..{max(factors, default=1)}x in triangles, ../shared/cmu repeated "
+          f"1x..{max(db_factors, default=1)}x in frames")
+    print(f"machine: {common.machine()} ({cores} usable); load average at the start {load_start[0]:.2f} "
+          f"(1 min), {load_start[1]:.2f} (5 min), at the end {os.getloadavg()[0]:.2f}; {total:.0f} s in all; "
+          f"every case in its own process under RLIMIT_AS {args.mem_limit_gb:g} GB; seed {args.seed}, "
+          f"plan time limit {args.time_limit:g} s\n")
+    if tri:
+        print("| triangles | x | load [s] | collision setup, cold [s] | plan [s] | planning (search) [s] | "
+              "configs checked | µs / check | CLR [s] | PS [s] | TV [s] | criteria stage [s] | peak [MB] | "
+              "load avg | status |")
+        print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+        for c in tri:
+            per = c["planning_s"] / c["checked"] * 1e6 if c.get("checked") and c.get("planning_s") else None
+            plan_s = _fmt(c.get("plan_s")) + ("" if c.get("plan_ok", True) else " (no plan)")
+            status = c["status"] + (f"; loader cap raised ({loader.MAX_TRIANGLES:,}): `humo plan` refuses this scene"
+                                    if c.get("cap_raised") else "")
+            print(f"| {c.get('triangles', c['estimate']):,} | {c['factor']} | {_fmt(c.get('load_s'))} | "
+                  f"{_fmt(c.get('setup_s'))} | {plan_s} | {_fmt(c.get('planning_s'))} | "
+                  f"{c.get('checked', '–')} | {_fmt(per, '.1f')} | {_fmt(c.get('clr'))} | {_fmt(c.get('ps'), '.3f')} | "
+                  f"{_fmt(c.get('tv'), '.3f')} | {_fmt(c.get('criteria_s'))} | {_mem(c)} | "
+                  f"{c['load'][0]:.1f}-{c['load'][1]:.1f} | {status} |")
+        n = [c.get("triangles", c["estimate"]) for c in tri]
+        print()
+        for what, key in (("Collision setup (cold)", "setup_s"), ("Planning (search, fixed seed)", "planning_s"),
+                          ("CLR on the fixed motion", "clr"), ("The criteria stage on the fixed motion", "criteria_s")):
+            print("- " + growth_sentence(what, "triangles", n, [c.get(key) for c in tri]))
+        per = [c["planning_s"] / c["checked"] if c.get("checked") and c.get("planning_s") else None for c in tri]
+        print("- " + growth_sentence("Planning time per configuration checked", "triangles", n, per))
+    if mocap:
+        print("\n| frames | x | postures (all components) | re-clustering [s] | search & mapping [s] | PS [s] | "
+              "PS, postures repeated [s] (postures) | CLR [s] | TV [s] | peak [MB] | load avg | status |")
+        print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+        for c in mocap:
+            print(f"| {c.get('frames', 0):,} | {c['factor']} | {c.get('postures', '–')} | {_fmt(c.get('index_s'))} | "
+                  f"{_fmt(c.get('search_mapping'))} | {_fmt(c.get('ps'), '.3f')} | "
+                  f"{_fmt(c.get('ps_tiled_s'), '.3f')} ({c.get('postures_tiled', '–')}) | {_fmt(c.get('clr'))} | "
+                  f"{_fmt(c.get('tv'), '.3f')} | {_mem(c)} | {c['load'][0]:.1f}-{c['load'][1]:.1f} | {c['status']} |")
+        n = [c.get("frames") for c in mocap]
+        print()
+        for what, key in (("Search & mapping", "search_mapping"), ("PS, clips repeated (the postures do not grow)", "ps"),
+                          ("PS, kept postures repeated", "ps_tiled_s"), ("Re-clustering the repeated clips", "index_s")):
+            print("- " + growth_sentence(what, "frames", n, [c.get(key) for c in mocap]))
+    cases = tri + mocap
+    if cases:
+        worst = max(cases, key=lambda c: c["peak_mb"])
+        over = [c for c in cases if c["status"] != "ok"]
+        print(f"\npeak memory: largest {worst['peak_mb']:,.0f} MB ({worst['mode']} {worst['factor']}x), target under "
+              f"{TARGET_GB:g} GB: {'met' if worst['peak_mb'] < TARGET_GB * 1024 else 'NOT met'}; "
+              f"{len(over)} case(s) not ok" + (": " + "; ".join(f"{c['mode']} {c['factor']}x {c['status']}" for c in over)
+                                               if over else ""))
+    if args.png and (tri or mocap):
+        plot(Path(args.png), tri, mocap, f"humo scaling, {common.machine()}, load {load_start[0]:.1f}; "
+             f"python benchmarks/bench_scaling.py --factors {args.factors} --db-factors {args.db_factors}")
+        print(f"wrote {args.png}")
+    if args.json:
+        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.json).write_text(json.dumps({"machine": common.machine(), "load_start": load_start,
+                                               "triangles": tri, "mocap": mocap, "command": " ".join(sys.argv)},
+                                              indent=1) + "\n")
+    print(f"work kept in {work}")
+
+
+if __name__ == "__main__":
+    main()
