@@ -50,6 +50,7 @@ import common
 ROOT = Path(__file__).resolve().parents[1]
 BIN = Path(sys.executable).parent
 TARGET_GB = 2.0
+REPEAT = 5  # the criteria and mapping stages (about a second or less): best of this many
 WALK_BEND = ROOT / "scenes" / "walk_bend.yaml"
 
 #: Tessellation parameters by how they multiply the triangle count: a surface grid
@@ -123,7 +124,9 @@ def growth_sentence(what: str, unit: str, sizes, seconds) -> str:
         return f"{what}: fewer than two measured cases, no fit."
     b = fit_exponent(*zip(*pts))
     (s0, t0), (s1, t1) = pts[0], pts[-1]
-    if b < 0.2:
+    if b < -0.2:
+        kind = "falls (timing noise: the work does not shrink)"
+    elif b < 0.2:
         kind = "about flat"
     elif b < 0.8:
         kind = "sublinear"
@@ -179,7 +182,10 @@ def run_case(spec: dict, mem_gb: float, timeout: float, env: dict) -> dict:
         else:
             last = [ln for ln in tail.strip().splitlines() if ln.strip()]
             status = "failed: " + (last[-1][:200] if last else f"exit {code}")
-    out.update(status=out.get("status", status) if status == "ok" else status, wall=wall,
+    if status != "ok" and out.get("stage"):
+        status += f", during {out['stage']}"
+    out.setdefault("mode", spec["mode"])
+    out.update(status=status, wall=wall,
                peak_mb=ru.ru_maxrss / 1024, load=[load0, os.getloadavg()[0]])
     return out
 
@@ -202,32 +208,49 @@ def _child(spec: dict) -> None:
     def dump():
         res_path.write_text(json.dumps(out, indent=1) + "\n")
 
+    def stage(what):  # so that a case killed part-way says where
+        out["stage"] = what
+        dump()
+
     if spec.get("raise_cap"):
         loader.MAX_TRIANGLES = int(spec["raise_cap"])
     base = model_mod.load()
+    stage("the scene load")
     t0 = time.perf_counter()
     sc = scene_mod.load(spec["scene"], base)
     out["load_s"] = time.perf_counter() - t0
     out["triangles"] = int(sum(len(o.mesh.faces) for o in sc.obstacles))
+    rss_load = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # peak so far [MB]
+    stage("the collision setup")
     t0 = time.perf_counter()
     model = sc.model(base)
     checker = Checker(sc, model)
     out["setup_s"] = time.perf_counter() - t0
+    out["rss_mb"] = {"load": rss_load, "setup": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
     dump()
     ctx = Context(Path(spec["scene"]), sc, base, model, _checker=checker)
     cfg = blend_settings.load()
     seed = int(spec["seed"])
 
     def criteria(art):
-        t0 = time.perf_counter()
-        c = criteria_stage(art, ctx, db, spec["db"], cfg, np.random.default_rng(seed))
-        return {"criteria_s": time.perf_counter() - t0, **{k: float(c.meta["seconds"][k]) for k in ("clr", "ps", "tv")}}
+        """The criteria stage, best of REPEAT (each with the same seed, so the same work)."""
+        best = None
+        for _ in range(REPEAT):
+            t0 = time.perf_counter()
+            c = criteria_stage(art, ctx, db, spec["db"], cfg, np.random.default_rng(seed))
+            r = {"criteria_s": time.perf_counter() - t0, **{k: float(c.meta["seconds"][k]) for k in ("clr", "ps", "tv")}}
+            best = r if best is None else {k: min(best[k], r[k]) for k in r}
+        return best
+
+    def rss():
+        return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
     if spec["mode"] == "scene":
         from humo.errors import PlanningFailed
         from humo.io.artifacts import Artifact, make_meta
         from humo.plan.planner import plan
 
+        stage("planning")
         t0 = time.perf_counter()
         try:
             res = plan(sc, base, seed=seed, time_limit=float(spec["time_limit"]), checker=checker)
@@ -238,7 +261,9 @@ def _child(spec: dict) -> None:
             s = res.stats["seconds"]
             out.update(plan_s=time.perf_counter() - t0, plan_ok=True, planning_s=float(s["planning"]),
                        checked=int(sum(p.get("checked", 0) for p in res.stats["phases"])), frames=len(res.q))
+        out["rss_mb"]["plan"] = rss()
         dump()
+        stage("mapping" if spec.get("save") else "criteria")
         db = ctx.database(spec["db"])
         if spec.get("save") and res is not None:
             meta = make_meta(scene_path=spec["scene"], model=base, seed=seed, seconds=res.stats["seconds"],
@@ -248,7 +273,9 @@ def _child(spec: dict) -> None:
             artifacts.save(spec["save"] + "/map.npz", map_stage(hmp, ctx, db, spec["db"], cfg))
         fixed = spec.get("fixed_map") or (spec["save"] + "/map.npz" if spec.get("save") else None)
         if fixed and Path(fixed).exists():
+            stage("criteria")
             out.update(criteria(artifacts.load(fixed, "MAP")))
+            out["rss_mb"]["criteria"] = rss()
     else:  # "mocap": the database repeated k times
         from humo.blend.criteria import posture_similarity
         from humo.mocap import load_database
@@ -256,30 +283,39 @@ def _child(spec: dict) -> None:
         from humo.mocap.database import Clip
 
         k = int(spec["factor"])
+        stage("the database build")
         db1 = load_database(spec["db"], model)
         t0 = time.perf_counter()
         clips = [Clip(c.name if r == 0 else f"{c.name}~{r}", c.source, c.fps, c.q, c.bad)
                  for r in range(k) for c in db1.clips]
-        db = build(clips, model, threshold=db1.threshold, meta=dict(db1.meta)) if k > 1 else db1
-        out["index_s"] = time.perf_counter() - t0 if k > 1 else 0.0
+        db = build(clips, model, threshold=db1.threshold, meta=dict(db1.meta))  # at 1x too: the same work per frame
+        out["index_s"] = time.perf_counter() - t0
         out["frames"] = int(db.n_frames)
         out["postures"] = int(sum(len(p) for p in db.postures.values()))
         dump()
         hmp = artifacts.load(spec["hmp"], "HMP")
-        t0 = time.perf_counter()
-        mapped = map_stage(hmp, ctx, db, spec["db"], cfg)
-        out["map_s"] = time.perf_counter() - t0
-        out["search_mapping"] = float(mapped.meta["seconds"]["search_mapping"])
+        stage("mapping")
+        best = []
+        for _ in range(REPEAT):
+            t0 = time.perf_counter()
+            mapped = map_stage(hmp, ctx, db, spec["db"], cfg)
+            best.append((time.perf_counter() - t0, float(mapped.meta["seconds"]["search_mapping"])))
+        out["map_s"], out["search_mapping"] = min(best)
         dump()
+        stage("criteria")
         out.update(criteria(mapped))
-        dump()
+        stage("PS with the postures repeated")
         tiled = PostureDB(db1.clips, {c: np.tile(p, (k, 1)) for c, p in db1.postures.items()},
                           {c: np.tile(n, k) for c, n in db1.counts.items()},
                           {c: np.tile(s, (k, 1)) for c, s in db1.source.items()}, db1.threshold, db1.meta)
-        t0 = time.perf_counter()
-        posture_similarity(model, tiled, mapped.q, cfg.criteria.ps)
-        out["ps_tiled_s"] = time.perf_counter() - t0
+        best = float("inf")
+        for _ in range(REPEAT):
+            t0 = time.perf_counter()
+            posture_similarity(model, tiled, mapped.q, cfg.criteria.ps)
+            best = min(best, time.perf_counter() - t0)
+        out["ps_tiled_s"] = best
         out["postures_tiled"] = int(sum(len(p) for p in tiled.postures.values()))
+    out.pop("stage")
     dump()
 
 
@@ -298,6 +334,19 @@ def _mem(c):
     return f"{c['peak_mb']:,.0f}" + ("" if c["peak_mb"] < TARGET_GB * 1024 else " (over 2 GB)")
 
 
+def _notes(ax, cases: list[dict], size_key: str) -> None:
+    """Peak memory per case along the bottom; a dotted line where a case did not finish."""
+    ax.text(0.02, 0.02, "peak memory: " + ", ".join(f"{c['factor']}x {c['peak_mb']:,.0f} MB" for c in cases),
+            transform=ax.transAxes, fontsize=7)
+    for c in cases:
+        if c["status"] != "ok":
+            x = c.get(size_key) or c.get("estimate")
+            if x:
+                ax.axvline(x, color="grey", ls=":")
+                ax.text(x, 0.5, f" {c['factor']}x: {c['status']}", transform=ax.get_xaxis_transform(), fontsize=7,
+                        rotation=90, va="center", ha="right")
+
+
 def plot(path: Path, tri: list[dict], mocap: list[dict], title: str) -> None:
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
@@ -314,7 +363,9 @@ def plot(path: Path, tri: list[dict], mocap: list[dict], title: str) -> None:
             ax1.plot(*zip(*pts), style, label=f"{label} (b = {b:.2f})")
     ax1.set(xscale="log", yscale="log", xlabel="scene triangles (Walk & Bend refined)", ylabel="seconds",
             title="time against triangles")
-    ax1.legend(fontsize=8)
+    _notes(ax1, tri, "triangles")
+    if ax1.get_legend_handles_labels()[0]:
+        ax1.legend(fontsize=8)
     series2 = [("search & mapping", "search_mapping", "o-"), ("PS (clips repeated)", "ps", "^-"),
                ("PS (postures repeated)", "ps_tiled_s", "v--"), ("re-clustering", "index_s", "s:")]
     for label, key, style in series2:
@@ -324,7 +375,9 @@ def plot(path: Path, tri: list[dict], mocap: list[dict], title: str) -> None:
             ax2.plot(*zip(*pts), style, label=f"{label} (b = {b:.2f})")
     ax2.set(xscale="log", yscale="log", xlabel="mocap database frames (../shared/cmu repeated)", ylabel="seconds",
             title="time against database size")
-    ax2.legend(fontsize=8)
+    _notes(ax2, mocap, "frames")
+    if ax2.get_legend_handles_labels()[0]:
+        ax2.legend(fontsize=8)
     fig.suptitle(title, fontsize=9)
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -365,7 +418,11 @@ def main() -> None:
     from humo.scene import loader
 
     db = work / "db.npz"
-    subprocess.run([str(BIN / "humo"), "-q", "mocap", "index", args.cmu, "-o", str(db)], check=True, env=env)
+    t0 = time.perf_counter()
+    with open(work / "index.log", "w") as log:  # its summary table, kept out of ours
+        subprocess.run([str(BIN / "humo"), "-q", "mocap", "index", args.cmu, "-o", str(db)], check=True, env=env,
+                       stdout=log)
+    t_index = time.perf_counter() - t0
     doc = yaml.safe_load(WALK_BEND.read_text())
     base_dir = work / "x1"
     tri = []
@@ -402,6 +459,8 @@ def main() -> None:
         r.update(factor=k)
         mocap.append(r)
 
+    if db_factors and not hmp.exists():
+        print("bench_scaling: the 1x case gave no HMP; the database study is skipped", file=sys.stderr)
     total = time.perf_counter() - t_start
     cores = len(os.sched_getaffinity(0))
     print(f"\n## Scaling: Walk & Bend refined 1x..{max(factors, default=1)}x in triangles, ../shared/cmu repeated "
@@ -441,6 +500,8 @@ def main() -> None:
                   f"{_fmt(c.get('search_mapping'))} | {_fmt(c.get('ps'), '.3f')} | "
                   f"{_fmt(c.get('ps_tiled_s'), '.3f')} ({c.get('postures_tiled', '–')}) | {_fmt(c.get('clr'))} | "
                   f"{_fmt(c.get('tv'), '.3f')} | {_mem(c)} | {c['load'][0]:.1f}-{c['load'][1]:.1f} | {c['status']} |")
+        print(f"\n(the 1x database from `humo mocap index {args.cmu}`: {t_index:.1f} s with the retargeting; "
+              "re-clustering is `humo.mocap.database.build` on the clips repeated k times)")
         n = [c.get("frames") for c in mocap]
         print()
         for what, key in (("Search & mapping", "search_mapping"), ("PS, clips repeated (the postures do not grow)", "ps"),
@@ -448,9 +509,13 @@ def main() -> None:
             print("- " + growth_sentence(what, "frames", n, [c.get(key) for c in mocap]))
     cases = tri + mocap
     if cases:
-        worst = max(cases, key=lambda c: c["peak_mb"])
+        done = [c for c in cases if c["status"] == "ok"] or cases
+        worst = max(done, key=lambda c: c["peak_mb"])
         over = [c for c in cases if c["status"] != "ok"]
-        print(f"\npeak memory: largest {worst['peak_mb']:,.0f} MB ({worst['mode']} {worst['factor']}x), target under "
+        print("\npeak memory [MB] of the triangle cases so far, after: " + "; ".join(
+            f"{c['factor']}x " + ", ".join(f"{k} {v:,.0f}" for k, v in c.get("rss_mb", {}).items()) for c in tri))
+        print(f"\npeak memory: largest of the finished cases {worst['peak_mb']:,.0f} MB ({worst['mode']} "
+              f"{worst['factor']}x), target under "
               f"{TARGET_GB:g} GB: {'met' if worst['peak_mb'] < TARGET_GB * 1024 else 'NOT met'}; "
               f"{len(over)} case(s) not ok" + (": " + "; ".join(f"{c['mode']} {c['factor']}x {c['status']}" for c in over)
                                                if over else ""))
