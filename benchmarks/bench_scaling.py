@@ -57,12 +57,17 @@ WALK_BEND = ROOT / "scenes" / "walk_bend.yaml"
 #: (``detail``, ``flat``, ``count``: triangles ~ n^2) or a ring (``sections``: ~ n).
 GRID_PARAMS = ("detail", "flat", "count")
 RING_PARAMS = ("sections",)
+#: The scene loader's bound on every integer parameter (humo/scene/loader.py ``_params``).  A
+#: cylinder's 96 or 128 sections times 16 pass it; they are held at it (Walk & Bend's two
+#: cylinders are 0.25 % of its triangles, so the total stays ~16x).
+MAX_INT_PARAM = 512
 
 
 # -- pure helpers (tests/benchmarks/test_scaling.py) -------------------------------------------
 def refine_params(kind: str, params: dict, factor: int) -> dict:
     """An obstacle's ``params`` with its tessellation raised ~``factor`` x in triangles, the
-    geometry unchanged.  Parameters the YAML leaves out take the generator's default."""
+    geometry unchanged.  Parameters the YAML leaves out take the generator's default; none
+    goes above the loader's bound ``MAX_INT_PARAM``."""
     from humo.scene import loader
 
     if factor == 1:
@@ -73,11 +78,11 @@ def refine_params(kind: str, params: dict, factor: int) -> dict:
     for name, (_, default) in spec.items():
         value = params.get(name, default)
         if name in GRID_PARAMS and isinstance(value, int):
-            out[name] = max(1, int(round(value * lin)))
+            out[name] = min(MAX_INT_PARAM, max(1, int(round(value * lin))))
         elif name in RING_PARAMS and isinstance(value, int):
-            out[name] = int(value * factor)
+            out[name] = min(MAX_INT_PARAM, int(value * factor))
         elif name == "subdivisions" and isinstance(value, int):
-            out[name] = value + int(round(math.log(factor, 4)))
+            out[name] = min(MAX_INT_PARAM, value + int(round(math.log(factor, 4))))
     return out
 
 

@@ -44,6 +44,24 @@ def test_refine_params_takes_the_generator_defaults():
     assert bench_scaling.refine_params("sphere", {"radius": 0.1}, 16)["subdivisions"] == 5
 
 
+def test_refine_stays_within_the_loaders_integer_bound(tmp_path):
+    from humo import scene as scene_mod
+    from humo.errors import ConfigError
+
+    assert bench_scaling.refine_params("cylinder", {"radius": 0.1, "height": 1, "sections": 96}, 16)["sections"] == 512
+    # the bound is the loader's: one more is refused
+    doc = {**WALK_BEND, "obstacles": [o for o in WALK_BEND["obstacles"] if o["name"] == "pipe"]}
+    p = tmp_path / "pipe.yaml"
+    for sections, ok in ((bench_scaling.MAX_INT_PARAM, True), (bench_scaling.MAX_INT_PARAM + 1, False)):
+        ob = {**doc["obstacles"][0], "params": {**doc["obstacles"][0]["params"], "sections": sections}}
+        p.write_text(yaml.safe_dump({**doc, "obstacles": [ob]}))
+        if ok:
+            scene_mod.load(p)
+        else:
+            with pytest.raises(ConfigError, match="sections"):
+                scene_mod.load(p)
+
+
 def test_refined_scene_loads_with_about_four_times_the_triangles(tmp_path):
     from humo import scene as scene_mod
 
