@@ -339,24 +339,37 @@ def _mem(c):
     return f"{c['peak_mb']:,.0f}" + ("" if c["peak_mb"] < TARGET_GB * 1024 else " (over 2 GB)")
 
 
-def _notes(ax, cases: list[dict], size_key: str) -> None:
-    """Peak memory per case along the bottom; a dotted line where a case did not finish."""
-    ax.text(0.02, 0.02, "peak memory: " + ", ".join(f"{c['factor']}x {c['peak_mb']:,.0f} MB" for c in cases),
-            transform=ax.transAxes, fontsize=7)
+def _axis(ax, cases: list[dict], size_key: str, label: str) -> None:
+    """Log axes with a tick at each case ("1x\n365k"), the peak memory per case under the
+    label, and a dotted line where a case did not finish."""
+    from matplotlib.ticker import NullFormatter, NullLocator
+
+    sizes = [(c.get(size_key) or c.get("estimate"), c["factor"]) for c in cases]
+    sizes = [(x, k) for x, k in sizes if x]
+    ax.set(xscale="log", yscale="log", ylabel="seconds")
+    if sizes:
+        ax.set_xticks([x for x, _ in sizes], [f"{k}x\n{x / 1e3:,.0f}k" for x, k in sizes])
+        ax.xaxis.set_minor_locator(NullLocator())
+        ax.xaxis.set_minor_formatter(NullFormatter())
+        lo, hi = min(x for x, _ in sizes), max(x for x, _ in sizes)
+        ax.set_xlim(lo / 1.5, hi * 1.5)
+    ax.set_xlabel(label + "\npeak memory: " + ", ".join(f"{c['factor']}x {c['peak_mb']:,.0f} MB"
+                                                         + ("" if c["status"] == "ok" else " (stopped)") for c in cases),
+                  fontsize=9)
     for c in cases:
-        if c["status"] != "ok":
-            x = c.get(size_key) or c.get("estimate")
-            if x:
-                ax.axvline(x, color="grey", ls=":")
-                ax.text(x, 0.5, f" {c['factor']}x: {c['status']}", transform=ax.get_xaxis_transform(), fontsize=7,
-                        rotation=90, va="center", ha="right")
+        x = c.get(size_key) or c.get("estimate")
+        if c["status"] != "ok" and x:
+            ax.axvline(x, color="grey", ls=":")
+            short = c["status"].split(",")[0].replace(" address space", "")
+            ax.text(x, 0.5, f"{c['factor']}x: {short}\n{c['status'].split(', ', 1)[-1]} ", fontsize=7, rotation=90,
+                    transform=ax.get_xaxis_transform(), va="center", ha="right")
 
 
 def plot(path: Path, tri: list[dict], mocap: list[dict], title: str) -> None:
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(11, 4.4), dpi=110)
+    fig = Figure(figsize=(11, 5.0), dpi=110)
     FigureCanvasAgg(fig)
     ax1, ax2 = fig.subplots(1, 2)
     series1 = [("planning (search)", "planning_s", "o-"), ("collision setup (cold)", "setup_s", "s--"),
@@ -366,11 +379,8 @@ def plot(path: Path, tri: list[dict], mocap: list[dict], title: str) -> None:
         if pts:
             b = fit_exponent(*zip(*pts))
             ax1.plot(*zip(*pts), style, label=f"{label} (b = {b:.2f})")
-    ax1.set(xscale="log", yscale="log", xlabel="scene triangles (Walk & Bend refined)", ylabel="seconds",
-            title="time against triangles")
-    _notes(ax1, tri, "triangles")
-    if ax1.get_legend_handles_labels()[0]:
-        ax1.legend(fontsize=8)
+    _axis(ax1, tri, "triangles", "scene triangles (Walk & Bend refined)")
+    ax1.set_title("time against triangles (time ~ size^b)", fontsize=10)
     series2 = [("search & mapping", "search_mapping", "o-"), ("PS (clips repeated)", "ps", "^-"),
                ("PS (postures repeated)", "ps_tiled_s", "v--"), ("re-clustering", "index_s", "s:")]
     for label, key, style in series2:
@@ -378,15 +388,77 @@ def plot(path: Path, tri: list[dict], mocap: list[dict], title: str) -> None:
         if pts:
             b = fit_exponent(*zip(*pts))
             ax2.plot(*zip(*pts), style, label=f"{label} (b = {b:.2f})")
-    ax2.set(xscale="log", yscale="log", xlabel="mocap database frames (../shared/cmu repeated)", ylabel="seconds",
-            title="time against database size")
-    _notes(ax2, mocap, "frames")
-    if ax2.get_legend_handles_labels()[0]:
-        ax2.legend(fontsize=8)
-    fig.suptitle(title, fontsize=9)
+    _axis(ax2, mocap, "frames", "mocap database frames (../shared/cmu repeated)")
+    ax2.set_title("time against database size (time ~ size^b)", fontsize=10)
+    for ax in (ax1, ax2):
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=8)
+    fig.suptitle(title, fontsize=8)
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path)
+
+
+def report(tri: list[dict], mocap: list[dict], info: dict) -> None:
+    """Print the tables and the growth sentences of one run (``info``: the run's settings)."""
+    ls, le = info["load_start"], info["load_end"]
+    top = lambda cases: max((c["factor"] for c in cases), default=1)  # noqa: E731
+    print(f"\n## Scaling: Walk & Bend refined 1x..{top(tri)}x in triangles, ../shared/cmu repeated "
+          f"1x..{top(mocap)}x in frames")
+    print(f"`{info['command']}`\n\nmachine: {info['machine']} ({info['cores']} usable); load average at the start "
+          f"{ls[0]:.2f} (1 min), {ls[1]:.2f} (5 min), at the end {le[0]:.2f}; {info['seconds']:.0f} s in all; every "
+          f"case in its own process under RLIMIT_AS {info['mem_limit_gb']:g} GB; seed {info['seed']}, plan time limit "
+          f"{info['time_limit']:g} s\n")
+    if tri:
+        print("| triangles | x | load [s] | collision setup, cold [s] | plan [s] | planning (search) [s] | "
+              "configs checked | µs / check | CLR [s] | PS [s] | TV [s] | criteria stage [s] | peak [MB] | "
+              "load avg | status |")
+        print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+        for c in tri:
+            per = c["planning_s"] / c["checked"] * 1e6 if c.get("checked") and c.get("planning_s") else None
+            plan_s = _fmt(c.get("plan_s")) + ("" if c.get("plan_ok", True) else " (no plan)")
+            status = c["status"] + (f"; loader cap ({info['max_triangles']:,}) raised: `humo plan` refuses this scene"
+                                    if c.get("cap_raised") else "")
+            print(f"| {c.get('triangles', c['estimate']):,} | {c['factor']} | {_fmt(c.get('load_s'))} | "
+                  f"{_fmt(c.get('setup_s'))} | {plan_s} | {_fmt(c.get('planning_s'))} | "
+                  f"{c.get('checked', '–')} | {_fmt(per, '.1f')} | {_fmt(c.get('clr'))} | {_fmt(c.get('ps'), '.3f')} | "
+                  f"{_fmt(c.get('tv'), '.3f')} | {_fmt(c.get('criteria_s'))} | {_mem(c)} | "
+                  f"{c['load'][0]:.1f}-{c['load'][1]:.1f} | {status} |")
+        n = [c.get("triangles", c["estimate"]) for c in tri]
+        print()
+        for what, key in (("Collision setup (cold)", "setup_s"), ("Planning (search, fixed seed)", "planning_s"),
+                          ("CLR on the fixed motion", "clr"), ("The criteria stage on the fixed motion", "criteria_s")):
+            print("- " + growth_sentence(what, "triangles", n, [c.get(key) for c in tri]))
+        per = [c["planning_s"] / c["checked"] if c.get("checked") and c.get("planning_s") else None for c in tri]
+        print("- " + growth_sentence("Planning time per configuration checked", "triangles", n, per))
+        print("\npeak memory [MB] of each triangle case after each step: " + "; ".join(
+            f"{c['factor']}x " + (", ".join(f"{k} {v:,.0f}" for k, v in c.get("rss_mb", {}).items()) or "–")
+            for c in tri))
+    if mocap:
+        print("\n| frames | x | postures (all components) | re-clustering [s] | search & mapping [s] | PS [s] | "
+              "PS, postures repeated [s] (postures) | CLR [s] | TV [s] | peak [MB] | load avg | status |")
+        print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+        for c in mocap:
+            print(f"| {c.get('frames', 0):,} | {c['factor']} | {c.get('postures', '–')} | {_fmt(c.get('index_s'))} | "
+                  f"{_fmt(c.get('search_mapping'))} | {_fmt(c.get('ps'), '.3f')} | "
+                  f"{_fmt(c.get('ps_tiled_s'), '.3f')} ({c.get('postures_tiled', '–')}) | {_fmt(c.get('clr'))} | "
+                  f"{_fmt(c.get('tv'), '.3f')} | {_mem(c)} | {c['load'][0]:.1f}-{c['load'][1]:.1f} | {c['status']} |")
+        print(f"\n(the 1x database from `humo mocap index {info['cmu']}`: {info['index_s']:.1f} s with the retargeting; "
+              "re-clustering is `humo.mocap.database.build` on the clips repeated k times)")
+        n = [c.get("frames") for c in mocap]
+        print()
+        for what, key in (("Search & mapping", "search_mapping"), ("PS, clips repeated (the postures do not grow)", "ps"),
+                          ("PS, kept postures repeated", "ps_tiled_s"), ("Re-clustering the repeated clips", "index_s")):
+            print("- " + growth_sentence(what, "frames", n, [c.get(key) for c in mocap]))
+    cases = tri + mocap
+    if cases:
+        done = [c for c in cases if c["status"] == "ok"] or cases
+        worst = max(done, key=lambda c: c["peak_mb"])
+        over = [c for c in cases if c["status"] != "ok"]
+        print(f"\npeak memory: largest of the finished cases {worst['peak_mb']:,.0f} MB ({worst['mode']} "
+              f"{worst['factor']}x), target under {TARGET_GB:g} GB: "
+              f"{'met' if worst['peak_mb'] < TARGET_GB * 1024 else 'NOT met'}; {len(over)} case(s) not ok"
+              + (": " + "; ".join(f"{c['mode']} {c['factor']}x {c['status']}" for c in over) if over else ""))
 
 
 def main() -> None:
@@ -402,9 +474,19 @@ def main() -> None:
     ap.add_argument("--out", default=None, help="keep the work here (default: a temporary folder)")
     ap.add_argument("--json", default=None)
     ap.add_argument("--png", default=str(ROOT / "docs" / "img" / "scaling.png"), help="'' writes none")
+    ap.add_argument("--from-json", default=None, help="print and plot a run saved with --json, measure nothing")
     args = ap.parse_args()
     if args.child:
         _child(json.loads(args.child))
+        return
+    if args.from_json:
+        saved = json.loads(Path(args.from_json).read_text())
+        tri, mocap = saved.pop("triangles"), saved.pop("mocap")
+        report(tri, mocap, saved)
+        if args.png:
+            plot(Path(args.png), tri, mocap, f"{saved['command']}\n{saved['machine']}, load average "
+                 f"{saved['load_start'][0]:.1f} at the start")
+            print(f"wrote {args.png}")
         return
     if not Path(args.cmu).exists():
         print("bench_scaling: needs ../shared/cmu; skipped")
@@ -450,10 +532,8 @@ def main() -> None:
         print(f"bench_scaling: triangles {k}x (estimate {est:,}) ...", file=sys.stderr, flush=True)
         r = run_case(spec, args.mem_limit_gb, args.case_timeout, env)
         r.update(factor=k, estimate=est, cap_raised=bool(cap))
-        if k in factors:
+        if k in factors:  # else run only for its HMP and MAP
             tri.append(r)
-        else:
-            tri_base = r  # noqa: F841  (only run for its HMP)
     mocap = []
     hmp = base_dir / "hmp.npz"
     for k in db_factors if hmp.exists() else []:
@@ -466,73 +546,19 @@ def main() -> None:
 
     if db_factors and not hmp.exists():
         print("bench_scaling: the 1x case gave no HMP; the database study is skipped", file=sys.stderr)
-    total = time.perf_counter() - t_start
-    cores = len(os.sched_getaffinity(0))
-    print(f"\n## Scaling: Walk & Bend refined 1x..{max(factors, default=1)}x in triangles, ../shared/cmu repeated "
-          f"1x..{max(db_factors, default=1)}x in frames")
-    print(f"machine: {common.machine()} ({cores} usable); load average at the start {load_start[0]:.2f} "
-          f"(1 min), {load_start[1]:.2f} (5 min), at the end {os.getloadavg()[0]:.2f}; {total:.0f} s in all; "
-          f"every case in its own process under RLIMIT_AS {args.mem_limit_gb:g} GB; seed {args.seed}, "
-          f"plan time limit {args.time_limit:g} s\n")
-    if tri:
-        print("| triangles | x | load [s] | collision setup, cold [s] | plan [s] | planning (search) [s] | "
-              "configs checked | µs / check | CLR [s] | PS [s] | TV [s] | criteria stage [s] | peak [MB] | "
-              "load avg | status |")
-        print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
-        for c in tri:
-            per = c["planning_s"] / c["checked"] * 1e6 if c.get("checked") and c.get("planning_s") else None
-            plan_s = _fmt(c.get("plan_s")) + ("" if c.get("plan_ok", True) else " (no plan)")
-            status = c["status"] + (f"; loader cap raised ({loader.MAX_TRIANGLES:,}): `humo plan` refuses this scene"
-                                    if c.get("cap_raised") else "")
-            print(f"| {c.get('triangles', c['estimate']):,} | {c['factor']} | {_fmt(c.get('load_s'))} | "
-                  f"{_fmt(c.get('setup_s'))} | {plan_s} | {_fmt(c.get('planning_s'))} | "
-                  f"{c.get('checked', '–')} | {_fmt(per, '.1f')} | {_fmt(c.get('clr'))} | {_fmt(c.get('ps'), '.3f')} | "
-                  f"{_fmt(c.get('tv'), '.3f')} | {_fmt(c.get('criteria_s'))} | {_mem(c)} | "
-                  f"{c['load'][0]:.1f}-{c['load'][1]:.1f} | {status} |")
-        n = [c.get("triangles", c["estimate"]) for c in tri]
-        print()
-        for what, key in (("Collision setup (cold)", "setup_s"), ("Planning (search, fixed seed)", "planning_s"),
-                          ("CLR on the fixed motion", "clr"), ("The criteria stage on the fixed motion", "criteria_s")):
-            print("- " + growth_sentence(what, "triangles", n, [c.get(key) for c in tri]))
-        per = [c["planning_s"] / c["checked"] if c.get("checked") and c.get("planning_s") else None for c in tri]
-        print("- " + growth_sentence("Planning time per configuration checked", "triangles", n, per))
-    if mocap:
-        print("\n| frames | x | postures (all components) | re-clustering [s] | search & mapping [s] | PS [s] | "
-              "PS, postures repeated [s] (postures) | CLR [s] | TV [s] | peak [MB] | load avg | status |")
-        print("|---|---|---|---|---|---|---|---|---|---|---|---|")
-        for c in mocap:
-            print(f"| {c.get('frames', 0):,} | {c['factor']} | {c.get('postures', '–')} | {_fmt(c.get('index_s'))} | "
-                  f"{_fmt(c.get('search_mapping'))} | {_fmt(c.get('ps'), '.3f')} | "
-                  f"{_fmt(c.get('ps_tiled_s'), '.3f')} ({c.get('postures_tiled', '–')}) | {_fmt(c.get('clr'))} | "
-                  f"{_fmt(c.get('tv'), '.3f')} | {_mem(c)} | {c['load'][0]:.1f}-{c['load'][1]:.1f} | {c['status']} |")
-        print(f"\n(the 1x database from `humo mocap index {args.cmu}`: {t_index:.1f} s with the retargeting; "
-              "re-clustering is `humo.mocap.database.build` on the clips repeated k times)")
-        n = [c.get("frames") for c in mocap]
-        print()
-        for what, key in (("Search & mapping", "search_mapping"), ("PS, clips repeated (the postures do not grow)", "ps"),
-                          ("PS, kept postures repeated", "ps_tiled_s"), ("Re-clustering the repeated clips", "index_s")):
-            print("- " + growth_sentence(what, "frames", n, [c.get(key) for c in mocap]))
-    cases = tri + mocap
-    if cases:
-        done = [c for c in cases if c["status"] == "ok"] or cases
-        worst = max(done, key=lambda c: c["peak_mb"])
-        over = [c for c in cases if c["status"] != "ok"]
-        print("\npeak memory [MB] of the triangle cases so far, after: " + "; ".join(
-            f"{c['factor']}x " + ", ".join(f"{k} {v:,.0f}" for k, v in c.get("rss_mb", {}).items()) for c in tri))
-        print(f"\npeak memory: largest of the finished cases {worst['peak_mb']:,.0f} MB ({worst['mode']} "
-              f"{worst['factor']}x), target under "
-              f"{TARGET_GB:g} GB: {'met' if worst['peak_mb'] < TARGET_GB * 1024 else 'NOT met'}; "
-              f"{len(over)} case(s) not ok" + (": " + "; ".join(f"{c['mode']} {c['factor']}x {c['status']}" for c in over)
-                                               if over else ""))
-    if args.png and (tri or mocap):
-        plot(Path(args.png), tri, mocap, f"humo scaling, {common.machine()}, load {load_start[0]:.1f}; "
-             f"python benchmarks/bench_scaling.py --factors {args.factors} --db-factors {args.db_factors}")
-        print(f"wrote {args.png}")
+    info = {"machine": common.machine(), "cores": len(os.sched_getaffinity(0)), "load_start": list(load_start),
+            "load_end": list(os.getloadavg()), "seconds": time.perf_counter() - t_start,
+            "mem_limit_gb": args.mem_limit_gb, "seed": args.seed, "time_limit": args.time_limit,
+            "max_triangles": loader.MAX_TRIANGLES, "cmu": args.cmu, "index_s": t_index,
+            "command": "python benchmarks/bench_scaling.py " + " ".join(sys.argv[1:])}
     if args.json:
         Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.json).write_text(json.dumps({"machine": common.machine(), "load_start": load_start,
-                                               "triangles": tri, "mocap": mocap, "command": " ".join(sys.argv)},
-                                              indent=1) + "\n")
+        Path(args.json).write_text(json.dumps({**info, "triangles": tri, "mocap": mocap}, indent=1) + "\n")
+    report(tri, mocap, info)
+    if args.png and (tri or mocap):
+        plot(Path(args.png), tri, mocap, f"{info['command']}\n{info['machine']}, load average {load_start[0]:.1f} "
+             f"at the start")
+        print(f"wrote {args.png}")
     print(f"work kept in {work}")
 
 
