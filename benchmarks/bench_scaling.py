@@ -353,12 +353,16 @@ def _axis(ax, cases: list[dict], size_key: str, label: str) -> None:
         ax.xaxis.set_minor_formatter(NullFormatter())
         lo, hi = min(x for x, _ in sizes), max(x for x, _ in sizes)
         ax.set_xlim(lo / 1.5, hi * 1.5)
-    ax.set_xlabel(label + "\npeak memory: " + ", ".join(f"{c['factor']}x {c['peak_mb']:,.0f} MB"
-                                                         + ("" if c["status"] == "ok" else " (stopped)") for c in cases),
-                  fontsize=9)
+    def note(c):
+        if c["status"] == "ok":
+            return ""
+        return " (separate run, higher limit)" if c["status"].startswith("ok") else " (stopped)"
+
+    ax.set_xlabel(label + "\npeak memory: " + ", ".join(f"{c['factor']}x {c['peak_mb']:,.0f} MB{note(c)}"
+                                                         for c in cases), fontsize=9)
     for c in cases:
         x = c.get(size_key) or c.get("estimate")
-        if c["status"] != "ok" and x:
+        if not c["status"].startswith("ok") and x:
             ax.axvline(x, color="grey", ls=":")
             short = c["status"].split(",")[0].replace(" address space", "")
             ax.text(x, 0.5, f"{c['factor']}x: {short}\n{c['status'].split(', ', 1)[-1]} ", fontsize=7, rotation=90,
@@ -397,6 +401,26 @@ def plot(path: Path, tri: list[dict], mocap: list[dict], title: str) -> None:
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path)
+
+
+def merge_runs(tri: list[dict], mocap: list[dict], other: dict) -> tuple[list[dict], list[dict]]:
+    """``tri`` and ``mocap`` with each case that did not finish replaced by the same factor's
+    finished case of ``other`` (a saved run, e.g. under a higher memory limit), its status
+    naming both runs."""
+    def merged(cases, extra):
+        done = {c["factor"]: c for c in extra if c["status"] == "ok"}
+        out = []
+        for c in cases:
+            o = done.get(c["factor"])
+            if c["status"] != "ok" and o is not None:
+                o = {**o, "status": f"ok in a separate run under RLIMIT_AS {other['mem_limit_gb']:g} GB "
+                                    f"(in this run: {c['status']})"}
+                out.append(o)
+            else:
+                out.append(c)
+        return out
+
+    return merged(tri, other.get("triangles", [])), merged(mocap, other.get("mocap", []))
 
 
 def report(tri: list[dict], mocap: list[dict], info: dict) -> None:
@@ -452,9 +476,9 @@ def report(tri: list[dict], mocap: list[dict], info: dict) -> None:
             print("- " + growth_sentence(what, "frames", n, [c.get(key) for c in mocap]))
     cases = tri + mocap
     if cases:
-        done = [c for c in cases if c["status"] == "ok"] or cases
+        done = [c for c in cases if c["status"].startswith("ok")] or cases  # "ok in a separate run ..." too
         worst = max(done, key=lambda c: c["peak_mb"])
-        over = [c for c in cases if c["status"] != "ok"]
+        over = [c for c in cases if not c["status"].startswith("ok")]
         print(f"\npeak memory: largest of the finished cases {worst['peak_mb']:,.0f} MB ({worst['mode']} "
               f"{worst['factor']}x), target under {TARGET_GB:g} GB: "
               f"{'met' if worst['peak_mb'] < TARGET_GB * 1024 else 'NOT met'}; {len(over)} case(s) not ok"
@@ -475,6 +499,8 @@ def main() -> None:
     ap.add_argument("--json", default=None)
     ap.add_argument("--png", default=str(ROOT / "docs" / "img" / "scaling.png"), help="'' writes none")
     ap.add_argument("--from-json", default=None, help="print and plot a run saved with --json, measure nothing")
+    ap.add_argument("--merge", action="append", default=[],
+                    help="with --from-json: a run whose finished cases stand in for that run's stopped ones")
     args = ap.parse_args()
     if args.child:
         _child(json.loads(args.child))
@@ -482,6 +508,10 @@ def main() -> None:
     if args.from_json:
         saved = json.loads(Path(args.from_json).read_text())
         tri, mocap = saved.pop("triangles"), saved.pop("mocap")
+        for extra in args.merge:
+            tri, mocap = merge_runs(tri, mocap, json.loads(Path(extra).read_text()))
+        if args.merge:
+            saved["command"] += "".join(f" (merged: {Path(m).name})" for m in args.merge)
         report(tri, mocap, saved)
         if args.png:
             plot(Path(args.png), tri, mocap, f"{saved['command']}\n{saved['machine']}, load average "

@@ -95,3 +95,16 @@ def test_growth_sentence_names_the_exponent_and_skips_missing_cases():
     s = bench_scaling.growth_sentence("PS", "frames", [100, 400, 1600], [0.1, 0.4, None])
     assert "about linear" in s and "size^1.00" in s and "4.0x the size" in s
     assert "no fit" in bench_scaling.growth_sentence("PS", "frames", [100, 400], [0.1, None])
+
+
+def test_merge_runs_fills_only_the_stopped_cases():
+    tri = [{"factor": 1, "status": "ok", "planning_s": 1.0}, {"factor": 16, "status": "memory limit (8 GB)"}]
+    other = {"mem_limit_gb": 16, "triangles": [{"factor": 1, "status": "ok", "planning_s": 9.0},
+                                               {"factor": 16, "status": "ok", "planning_s": 3.0}]}
+    out, mocap = bench_scaling.merge_runs(tri, [], other)
+    assert out[0]["planning_s"] == 1.0 and mocap == []
+    assert out[1]["planning_s"] == 3.0
+    assert "16 GB" in out[1]["status"] and "memory limit (8 GB)" in out[1]["status"]
+    # a case the other run did not finish either stays as it was
+    other["triangles"][1]["status"] = "timeout"
+    assert bench_scaling.merge_runs(tri, [], other)[0][1] == tri[1]
