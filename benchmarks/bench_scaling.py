@@ -26,6 +26,10 @@ time with the mocap database's size (issue 15, "Scale"); peak memory per case.
 
 Prints a table per study, a fitted exponent per curve (time ~ size^b, least squares in
 log-log) with one sentence each, the load average, and writes ``--png`` and ``--json``.
+``--from-json RUN.json [--merge OTHER.json]`` prints and plots saved runs without measuring:
+a case that stopped in RUN (say 16x at the 8 GB limit) is shown from OTHER where it finished
+there (say ``--factors 16 --db-factors '' --mem-limit-gb 16``), its status naming both.
+About 4 minutes on 2 cores (the 16x scene alone, under a 16 GB limit: 2.3 minutes).
 """
 from __future__ import annotations
 
