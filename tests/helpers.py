@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import numpy as np
+from hypothesis import strategies as st
 
 
 def random_configurations(model, rng, n: int, spread: float = 1.0) -> np.ndarray:
@@ -46,3 +47,31 @@ def coal_bvh(mesh):
     b.addTriangles(np.asarray(mesh.faces, dtype=np.int64))
     b.endModel()
     return b
+
+
+@st.composite
+def mutated(draw, seed: str, alphabet: str):
+    """A hypothesis strategy: the text ``seed`` with 1-4 random edits (characters from
+    ``alphabet`` replaced or inserted, a span deleted, a line repeated or dropped, the rest cut
+    off), for fuzzing the readers with near-valid input."""
+    text = seed
+    for _ in range(draw(st.integers(1, 4))):
+        op = draw(st.sampled_from(["replace", "delete", "insert", "dup_line", "drop_line", "truncate"]))
+        n = len(text)
+        if n == 0:
+            break
+        i = draw(st.integers(0, n - 1))
+        if op == "replace":
+            text = text[:i] + draw(st.text(alphabet, min_size=1, max_size=3)) + text[i + 1:]
+        elif op == "delete":
+            text = text[:i] + text[i + draw(st.integers(1, 30)):]
+        elif op == "insert":
+            text = text[:i] + draw(st.text(alphabet, min_size=1, max_size=12)) + text[i:]
+        elif op in ("dup_line", "drop_line"):
+            lines = text.split("\n")
+            k = draw(st.integers(0, len(lines) - 1))
+            lines = lines[:k] + ([lines[k]] * 2 if op == "dup_line" else []) + lines[k + 1:]
+            text = "\n".join(lines)
+        else:
+            text = text[:i]
+    return text

@@ -216,16 +216,7 @@ class TriangleSet:
         out = np.full(K, np.inf)
         if K == 0:
             return out
-        lo = np.minimum(P, Q) - R[:, None]
-        hi = np.maximum(P, Q) + R[:, None]
-        live = np.all((hi >= self.lo) & (lo <= self.hi), axis=1)
-        fine = self._fine
-        span = np.prod(np.floor((np.minimum(hi, self.hi) - np.maximum(lo, self.lo)) / fine.g) + 1, axis=1)
-        for which, sel in ((0, live & (span <= max_cells)), (1, live & (span > max_cells))):
-            items = np.flatnonzero(sel)
-            if len(items) == 0:
-                continue
-            grid = fine if which == 0 else self.grids[1]
+        for grid, items in self._grid_batches(P, Q, R, max_cells):
             it, tri = grid.pairs(items, P[items], Q[items], R[items])
             if len(it) == 0:
                 continue
@@ -272,17 +263,26 @@ class TriangleSet:
         out = np.zeros(K, bool)
         if K == 0:
             return out
+        D = Q - P
+        for grid, every in self._grid_batches(P, Q, R, max_cells):
+            for s0 in range(0, len(every), TOUCH_ITEMS):
+                self._touch_pass(every[s0:s0 + TOUCH_ITEMS], P, Q, D, R, grid, out)
+        return out
+
+    def _grid_batches(self, P: np.ndarray, Q: np.ndarray, R: np.ndarray, max_cells: int):
+        """The segments [P_k, Q_k] (K, 3) whose R-inflated box meets the mesh's, split by grid:
+        [(fine grid, items), (coarse grid, items)] (non-empty ones only), the coarse grid for a
+        box that would span more than ``max_cells`` fine cells."""
         lo = np.minimum(P, Q) - R[:, None]
         hi = np.maximum(P, Q) + R[:, None]
         live = np.all((hi >= self.lo) & (lo <= self.hi), axis=1)
         fine = self._fine
         span = np.prod(np.floor((np.minimum(hi, self.hi) - np.maximum(lo, self.lo)) / fine.g) + 1, axis=1)
-        D = Q - P
-        for which, sel in ((0, live & (span <= max_cells)), (1, live & (span > max_cells))):
-            grid = fine if which == 0 else None
-            every = np.flatnonzero(sel)
-            for s0 in range(0, len(every), TOUCH_ITEMS):
-                self._touch_pass(every[s0:s0 + TOUCH_ITEMS], P, Q, D, R, grid or self.grids[1], out)
+        out = []
+        for grid, sel in ((fine, live & (span <= max_cells)), (self.grids[1], live & (span > max_cells))):
+            items = np.flatnonzero(sel)
+            if len(items):
+                out.append((grid, items))
         return out
 
     def _touch_pass(self, items, P, Q, D, R, grid, out) -> None:

@@ -9,6 +9,7 @@ from pathlib import Path
 
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from helpers import mutated
 from mocap_helpers import TINY_ASF, TINY_BVH, tiny_amc, tiny_deepmimic
 
 from humo.errors import MocapError
@@ -21,29 +22,6 @@ EXAMPLES = int(os.environ.get("HUMO_FUZZ_EXAMPLES", "120"))
 SETTINGS = settings(max_examples=EXAMPLES, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
 
-@st.composite
-def mutated(draw, seed: str):
-    text = seed
-    for _ in range(draw(st.integers(1, 4))):
-        op = draw(st.sampled_from(["replace", "delete", "insert", "dup_line", "drop_line", "truncate"]))
-        n = len(text)
-        if n == 0:
-            break
-        i = draw(st.integers(0, n - 1))
-        if op == "replace":
-            text = text[:i] + draw(st.text(ALPHABET, min_size=1, max_size=3)) + text[i + 1:]
-        elif op == "delete":
-            text = text[:i] + text[i + draw(st.integers(1, 30)):]
-        elif op == "insert":
-            text = text[:i] + draw(st.text(ALPHABET, min_size=1, max_size=12)) + text[i:]
-        elif op in ("dup_line", "drop_line"):
-            lines = text.split("\n")
-            k = draw(st.integers(0, len(lines) - 1))
-            lines = lines[:k] + ([lines[k]] * 2 if op == "dup_line" else []) + lines[k + 1:]
-            text = "\n".join(lines)
-        else:
-            text = text[:i]
-    return text
 
 
 def _try(fn):
@@ -56,7 +34,7 @@ def _try(fn):
 
 
 @SETTINGS
-@given(text=mutated(TINY_ASF))
+@given(text=mutated(TINY_ASF, ALPHABET))
 def test_fuzz_asf(text):
     with tempfile.TemporaryDirectory() as d:
         p = Path(d) / "f.asf"
@@ -65,7 +43,7 @@ def test_fuzz_asf(text):
 
 
 @SETTINGS
-@given(text=mutated(tiny_amc(4)))
+@given(text=mutated(tiny_amc(4), ALPHABET))
 def test_fuzz_amc(text):
     with tempfile.TemporaryDirectory() as d:
         (Path(d) / "f.asf").write_text(TINY_ASF)
@@ -77,7 +55,7 @@ def test_fuzz_amc(text):
 
 
 @SETTINGS
-@given(text=mutated(TINY_BVH))
+@given(text=mutated(TINY_BVH, ALPHABET))
 def test_fuzz_bvh(text):
     with tempfile.TemporaryDirectory() as d:
         p = Path(d) / "f.bvh"
@@ -88,7 +66,7 @@ def test_fuzz_bvh(text):
 
 
 @SETTINGS
-@given(text=mutated(tiny_deepmimic(3)))
+@given(text=mutated(tiny_deepmimic(3), ALPHABET))
 def test_fuzz_deepmimic_text(text):
     with tempfile.TemporaryDirectory() as d:
         p = Path(d) / "f.txt"

@@ -14,6 +14,8 @@ import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from helpers import mutated
+
 from humo import scene as scene_mod
 from humo.errors import HumoError
 from humo.scene import loader
@@ -85,33 +87,10 @@ def test_the_seed_scene_loads(model):
     assert sc is not None and len(sc.obstacles) == 3 and sc.seed == 3 and len(sc.held) == 1
 
 
-@st.composite
-def mutated(draw, seed: str):
-    text = seed
-    for _ in range(draw(st.integers(1, 4))):
-        op = draw(st.sampled_from(["replace", "delete", "insert", "dup_line", "drop_line", "truncate"]))
-        n = len(text)
-        if n == 0:
-            break
-        i = draw(st.integers(0, n - 1))
-        if op == "replace":
-            text = text[:i] + draw(st.text(ALPHABET, min_size=1, max_size=3)) + text[i + 1:]
-        elif op == "delete":
-            text = text[:i] + text[i + draw(st.integers(1, 30)):]
-        elif op == "insert":
-            text = text[:i] + draw(st.text(ALPHABET, min_size=1, max_size=12)) + text[i:]
-        elif op in ("dup_line", "drop_line"):
-            lines = text.split("\n")
-            k = draw(st.integers(0, len(lines) - 1))
-            lines = lines[:k] + ([lines[k]] * 2 if op == "dup_line" else []) + lines[k + 1:]
-            text = "\n".join(lines)
-        else:
-            text = text[:i]
-    return text
 
 
 @SETTINGS
-@given(text=mutated(SEED))
+@given(text=mutated(SEED, ALPHABET))
 def test_fuzz_scene_text(model, text):
     _load(text, model)
 
