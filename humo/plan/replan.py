@@ -27,6 +27,11 @@ blended between pins by IK on the root and legs; the upper body is HMT-I's, or t
 it collides, and the head ducks lower where it still meets something overhead.  What a walk
 cannot meet (a frame still colliding) fails the replan.
 
+**Smoothing.**  Last, the whole of HMT-II is low-passed where the constraints allow it
+(:mod:`humo.plan.smooth`: each frame moved towards a Gaussian of the motion, ``smooth_sigma``
+seconds, its support groups held; a move kept only where the frame, its pieces, the CoM and
+the ZMP still pass).
+
 Nothing invalid is returned.  Each window gets an equal share of the time left (10 s at
 least); when one cannot be planned in it, the phase falls back to the HMP's path with the
 mapped timing (valid by construction; ``stats["phases"][i]["fallback_to_hmp"]`` says which
@@ -64,6 +69,8 @@ class ReplanConfig:
     walk_blend: float = 0.3          # [s] blend of the HMP's upper body into a colliding walk
     pull: float = 0.5                # step of each round of the pull towards HMT-I (0: none) ...
     pull_rounds: int = 12            # ... at most two resolutions of body travel per node and round
+    smooth_sigma: float = 0.07       # [s] the final constrained low-pass of HMT-II (0: none) ...
+    smooth_passes: int = 2           # ... passes (humo.plan.smooth)
     # Few shortcuts (8 attempts, the planner makes 40): a shortcut cuts straight past the
     # samples that lie on HMT-I; the pull does the post-processing instead.
     decomposition: DecompositionConfig = field(default_factory=lambda: DecompositionConfig(shortcut_attempts=8))
@@ -119,6 +126,14 @@ def replan(scene, base_model: HumanModel, q1: np.ndarray, t1: np.ndarray, phase:
         parts.append((Q, t, pid))
         stats["phases"].append(st)
     Q, t, ph = join_phases(parts)
+    # Last, the constrained low-pass: the seams between projected, replanned and walk frames
+    # and the planned pieces' corners are velocity jumps; every move it keeps passes the
+    # checks humo check makes (the support groups do not move)
+    from humo.check.support import scene_groups
+    from humo.plan.smooth import SmoothConfig, smooth_motion
+
+    Q, stats["smooth"] = smooth_motion(model, checker, Q, t, scene_groups(scene), float(scene.floor_z),
+                                       SmoothConfig(sigma=cfg.smooth_sigma, passes=cfg.smooth_passes))
     stats["seconds"] = {"replanning": time.perf_counter() - t0}
     stats["frames"] = len(Q)
     return ReplanResult(Q, t, ph, stats)
@@ -305,6 +320,7 @@ def load_config(path=None, **overrides) -> ReplanConfig:
     if path is not None or p.exists():
         kids = read_yaml(p).mapping(scalar_names(ReplanConfig))
         values = scalar_values(kids, ReplanConfig, bounds={"pad": (0, 1000), "p_follow": (0.0, 1.0),
-                                                           "fps": (1e-6, np.inf), "resolution": (1e-6, np.inf)})
+                                                           "fps": (1e-6, np.inf), "resolution": (1e-6, np.inf),
+                                                           "smooth_sigma": (0.0, 10.0), "smooth_passes": (0, 50)})
     values.update({k: v for k, v in overrides.items() if v is not None})
     return ReplanConfig(**values)
