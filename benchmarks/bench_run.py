@@ -84,6 +84,17 @@ def jerk_cost(Q: np.ndarray, t: np.ndarray, cutoff: float = 6.0) -> float:
     return float(T ** 5 * (J ** 2).sum() / fs / max(A2, 1e-12))
 
 
+def phase_jerk(a) -> tuple[float, float]:
+    """Jerk cost (:func:`jerk_cost`) of a motion artifact's act phase and of its walk phase
+    (nan without one): a walk's legs swing, a glide's do not, and the cost of n gait cycles
+    grows like n^6, so the two phases are compared apart."""
+    ph = np.asarray(a.arrays.get("phase", np.ones(len(a.q))))
+    if len(np.unique(ph)) < 2:          # one phase: the act
+        return jerk_cost(a.q, a.t), float("nan")
+    act, walk = ph == 1, ph == 0
+    return jerk_cost(a.q[act], a.t[act]), jerk_cost(a.q[walk], a.t[walk])
+
+
 def held_out_distance(model, Q: np.ndarray, ref: np.ndarray) -> np.ndarray:
     """(5,) mean over frames of the RMS joint-angle distance [rad] to the nearest held-out frame,
     per component (its own DOFs, root x, y and yaw left out)."""
@@ -199,7 +210,7 @@ def main() -> None:
                 tvj = [float(c.arrays["tv_joint"][:, j[n]].mean()) for n in ("lradius_rx", "rradius_rx", "ltibia_rx",
                                                                             "rtibia_rx")]
                 q[kind].append((c.arrays["ps"].mean(0), np.array(tvj), held_out_distance(model, a.q, ref),
-                                jerk_cost(a.q, a.t)))
+                                jerk_cost(a.q, a.t), *phase_jerk(a)))
         rows[s] = (rs, ok, done, q)
         print(f"- {s}: HMT-II passes humo check in {len(ok)}/{len(rs)} runs"
               + "".join(f"; seed {r['seed']}: {r['error'] or 'HMT-II check ' + ', '.join(r['summary']['check']['hmt2']['violations'])}"
@@ -224,6 +235,16 @@ def main() -> None:
             a, b = (np.mean([x[2] for x in q[k]], axis=0) for k in ("HMP", "HMT-II"))
             ja, jb = (np.median([x[3] for x in q[k]]) for k in ("HMP", "HMT-II"))
             print(f"| {s} | " + " | ".join(f"{x:.3f} / {y:.3f}" for x, y in zip(a, b)) + f" | {ja:.3g} / {jb:.3g} |")
+    print("\n| scene | jerk cost, whole motion | act phase | walk phase | (HMP / HMT-II, median over seeds) |")
+    print("|---|---|---|---|---|")
+    for s, (_, _, done, q) in rows.items():
+        if done:
+            cells = []
+            for i in (3, 4, 5):
+                ja, jb = (np.nanmedian([x[i] for x in q[k]]) if np.isfinite([x[i] for x in q[k]]).any() else np.nan
+                          for k in ("HMP", "HMT-II"))
+                cells.append("-" if np.isnan(jb) else f"{ja:.3g} / {jb:.3g}")
+            print(f"| {s} | " + " | ".join(cells) + " | |")
     walk_table(model, rows)
     t2 = table2.rows({(r["scene"], r["seed"]): r["summary"] for r in results})
     print(f"\n## Table 2: seconds per module, median over seeds {' '.join(map(str, seeds))}, beside the paper's")

@@ -20,7 +20,9 @@ that travels (``clip gait``):
 4. **Collision**: frames that collide take the HMP's upper body (A2..A5), blended in over
    ``walk_blend`` seconds and pinned again; where the head still meets something (a pipe or
    a sign overhead) it is brought lower, ``DUCK_STEP`` per round, by IK on the legs and the
-   torso with the feet held (the knees and the trunk bend); the HMP's whole frame, blended
+   torso with the feet held (the knees and the trunk bend); where an arm or what its hand
+   holds still meets something beside the walk, the hand is brought in towards the body,
+   ``TUCK_STEP`` per round, by IK on the torso and the arms; the HMP's whole frame, blended
    in, is the last resort (its feet glide there: the skate is reported); a frame that still
    collides fails the replan.
 
@@ -46,6 +48,7 @@ from humo.model.skeleton import DOF
 from humo.motion import ik
 from humo.motion.path import Path
 from humo.plan.spaces import StepContext, failing_frames
+from humo.plan.smooth import low_pass
 from humo.plan.timing import certify
 
 WALK_TRAVEL = 0.5      # [m] a walk this long or longer takes the clip's gait
@@ -57,6 +60,9 @@ MIN_STANCE_TIME = 0.1  # [s] shortest stance of a clip's gait
 DUCK_STEP = 0.03      # [m] the pelvis lowered this much more per round where the walk collides
 DUCK_MAX = 0.25       # [m] ... at most
 DUCK_STEPS = 8
+PIN_SMOOTH = 0.03     # [s] Gaussian low-pass of the walk's frames before each IK pass that pins them
+TUCK_STEP = 0.01      # [m] a hand that meets something beside the walk brought this much closer to the body per round ...
+TUCK_MAX = 0.08       # [m] ... at most
 MIN_SWING = 0.1       # [s] shortest swing of a foot
 MIN_STEP = 0.4        # [s] shortest first or last step
 DOUBLE_SUPPORT = 0.1  # [s] shortest double support when the weight passes to the other foot ...
@@ -422,10 +428,20 @@ def replan_walk(ctx: StepContext, Q1: np.ndarray, t1: np.ndarray, Qh: np.ndarray
     # frames this far apart are written next to each other (HMT-II's rate)
     er = max(int(round(1.0 / max(float(np.median(np.diff(t))) * cfg.fps, 1e-9))), 1) if n > 2 else 0
     A1 = np.asarray(m.components["A1"])
+    if log.isEnabledFor(logging.DEBUG):
+        stp = np.abs(np.diff(Q, axis=0)) @ ctx.weights
+        log.debug("walk: the gait, steps median %.3f, p99 %.3f, max %.3f at %d", float(np.median(stp)),
+                  float(np.percentile(stp, 99)), float(stp.max()), int(np.argmax(stp)))
     # the feet first: the CoM's polygon is measured where the frames' feet are
     Q = _pin(m, Q, targets, A1, erode=er)
     for _ in range(2):  # the second pass measures the polygon where the first put the feet
-        Q = _pin(m, Q, targets, A1, margin=cfg.margin, erode=er)
+        # each pass starts from the low-pass of the last: IK solves every frame on its own, and
+        # from a smooth start it lands on a smooth solution (not one that jitters frame to frame)
+        Q = _pin(m, low_pass(Q, t, PIN_SMOOTH), targets, A1, margin=cfg.margin, erode=er)
+    if log.isEnabledFor(logging.DEBUG):
+        stp = np.abs(np.diff(Q, axis=0)) @ ctx.weights
+        log.debug("walk: after pinning, steps median %.3f, p99 %.3f, max %.3f at %d", float(np.median(stp)),
+                  float(np.percentile(stp, 99)), float(stp.max()), int(np.argmax(stp)))
     # 5. collision: the HMP's upper body where the walk collides; then ducking (the pelvis
     # lowered, the feet held); then the HMP's whole frame
     upper = np.arange(18, DOF)
@@ -479,6 +495,13 @@ def replan_walk(ctx: StepContext, Q1: np.ndarray, t1: np.ndarray, Qh: np.ndarray
             log.debug("walk: still failing after ducking: frames %s; alone %s; step %s", ii.tolist(),
                       check_configurations(ctx, Q[ii], None).astype(int).tolist(),
                       np.round(np.abs(Q[np.minimum(ii + 1, n - 1)] - Q[ii]) @ ctx.weights, 3).tolist())
+    # tucking: an arm (or what its hand holds) that meets something beside the walk (a wall
+    # as the pelvis shifts over the stance foot) is brought in towards the body's axis, by IK
+    # on the torso and the arms with the feet held
+    if bad.any():
+        Q, bad, tuck = _tuck(ctx, Q, bad, t, targets, support, cfg, er)
+        if tuck:
+            replaced["tucked"] = tuck
     for k in range(8):  # the last resort, wider each time: the HMP's whole frame (its feet glide)
         if not bad.any():
             break
@@ -519,6 +542,103 @@ def replan_walk(ctx: StepContext, Q1: np.ndarray, t1: np.ndarray, Qh: np.ndarray
     if gait_info is not None:
         stats["gait"] = gait_info
     return Q, t - t[0], stats
+
+
+def arm_capsules(model) -> dict:
+    """Hand frame name -> (C,) bool mask of the capsules of that arm (upper arm to hand, and
+    what the hand holds)."""
+    names = [model.body_names[b] for b in model.capsule_body]
+    out = {}
+    for hand, side in (("lhand", "l"), ("rhand", "r")):
+        out[hand] = np.array([n in (side + "humerus", side + "radius", side + "wrist") for n in names])
+    return out
+
+
+def _tuck(ctx, Q: np.ndarray, bad: np.ndarray, t: np.ndarray, targets: dict, support, cfg, erode: int):
+    """Frames whose arm (or held object) collides get that hand brought sideways (across the
+    heading) towards the pelvis, by IK on the torso and both arms with the feet at their
+    targets and the CoM balanced.  Depths of TUCK_STEP, 2 TUCK_STEP, ... TUCK_MAX are each
+    tried from the same frames, and each tucked stretch is kept at the depth where it fails
+    least (deeper is not always better: a hand brought in too far meets the hips).  Returns
+    the frames, the failing frames and how many frames were tucked."""
+    m = ctx.model
+    n = len(Q)
+    idx = np.flatnonzero(bad)
+    weights, goals = {}, {}
+    left = np.stack([-np.sin(Q[:, 3]), np.cos(Q[:, 3])], axis=1)
+    for h, mask in arm_capsules(m).items():
+        # the arm alone (pairs within it) against the scene: its own fault, not the torso's
+        hit = np.zeros(n, bool)
+        hit[idx] = ctx.checker.in_collision(Q[idx], support=tuple(support), capsules=mask, pairs="both",
+                                            margin=0.5 * ctx.resolution)
+        if hit.any():
+            x = kin.frame_points(m, Q, h)
+            side = np.sign(((Q[:, :2] - x[:, :2]) * left).sum(axis=1, keepdims=True))
+            weights[h] = _dilate(hit, t, cfg.walk_blend)
+            goals[h] = (x, side * left)   # sideways only (a passage's walls are to the sides), towards the pelvis
+    if not weights:
+        return Q, bad, 0
+    only = np.any([w > 0 for w in weights.values()], axis=0)
+    movable = np.concatenate([np.asarray(m.components[c]) for c in ("A2", "A4", "A5")])
+    best_Q, best_bad = Q.copy(), bad.copy()
+    tucked = np.zeros(n, bool)
+    stretches = _runs(only, 1)
+    K = int(round(TUCK_MAX / TUCK_STEP))
+
+    def solve(depth):  # depth (n,) [m] -> frames with every hit hand brought in that far
+        extra = {}
+        for h, w in weights.items():
+            x, inward = goals[h]
+            y = x.copy()
+            y[:, :2] += (depth * w)[:, None] * inward
+            extra[h] = y
+        return _pin(m, Q, targets, movable, margin=cfg.margin, extra=extra, only=only, keep_failed=True,
+                    erode=erode, iterations=60)
+
+    def take(Qk, bad_k):  # each stretch from Qk where it fails less there than the best so far
+        nonlocal best_Q, best_bad, tucked
+        trial = best_Q.copy()
+        for a, b in stretches:
+            lo, hi = max(a - 1, 0), min(b + 2, n)
+            if bad_k[lo:hi].sum() < best_bad[lo:hi].sum():
+                trial[a:b + 1] = Qk[a:b + 1]
+        bad_t = failing_frames(ctx, trial)
+        if bad_t.sum() < best_bad.sum():
+            tucked |= np.any(trial != best_Q, axis=1)
+            best_Q, best_bad = trial, bad_t
+
+    # first one depth for the whole walk, deeper each round
+    fails = np.ones((K + 1, n), bool)
+    fails[0] = bad
+    for k in range(1, K + 1):
+        Qk = solve(np.full(n, k * TUCK_STEP))
+        fails[k] = failing_frames(ctx, Qk)
+        _log_failures(ctx, Qk, fails[k], support, f"tucking {k * TUCK_STEP:.2f} m")
+        take(Qk, fails[k])
+        if not best_bad.any():
+            break
+    if best_bad.any():
+        # then a depth that follows the walk: each frame as deep as the shallowest depth where
+        # it and its neighbours pass, spread smoothly over its neighbourhood
+        from scipy.ndimage import gaussian_filter1d, maximum_filter1d
+
+        local = ~(fails | np.roll(fails, 1, axis=1) | np.roll(fails, -1, axis=1))   # (K + 1, n)
+        need = np.where(local.any(axis=0), np.argmax(local, axis=0), 0) * TUCK_STEP
+        dt = float(np.median(np.diff(t))) if n > 1 else 1.0
+        width = max(int(round(0.5 * cfg.walk_blend / max(dt, 1e-9))), 1)
+        depth = gaussian_filter1d(maximum_filter1d(need, 2 * width + 1), 0.5 * width)
+        Qp = solve(depth)
+        bad_p = failing_frames(ctx, Qp)
+        _log_failures(ctx, Qp, bad_p, support, "tucking as deep as each frame needs")
+        take(Qp, bad_p)
+    _log_failures(ctx, best_Q, best_bad, support, "tucking")
+    if log.isEnabledFor(logging.DEBUG) and best_bad.any():
+        from humo.plan.spaces import check_configurations
+        ii = np.flatnonzero(best_bad)
+        log.debug("walk: still failing after tucking: frames %s; alone %s; step %s", ii.tolist(),
+                  check_configurations(ctx, best_Q[ii], None).astype(int).tolist(),
+                  np.round(np.abs(best_Q[np.minimum(ii + 1, n - 1)] - best_Q[ii]) @ ctx.weights, 3).tolist())
+    return best_Q, best_bad, int(tucked.sum())
 
 
 def _log_failures(ctx, Q: np.ndarray, bad: np.ndarray, support, after: str) -> None:
@@ -587,7 +707,7 @@ def _pin(m, Q: np.ndarray, targets: dict, movable_dofs: np.ndarray, margin: floa
     orientations (n, 3, 3), stance (n,)) of :func:`foot_targets`), by IK on ``movable_dofs``;
     the walk's end frames are not moved.  With ``margin`` [m] the CoM is also brought that far
     inside the polygon of the frame's stance feet (a quasi-static walk: the check holds every
-    frame to static balance).  ``extra``: more frame targets, name -> positions (n, 3);
+    frame to static balance).  ``extra``: more frame targets, name -> positions (n, 3) or (positions, orientations (n, 3, 3));
     ``only``: (n,) bool, the frames to solve (default all); ``keep_failed``: a frame whose IK
     does not meet every target keeps its input; ``erode``: a foot carries the CoM in frame i
     only if it stands from i - erode to i + erode (``humo check`` holds the piece between two
@@ -611,7 +731,8 @@ def _pin(m, Q: np.ndarray, targets: dict, movable_dofs: np.ndarray, margin: floa
         idx = inner[(sup[inner] == np.array(key)).all(axis=1)]
         names = tuple(f for f, v in zip(feet, key) if v)
         tg = [ik.FrameTarget(f, targets[f][0][idx], targets[f][1][idx]) for f in feet]
-        tg += [ik.FrameTarget(f, x[idx]) for f, x in (extra or {}).items()]
+        tg += [ik.FrameTarget(f, x[0][idx], x[1][idx]) if isinstance(x, tuple) else ik.FrameTarget(f, x[idx])
+               for f, x in (extra or {}).items()]
         r = ik.solve(m, Q[idx], targets=tg, movable=movable, iterations=iterations, target_tol=2e-3,
                      support=names if margin is not None and names else None,
                      margin=margin if names else None, com_offset=offset[idx])
