@@ -460,6 +460,7 @@ def replan_walk(ctx: StepContext, Q1: np.ndarray, t1: np.ndarray, Qh: np.ndarray
     # trunk bend); each ducked stretch is kept from the round where it fails least
     duck = np.zeros(n)
     bend = np.concatenate([A1, np.asarray(m.components["A2"])])
+    Q_base = Q.copy()
     best = (int(bad.sum()), Q, bad, duck)
     for _ in range(DUCK_STEPS):
         if not bad.any() or duck.max() >= DUCK_MAX:
@@ -484,6 +485,18 @@ def replan_walk(ctx: StepContext, Q1: np.ndarray, t1: np.ndarray, Qh: np.ndarray
         if bad_b.sum() <= best[0]:
             best = (int(bad_b.sum()), Qb, bad_b, duck_b)
     _, Q, bad, duck = best  # every stretch at its best round
+    if bad.any() and duck.any():
+        # the stretches kept from different rounds meet with a jump; one IK from the frames
+        # before ducking, the head lowered by the depths found spread smoothly, has none
+        depth = _spread_depth(duck, t, cfg.walk_blend)
+        goal = kin.frame_points(m, Q_base, "head")
+        goal[:, 2] -= depth
+        Qp = _pin(m, Q_base, targets, bend, margin=cfg.margin, extra={"head": goal}, only=depth > 0, keep_failed=True,
+                  erode=er, iterations=80)
+        bad_p = failing_frames(ctx, Qp)
+        log.debug("walk: ducking as deep as each frame needs: %d failing frames", int(bad_p.sum()))
+        Q, bad = _take_stretches(ctx, Q, bad, Qp, bad_p, _runs(depth > 0, 1))
+        duck = np.where(np.any(Q == Qp, axis=1) & (depth > 0), depth, duck)
     if duck.any():
         replaced["ducked"] = int((duck > 0).sum())
         replaced["duck_depth"] = float(duck.max())
@@ -597,15 +610,10 @@ def _tuck(ctx, Q: np.ndarray, bad: np.ndarray, t: np.ndarray, targets: dict, sup
 
     def take(Qk, bad_k):  # each stretch from Qk where it fails less there than the best so far
         nonlocal best_Q, best_bad, tucked
-        trial = best_Q.copy()
-        for a, b in stretches:
-            lo, hi = max(a - 1, 0), min(b + 2, n)
-            if bad_k[lo:hi].sum() < best_bad[lo:hi].sum():
-                trial[a:b + 1] = Qk[a:b + 1]
-        bad_t = failing_frames(ctx, trial)
+        Qt, bad_t = _take_stretches(ctx, best_Q, best_bad, Qk, bad_k, stretches)
         if bad_t.sum() < best_bad.sum():
-            tucked |= np.any(trial != best_Q, axis=1)
-            best_Q, best_bad = trial, bad_t
+            tucked |= np.any(Qt != best_Q, axis=1)
+            best_Q, best_bad = Qt, bad_t
 
     # first one depth for the whole walk, deeper each round
     fails = np.ones((K + 1, n), bool)
@@ -620,13 +628,9 @@ def _tuck(ctx, Q: np.ndarray, bad: np.ndarray, t: np.ndarray, targets: dict, sup
     if best_bad.any():
         # then a depth that follows the walk: each frame as deep as the shallowest depth where
         # it and its neighbours pass, spread smoothly over its neighbourhood
-        from scipy.ndimage import gaussian_filter1d, maximum_filter1d
-
         local = ~(fails | np.roll(fails, 1, axis=1) | np.roll(fails, -1, axis=1))   # (K + 1, n)
         need = np.where(local.any(axis=0), np.argmax(local, axis=0), 0) * TUCK_STEP
-        dt = float(np.median(np.diff(t))) if n > 1 else 1.0
-        width = max(int(round(0.5 * cfg.walk_blend / max(dt, 1e-9))), 1)
-        depth = gaussian_filter1d(maximum_filter1d(need, 2 * width + 1), 0.5 * width)
+        depth = _spread_depth(need, t, cfg.walk_blend)
         Qp = solve(depth)
         bad_p = failing_frames(ctx, Qp)
         _log_failures(ctx, Qp, bad_p, support, "tucking as deep as each frame needs")
@@ -639,6 +643,31 @@ def _tuck(ctx, Q: np.ndarray, bad: np.ndarray, t: np.ndarray, targets: dict, sup
                   check_configurations(ctx, best_Q[ii], None).astype(int).tolist(),
                   np.round(np.abs(best_Q[np.minimum(ii + 1, n - 1)] - best_Q[ii]) @ ctx.weights, 3).tolist())
     return best_Q, best_bad, int(tucked.sum())
+
+
+def _spread_depth(need: np.ndarray, t: np.ndarray, width: float) -> np.ndarray:
+    """(n,) depths [m] each frame needs -> a smooth profile that gives every frame at least
+    about its need: the largest need within ``width`` / 2 seconds, then a Gaussian of a
+    quarter of that width (no jump between a deep frame and a shallow one)."""
+    from scipy.ndimage import gaussian_filter1d, maximum_filter1d
+
+    dt = float(np.median(np.diff(t))) if len(t) > 1 else 1.0
+    k = max(int(round(0.5 * width / max(dt, 1e-9))), 1)
+    return gaussian_filter1d(maximum_filter1d(need, 2 * k + 1), 0.5 * k)
+
+
+def _take_stretches(ctx, Q: np.ndarray, bad: np.ndarray, Qk: np.ndarray, bad_k: np.ndarray, stretches):
+    """Frames Q (n, 38) failing at ``bad`` with each stretch (a, b) taken from Qk where Qk
+    fails less there (the frame before and after counted: the pieces into it) -> (frames,
+    failing frames), checked again."""
+    n = len(Q)
+    trial = Q.copy()
+    for a, b in stretches:
+        lo, hi = max(a - 1, 0), min(b + 2, n)
+        if bad_k[lo:hi].sum() < bad[lo:hi].sum():
+            trial[a:b + 1] = Qk[a:b + 1]
+    bad_t = failing_frames(ctx, trial)
+    return (trial, bad_t) if bad_t.sum() < bad.sum() else (Q, bad)
 
 
 def _log_failures(ctx, Q: np.ndarray, bad: np.ndarray, support, after: str) -> None:
