@@ -449,18 +449,19 @@ def replan_walk(ctx: StepContext, Q1: np.ndarray, t1: np.ndarray, Qh: np.ndarray
     _log_failures(ctx, Q, bad, support, "pinning")
     replaced: dict = {}
     if bad.any():
+        Q_prev = Q.copy()
         w = _dilate(bad, t, cfg.walk_blend)
         Q[:, upper] = (1 - w[:, None]) * Q[:, upper] + w[:, None] * H[:, upper]
         replaced["upper body"] = int((w > 0).sum())
         Q = _pin(m, Q, targets, A1, margin=cfg.margin, erode=er)
-        bad = failing_frames(ctx, Q)
+        bad = failing_again(ctx, Q, Q_prev, bad)
         _log_failures(ctx, Q, bad, support, "upper body")
     # ducking: the head brought DUCK_STEP lower per round where the walk collides, by IK on
     # the lower body and the torso with the feet held (the pelvis lowers, the knees and the
     # trunk bend); each ducked stretch is kept from the round where it fails least
     duck = np.zeros(n)
     bend = np.concatenate([A1, np.asarray(m.components["A2"])])
-    Q_base = Q.copy()
+    Q_base, bad_base = Q.copy(), bad.copy()
     best = (int(bad.sum()), Q, bad, duck)
     for _ in range(DUCK_STEPS):
         if not bad.any() or duck.max() >= DUCK_MAX:
@@ -468,10 +469,11 @@ def replan_walk(ctx: StepContext, Q1: np.ndarray, t1: np.ndarray, Qh: np.ndarray
         w = DUCK_STEP * _dilate(bad, t, cfg.walk_blend)
         goal = kin.frame_points(m, Q, "head")
         goal[:, 2] -= w
+        Q_prev = Q
         Q = _pin(m, Q, targets, bend, margin=cfg.margin, extra={"head": goal}, only=w > 0, keep_failed=True, erode=er,
                  iterations=80)
         duck = duck + w
-        bad = failing_frames(ctx, Q)
+        bad = failing_again(ctx, Q, Q_prev, bad)
         log.debug("walk: ducking %.2f m: %d failing frames", duck.max(), int(bad.sum()))
         # each stretch that was ducked is kept from the round where it fails least (one
         # stretch may need to go deeper while another is done)
@@ -481,7 +483,7 @@ def replan_walk(ctx: StepContext, Q1: np.ndarray, t1: np.ndarray, Qh: np.ndarray
             lo, hi = max(a - 1, 0), min(b + 2, n)
             if bad[lo:hi].sum() < bad_b[lo:hi].sum():
                 Qb[a:b + 1], duck_b[a:b + 1] = Q[a:b + 1], duck[a:b + 1]
-        bad_b = failing_frames(ctx, Qb)
+        bad_b = failing_again(ctx, Qb, best[1], bad_b)
         if bad_b.sum() <= best[0]:
             best = (int(bad_b.sum()), Qb, bad_b, duck_b)
     _, Q, bad, duck = best  # every stretch at its best round
@@ -493,10 +495,10 @@ def replan_walk(ctx: StepContext, Q1: np.ndarray, t1: np.ndarray, Qh: np.ndarray
         goal[:, 2] -= depth
         Qp = _pin(m, Q_base, targets, bend, margin=cfg.margin, extra={"head": goal}, only=depth > 0, keep_failed=True,
                   erode=er, iterations=80)
-        bad_p = failing_frames(ctx, Qp)
+        bad_p = failing_again(ctx, Qp, Q_base, bad_base)
         log.debug("walk: ducking as deep as each frame needs: %d failing frames", int(bad_p.sum()))
         Q, bad = _take_stretches(ctx, Q, bad, Qp, bad_p, _runs(depth > 0, 1))
-        duck = np.where(np.any(Q == Qp, axis=1) & (depth > 0), depth, duck)
+        duck = np.where(np.all(Q == Qp, axis=1) & (depth > 0), depth, duck)
     if duck.any():
         replaced["ducked"] = int((duck > 0).sum())
         replaced["duck_depth"] = float(duck.max())
@@ -520,9 +522,10 @@ def replan_walk(ctx: StepContext, Q1: np.ndarray, t1: np.ndarray, Qh: np.ndarray
             break
         # narrow first (a third of walk_blend), so that as few stances as can be glide
         w = _dilate(bad, t, cfg.walk_blend * min(1.0, (k + 1) / 3))
+        Q_prev = Q
         Q = (1 - w[:, None]) * Q + w[:, None] * H
         replaced["whole frame"] = replaced.get("whole frame", 0) + int((w > 0).sum())
-        bad = failing_frames(ctx, Q)
+        bad = failing_again(ctx, Q, Q_prev, bad)
     Q, rebalanced = _balance_on_contacts(ctx, Q, support, floor, cfg.margin)
     skate_after = _skate(m, Q, targets)
     if bad.any():
@@ -620,7 +623,7 @@ def _tuck(ctx, Q: np.ndarray, bad: np.ndarray, t: np.ndarray, targets: dict, sup
     fails[0] = bad
     for k in range(1, K + 1):
         Qk = solve(np.full(n, k * TUCK_STEP))
-        fails[k] = failing_frames(ctx, Qk)
+        fails[k] = failing_again(ctx, Qk, Q, bad)
         _log_failures(ctx, Qk, fails[k], support, f"tucking {k * TUCK_STEP:.2f} m")
         take(Qk, fails[k])
         if not best_bad.any():
@@ -632,7 +635,7 @@ def _tuck(ctx, Q: np.ndarray, bad: np.ndarray, t: np.ndarray, targets: dict, sup
         need = np.where(local.any(axis=0), np.argmax(local, axis=0), 0) * TUCK_STEP
         depth = _spread_depth(need, t, cfg.walk_blend)
         Qp = solve(depth)
-        bad_p = failing_frames(ctx, Qp)
+        bad_p = failing_again(ctx, Qp, Q, bad)
         _log_failures(ctx, Qp, bad_p, support, "tucking as deep as each frame needs")
         take(Qp, bad_p)
     _log_failures(ctx, best_Q, best_bad, support, "tucking")
@@ -643,6 +646,23 @@ def _tuck(ctx, Q: np.ndarray, bad: np.ndarray, t: np.ndarray, targets: dict, sup
                   check_configurations(ctx, best_Q[ii], None).astype(int).tolist(),
                   np.round(np.abs(best_Q[np.minimum(ii + 1, n - 1)] - best_Q[ii]) @ ctx.weights, 3).tolist())
     return best_Q, best_bad, int(tucked.sum())
+
+
+def failing_again(ctx, Q: np.ndarray, Q_old: np.ndarray, bad_old: np.ndarray) -> np.ndarray:
+    """:func:`humo.plan.spaces.failing_frames` of frames Q (n, 38), given its answer
+    ``bad_old`` (n,) for frames Q_old: only the frames that changed, and the pieces into them,
+    are checked again (the walk's levels change a few stretches of a long walk at a time)."""
+    changed = np.any(Q != Q_old, axis=1)
+    bad = np.array(bad_old, bool, copy=True)
+    if not changed.any():
+        return bad
+    redo = changed.copy()
+    redo[:-1] |= changed[1:]          # the piece from frame i - 1 ends on a changed frame i
+    n = len(Q)
+    for a, b in _runs(redo, 1):
+        sub = failing_frames(ctx, Q[a:min(b + 2, n)])  # with frame b + 1: the piece from b
+        bad[a:b + 1] = sub[:b + 1 - a]
+    return bad
 
 
 def _spread_depth(need: np.ndarray, t: np.ndarray, width: float) -> np.ndarray:
@@ -666,7 +686,7 @@ def _take_stretches(ctx, Q: np.ndarray, bad: np.ndarray, Qk: np.ndarray, bad_k: 
         lo, hi = max(a - 1, 0), min(b + 2, n)
         if bad_k[lo:hi].sum() < bad[lo:hi].sum():
             trial[a:b + 1] = Qk[a:b + 1]
-    bad_t = failing_frames(ctx, trial)
+    bad_t = failing_again(ctx, trial, Q, bad)
     return (trial, bad_t) if bad_t.sum() < bad.sum() else (Q, bad)
 
 
@@ -723,7 +743,7 @@ def _balance_on_contacts(ctx, Q: np.ndarray, support, floor: float, margin: floa
         changed[short] = True
     if not changed.any():
         return Q, 0
-    bad = failing_frames(ctx, out)
+    bad = failing_again(ctx, out, Q, np.zeros(len(Q), bool))   # only the changed frames' verdicts are read
     revert = changed & (bad | np.concatenate([[False], bad[:-1]]))
     out[revert] = Q[revert]
     return out, int((changed & ~revert).sum())

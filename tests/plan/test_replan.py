@@ -198,3 +198,30 @@ def test_hmt2_walk_takes_steps_that_do_not_skate(model, shared_dir, tmp_path):
         rows = np.flatnonzero((down == np.array([f in feet for f in ("lfoot", "rfoot")])).all(axis=1))
         if len(rows):
             assert com_margin(m, Q[rows], feet).min() >= -1e-6
+
+
+def test_failing_again_matches_a_full_check(model):
+    """The walk's incremental check: the same verdicts as failing_frames on the whole motion,
+    whatever stretches changed."""
+    from humo.collision import Checker
+    from humo.motion.metric import travel_weights
+    from humo.plan.spaces import failing_frames
+
+    sc = scene_mod.load(REPO / "scenes" / "picking.yaml")
+    m = sc.model(model)
+    ctx = StepContext(m, Checker(sc, m), tuple(sc.start_support), sc.start, 0.01, 0.02, travel_weights(m),
+                      balance=False)
+    rng = np.random.default_rng(0)
+    u = np.linspace(0, 1, 80)[:, None]
+    Q = sc.start + u * (sc.goal - sc.start)
+    bad = failing_frames(ctx, Q)
+    for _ in range(4):
+        Q2 = Q.copy()
+        for _ in range(rng.integers(1, 4)):
+            a = int(rng.integers(0, 79))
+            b = int(rng.integers(a, min(a + 12, 80)))
+            Q2[a:b + 1, 6:] += rng.normal(0, 0.25, (b + 1 - a, 32))
+        want = failing_frames(ctx, Q2)
+        assert np.array_equal(walk_mod.failing_again(ctx, Q2, Q, bad), want)
+        Q, bad = Q2, want
+    assert bad.any() and not bad.all()   # both verdicts were exercised
