@@ -8,7 +8,8 @@ put limbs into the table and slide the feet.
 
 So each frame is moved towards a low-passed copy of the motion (a Gaussian in time, ``sigma``
 seconds, the two end frames pinned: they are the task's start and goal), by IK with every
-support group (feet, knees) held where it is in the input, and a move is kept only where
+support group (feet, knees) that stands on the floor held where it is in the input (a swing
+foot is smoothed with the rest), and a move is kept only where
 
 - the frame is within the joint limits, collision-free (scene, floor except the support
   groups, self), and its support groups are on the floor exactly as before (so the stances,
@@ -27,8 +28,9 @@ fails go back to their input.
 Frames move red-black (odd frames, then even ones), so a moved frame's neighbours stay put
 while its pieces are checked, and every piece between the current frames is always one that
 was checked.  A frame whose move fails tries half the move in the next round, down to
-``1 / 2**(rounds - 1)`` of it.  The target never changes (the low-pass of the *input*), so
-the pass cannot drift away from the motion it smooths.
+``1 / 2**(rounds - 1)`` of it.  Within a pass the target never changes (the low-pass of the
+pass's input), and the support groups are held where the *first* input has them, so the
+``passes`` passes cannot drift away from the motion they smooth.
 """
 from __future__ import annotations
 
@@ -38,6 +40,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from humo.model import kinematics as kin
 from humo.model.skeleton import DOF, HumanModel
 from humo.motion import ik
 from humo.motion.balance import com_margin, polygon_margin, support_points
@@ -48,6 +51,23 @@ log = logging.getLogger(__name__)
 CONTACT_HEIGHT = 0.01
 #: where the CoM is checked along a piece next to a moved frame (0: the frame, 1: the neighbour)
 FRACTIONS = np.arange(8) / 8.0
+
+
+@dataclass(frozen=True, eq=False)
+class _Input:
+    """What every pass holds the motion to: the input frames Q (T, 38) at times t (T,) [s],
+    the support ``groups``, the floor height [m], which group stands on it in each frame
+    ``on`` (T, G), the CoM margin ``com`` (T,) [m], the lowest ZMP margin allowed
+    ``zmp_floor`` (T,) [m] and the contact points ``contacts`` (T, P, 3) of all groups."""
+
+    Q: np.ndarray
+    t: np.ndarray
+    groups: tuple[str, ...]
+    floor_z: float
+    on: np.ndarray
+    com: np.ndarray
+    zmp_floor: np.ndarray
+    contacts: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -95,8 +115,6 @@ def _hold(model: HumanModel, X: np.ndarray, anchors: np.ndarray, on: np.ndarray,
 
 def _on_floor(model: HumanModel, Q: np.ndarray, groups, floor_z: float) -> np.ndarray:
     """(n, G) bool: each group's lowest contact point within CONTACT_HEIGHT of the floor."""
-    from humo.model import kinematics as kin
-
     low = np.stack([kin.contact_points(model, Q, g)[..., 2].min(-1) for g in groups], axis=-1)
     return low - floor_z <= CONTACT_HEIGHT
 
@@ -142,18 +160,16 @@ def smooth_motion(model: HumanModel, checker, Q: np.ndarray, t: np.ndarray, grou
     if cfg.sigma <= 0 or T < 5:
         return Q0, stats
     on0 = _on_floor(model, Q0, groups, floor_z)
-    com0 = _margins(model, Q0, on0, groups, "com")
     zmp0 = zmp_margins(model, Q0, t, on0, groups, floor_z)
     # a frame whose ZMP is inside its polygon keeps it there; one outside already (the walk's
     # ZMP is reported, not enforced) is not held to it
-    zmp_floor = np.where(zmp0 >= 0.0, 0.0, -np.inf)
-    from humo.model import kinematics as kin
-
-    feet0 = np.concatenate([kin.contact_points(model, Q0, g) for g in groups], axis=1)  # (T, P, 3)
+    ref = _Input(Q0, np.asarray(t, float), groups, float(floor_z), on0, _margins(model, Q0, on0, groups, "com"),
+                 np.where(zmp0 >= 0.0, 0.0, -np.inf),
+                 np.concatenate([kin.contact_points(model, Q0, g) for g in groups], axis=1))
     Qc = Q0.copy()
     for _ in range(cfg.passes):
-        Qc = _one_pass(model, checker, Q0, Qc, t, groups, floor_z, cfg, on0, com0, zmp_floor, feet0, stats)
-    Qc, stats["reverted_frames"] = _verify(model, checker, Q0, Qc, groups, floor_z)
+        Qc = _one_pass(model, checker, ref, Qc, cfg, stats)
+    Qc, stats["reverted_frames"] = _verify(model, checker, ref, Qc)
     stats["moved_frames"] = int(np.any(Qc != Q0, axis=1).sum())
     stats["seconds"] = time.perf_counter() - t_start
     log.info("smoothing: %d of %d frames moved (%d all the way) in %.1f s", stats["moved_frames"], T,
@@ -161,12 +177,12 @@ def smooth_motion(model: HumanModel, checker, Q: np.ndarray, t: np.ndarray, grou
     return Qc, stats
 
 
-def _one_pass(model, checker, Q0, Qc, t, groups, floor_z, cfg, on0, com0, zmp_floor, feet0, stats):
+def _one_pass(model, checker, ref: _Input, Qc: np.ndarray, cfg: SmoothConfig, stats: dict) -> np.ndarray:
     """One low-pass of the current frames Qc (T, 38) towards their own Gaussian, every move
-    checked (see the module docstring); Q0 the pass's anchors (the input of the whole
-    smoothing: the support groups stay where they are there).  Returns the new frames."""
-    from humo.model import kinematics as kin
-
+    checked against ``ref`` (see the module docstring).  Returns the new frames; counts the
+    moves made in full into ``stats``."""
+    Q0, t, groups, floor_z, on0 = ref.Q, ref.t, ref.groups, ref.floor_z, ref.on
+    com0, zmp_floor, feet0 = ref.com, ref.zmp_floor, ref.contacts
     T = len(Qc)
     Qs = Qc.copy()            # the pass's input: moves are shares of S - Qs
     S = np.clip(low_pass(Qs, t, cfg.sigma), model.lower, model.upper)
@@ -244,7 +260,7 @@ def _one_pass(model, checker, Q0, Qc, t, groups, floor_z, cfg, on0, com0, zmp_fl
     return Qc
 
 
-def _verify(model, checker, Q0, Qc, groups, floor_z, step: float = 0.01, rounds: int = 10):
+def _verify(model, checker, ref: _Input, Qc: np.ndarray, step: float = 0.01, rounds: int = 10):
     """The whole smoothed motion checked once more as ``humo check`` samples it (every piece
     at ``step`` [m] of body travel, the CoM in the support of the piece's first frame; every
     chord by the certified edge test): the frames at both ends of a failing piece go back to
@@ -252,6 +268,7 @@ def _verify(model, checker, Q0, Qc, groups, floor_z, step: float = 0.01, rounds:
     many went back."""
     from humo.check.sampling import subdivide
 
+    Q0, groups, floor_z = ref.Q, ref.groups, ref.floor_z
     Qc = Qc.copy()
     back = np.zeros(len(Qc), bool)
     for _ in range(rounds):
