@@ -238,8 +238,9 @@ def _slow_double_support(Q: np.ndarray, H: np.ndarray, on: dict, dt: float, leas
     w = np.ones(len(Q))
     edges = np.diff(np.concatenate([[0], both.astype(np.int8), [0]]))
     for a, b in zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)):  # a few per walk
-        if 0 < a and b < len(Q):  # the walk's standing ends are not slowed
-            w[a:b] = max(1.0, least / ((b - a) * dt))
+        # the standing ends too: the CoM moves from between the feet onto the first stance foot
+        # (and back at the end) while both stand
+        w[a:b] = max(1.0, least / ((b - a) * dt))
     tau = np.concatenate([[0.0], np.cumsum(w[:-1])]) * dt   # each frame's time, slowed
     x = np.interp(np.arange(0.0, tau[-1] + 0.5 * dt, dt), tau, np.arange(len(Q), dtype=float))
     x[-1] = len(Q) - 1
@@ -797,7 +798,9 @@ def weight_shift(carry: np.ndarray, X: np.ndarray) -> tuple[np.ndarray, np.ndarr
     single support on foot A and one on foot B, B's polygon holds the CoM shifted by
     (1 - a) (x_B - x_A), a rising from 0 to 1 across the double support: the polygon slides
     from A's place to B's (both inside the hull of the two feet) instead of switching, so the
-    pelvis does not jump at a lift-off.  Double supports at the ends keep both feet.
+    pelvis does not jump at a lift-off.  At the standing start the polygon slides the same way
+    from between the feet (B's shifted half-way to the other foot) onto the first stance foot
+    B, and at the end from the last stance foot to between the feet.
     Returns the support mask (n, F) and the CoM offsets (n, 2) [m] (see ``ik.solve``)."""
     n, F = carry.shape
     sup = carry.copy()
@@ -806,16 +809,27 @@ def weight_shift(carry: np.ndarray, X: np.ndarray) -> tuple[np.ndarray, np.ndarr
     both = carry.sum(axis=1) > 1
     edges = np.diff(np.concatenate([[0], both.astype(np.int8), [0]]))
     for a, b in zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)):  # a few per walk
-        if a == 0 or b >= n or not (single[a - 1] and single[b]):
-            continue
-        fa, fb = int(np.argmax(carry[a - 1])), int(np.argmax(carry[b]))
-        if fa == fb:
-            continue
         k = np.arange(a, b)
         alpha = (k - a + 1) / (b - a + 1)
-        sup[k] = False
-        sup[k, fb] = True
-        off[k] = (1 - alpha)[:, None] * (X[k, fb] - X[k, fa])
+        if a > 0 and b < n and single[a - 1] and single[b]:
+            fa, fb = int(np.argmax(carry[a - 1])), int(np.argmax(carry[b]))
+            if fa == fb:
+                continue
+            sup[k] = False
+            sup[k, fb] = True
+            off[k] = (1 - alpha)[:, None] * (X[k, fb] - X[k, fa])
+        elif a == 0 and b < n and single[b] and F == 2:
+            # the standing start: from between the feet onto the first stance foot
+            fb = int(np.argmax(carry[b]))
+            sup[k] = False
+            sup[k, fb] = True
+            off[k] = 0.5 * (1 - alpha)[:, None] * (X[k, fb] - X[k, 1 - fb])
+        elif b >= n and a > 0 and single[a - 1] and F == 2:
+            # the standing end: from the last stance foot to between the feet
+            fa = int(np.argmax(carry[a - 1]))
+            sup[k] = False
+            sup[k, fa] = True
+            off[k] = 0.5 * alpha[:, None] * (X[k, fa] - X[k, 1 - fa])
     return sup, off
 
 
