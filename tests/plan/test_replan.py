@@ -153,6 +153,21 @@ def test_the_balance_polygon_slides_from_foot_to_foot():
     assert np.allclose(off[[0, 1, 5, 6]], 0) and sup[0].tolist() == [True, False]
 
 
+def test_the_balance_polygon_leaves_and_returns_between_the_feet_at_the_ends():
+    carry = np.array([[1, 1], [1, 1], [1, 1], [0, 1], [0, 1], [1, 0], [1, 1], [1, 1], [1, 1]], bool)
+    carry[4:6] = [[1, 1], [1, 0]]                # a weight shift in between, then single support on the left
+    X = np.zeros((9, 2, 2))
+    X[:, 0] = [0.0, 0.2]                         # the left foot 20 cm to the left of the right
+    sup, off = walk_mod.weight_shift(carry, X)
+    # start: the first stance foot's (right) polygon, shifted half-way to the left foot first
+    assert sup[:3].tolist() == [[False, True]] * 3
+    assert np.allclose(off[:3, 1], [-0.075, -0.05, -0.025]) and np.allclose(off[:3, 0], 0)
+    assert np.allclose(off[3], 0)
+    # end: the last stance foot's (left) polygon, sliding half-way to the right foot
+    assert sup[6:].tolist() == [[True, False]] * 3
+    assert 0 < off[6, 1] < off[7, 1] < off[8, 1] <= 0.5 * 0.2 + 1e-12
+
+
 @pytest.mark.realdata
 def test_hmt2_walk_takes_steps_that_do_not_skate(model, shared_dir, tmp_path):
     """A 3 m walk on an open floor with a real walking clip's gait: the feet step (stances
