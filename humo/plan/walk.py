@@ -464,8 +464,9 @@ def replan_walk(ctx: StepContext, Q1: np.ndarray, t1: np.ndarray, Qh: np.ndarray
     bend = np.concatenate([A1, np.asarray(m.components["A2"])])
     Q_base, bad_base = Q.copy(), bad.copy()
     best = (int(bad.sum()), Q, bad, duck)
+    stale = 0   # rounds since the best last improved
     for _ in range(DUCK_STEPS):
-        if not bad.any() or duck.max() >= DUCK_MAX:
+        if not bad.any() or duck.max() >= DUCK_MAX or stale >= 3:
             break
         w = DUCK_STEP * _dilate(bad, t, cfg.walk_blend)
         goal = kin.frame_points(m, Q, "head")
@@ -485,6 +486,7 @@ def replan_walk(ctx: StepContext, Q1: np.ndarray, t1: np.ndarray, Qh: np.ndarray
             if bad[lo:hi].sum() < bad_b[lo:hi].sum():
                 Qb[a:b + 1], duck_b[a:b + 1] = Q[a:b + 1], duck[a:b + 1]
         bad_b = failing_again(ctx, Qb, best[1], bad_b)
+        stale = 0 if bad_b.sum() < best[0] else stale + 1
         if bad_b.sum() <= best[0]:
             best = (int(bad_b.sum()), Qb, bad_b, duck_b)
     _, Q, bad, duck = best  # every stretch at its best round
@@ -583,11 +585,18 @@ def _tuck(ctx, Q: np.ndarray, bad: np.ndarray, t: np.ndarray, targets: dict, sup
     idx = np.flatnonzero(bad)
     weights, goals = {}, {}
     left = np.stack([-np.sin(Q[:, 3]), np.cos(Q[:, 3])], axis=1)
-    for h, mask in arm_capsules(m).items():
+    arms = arm_capsules(m)
+    # frames where the rest of the body collides too are not the arms' to mend (in a turn on
+    # the spot the legs may cross): tucking is tried only where the arms alone fail
+    rest = ~np.any(list(arms.values()), axis=0)
+    idx = idx[~ctx.checker.in_collision(Q[idx], support=tuple(support), capsules=rest, pairs="both",
+                                        margin=0.5 * ctx.resolution)] if len(idx) else idx
+    for h, mask in arms.items():
         # the arm alone (pairs within it) against the scene: its own fault, not the torso's
         hit = np.zeros(n, bool)
-        hit[idx] = ctx.checker.in_collision(Q[idx], support=tuple(support), capsules=mask, pairs="both",
-                                            margin=0.5 * ctx.resolution)
+        if len(idx):
+            hit[idx] = ctx.checker.in_collision(Q[idx], support=tuple(support), capsules=mask, pairs="both",
+                                                margin=0.5 * ctx.resolution)
         if hit.any():
             x = kin.frame_points(m, Q, h)
             side = np.sign(((Q[:, :2] - x[:, :2]) * left).sum(axis=1, keepdims=True))
@@ -627,8 +636,8 @@ def _tuck(ctx, Q: np.ndarray, bad: np.ndarray, t: np.ndarray, targets: dict, sup
         fails[k] = failing_again(ctx, Qk, Q, bad)
         _log_failures(ctx, Qk, fails[k], support, f"tucking {k * TUCK_STEP:.2f} m")
         take(Qk, fails[k])
-        if not best_bad.any():
-            break
+        if not best_bad.any() or (k >= 3 and fails[k][only].sum() >= fails[k - 2][only].sum() >= bad[only].sum()):
+            break  # done, or two depths deeper made nothing better than not tucking at all
     if best_bad.any():
         # then a depth that follows the walk: each frame as deep as the shallowest depth where
         # it and its neighbours pass, spread smoothly over its neighbourhood
