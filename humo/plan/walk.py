@@ -26,8 +26,11 @@ that travels (``clip gait``):
    in, is the last resort (its feet glide there: the skate is reported); a frame that still
    collides fails the replan.
 
-A walk that does not travel (``in place``, e.g. Placing's turn on the spot) keeps HMT-I's
-frames, stretched in time where the mapped segment is faster than a person turns
+A walk that does not travel but turns (``turn steps``, Placing's 180 degrees on the spot,
+any turn of ``turn.MIN_TURN`` or more) turns in steps (:mod:`humo.plan.turn`): the foot on
+the side of the turn opens, the other closes, a part of at most ``turn.TURN_STEP`` at a time,
+the body following HMT-I at the share of the turn done.  Any other walk (``in place``) keeps
+HMT-I's frames, stretched in time where the mapped segment is faster than a person turns
 (``TURN_RATE``) or walks (``WALK_SPEED``), with stances from the mapped mocap (:func:`stances`)
 and both feet standing over the first and last ``walk_blend`` seconds.
 
@@ -391,11 +394,22 @@ def replan_walk(ctx: StepContext, Q1: np.ndarray, t1: np.ndarray, Qh: np.ndarray
     m = ctx.model
     floor = float(ctx.checker.floor_z) if hasattr(ctx.checker, "floor_z") else 0.0
     travel = float(np.linalg.norm(np.diff(Qh[:, :2], axis=0), axis=1).sum())
-    mode = "clip gait" if clip is not None and travel >= WALK_TRAVEL else "in place"
-    stretch = 1.0
+    from humo.plan import turn as turn_mod
+
     feet = [f for f in support if f in m.frames]
+    mode = ("clip gait" if clip is not None and travel >= WALK_TRAVEL
+            else "turn steps" if len(feet) == 2 and abs(turn_mod.heading_turn(Qh)) >= turn_mod.MIN_TURN
+            else "in place")
+    stretch = 1.0
     gait_info = None
-    if mode == "clip gait":
+    targets = None
+    if mode == "turn steps":
+        # a turn on the spot in steps (humo.plan.turn): the feet lift and turn in turn
+        targets, share, t = turn_mod.plan_steps(m, Qh[0], Qh[-1], tuple(feet))
+        Q, H = turn_mod.frames_at(share, Q1, Qh)
+        Q[0], Q[-1], H[0], H[-1] = Qh[0], Qh[-1], Qh[0], Qh[-1]
+        runs = {f: _runs(targets[f][2], 1) for f in feet}
+    elif mode == "clip gait":
         Q, t, on, H, g = gait_on_path(m, clip, Q1, Qh, tuple(feet))
         gait_info = {"cycle": list(g.cycle), "copies": g.copies, "stride_scale": g.scale}
         runs = {f: _runs(on[f], 1) for f in feet}
@@ -424,7 +438,9 @@ def replan_walk(ctx: StepContext, Q1: np.ndarray, t1: np.ndarray, Qh: np.ndarray
     place = None
     if mode == "clip gait":
         place = lambda f: (lambda i, x: _step_width(x, H[i], +1.0 if f.startswith("l") else -1.0))  # noqa: E731
-    targets = {f: foot_targets(m, Q, runs[f], f, floor, Qh[0], Qh[-1], place(f) if place else None) for f in feet}
+    if targets is None:
+        targets = {f: foot_targets(m, Q, runs[f], f, floor, Qh[0], Qh[-1], place(f) if place else None)
+                   for f in feet}
     skate_before = _skate(m, Q, targets)
     # frames this far apart are written next to each other (HMT-II's rate)
     er = max(int(round(1.0 / max(float(np.median(np.diff(t))) * cfg.fps, 1e-9))), 1) if n > 2 else 0
