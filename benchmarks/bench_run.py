@@ -112,7 +112,7 @@ def held_out_distance(model, Q: np.ndarray, ref: np.ndarray) -> np.ndarray:
 def walk_stats(model, a, scene) -> dict | None:
     """The walk phase (phase 0) of a motion artifact ``a``: its stances (humo check's foot
     skate: a contact point's slide while on the floor), duration and root speed; None when
-    the motion does not walk."""
+    the motion neither walks nor turns on the spot."""
     from humo.check.support import foot_skate, scene_groups
 
     ph = a.arrays.get("phase")
@@ -121,7 +121,8 @@ def walk_stats(model, a, scene) -> dict | None:
     w = np.asarray(ph) == 0
     Q, t = a.q[w], a.t[w]
     travel = float(np.linalg.norm(np.diff(Q[:, :2], axis=0), axis=1).sum())
-    if travel < 0.5:
+    turn = abs(float(np.diff(np.unwrap(Q[[0, -1], 3]))[0]))
+    if travel < 0.5 and turn < np.deg2rad(40.0):   # neither walks nor turns on the spot
         return None
     st = foot_skate(model, Q, scene_groups(scene), scene.floor_z)
     slide = np.array([s.slide for s in st])
@@ -131,7 +132,7 @@ def walk_stats(model, a, scene) -> dict | None:
 
 
 def walk_table(model, rows) -> None:
-    """Per scene that walks: HMP and HMT-II stances, the share with skate under 2 cm, the worst
+    """Per scene that walks or turns on the spot: HMP and HMT-II stances, the share with skate under 2 cm, the worst
     slide, the walk's duration and its largest root speed."""
     from humo import scene as scene_mod
     from humo.io import artifacts
@@ -153,6 +154,19 @@ def walk_table(model, rows) -> None:
         hm = f"{1000 * h['max_slide']:.0f}" if h else "-"
         print(f"| {s} | {k} | {hs} / {w['under_2cm']}/{w['stances']} | {hm} / {1000 * w['max_slide']:.1f} | "
               f"{w['duration']:.1f} | {w['root_speed_max']:.2f} |")
+    print("\n| scene | runs with every stance under 2 cm, HMP / HMT-II | stances under 2 cm, HMP / HMT-II |"
+          " worst slide, median over runs, HMP / HMT-II [mm] | walk [s], median |")
+    print("|---|---|---|---|---|")
+    for s in dict.fromkeys(r[0] for r in out):
+        mine = [r for r in out if r[0] == s]
+        hs = [h for _, _, h, _ in mine if h]
+        ws = [w for _, _, _, w in mine]
+        every = lambda xs: sum(x["under_2cm"] == x["stances"] for x in xs)  # noqa: E731
+        print(f"| {s} | {every(hs)}/{len(mine)} / {every(ws)}/{len(mine)} | "
+              f"{sum(x['under_2cm'] for x in hs)}/{sum(x['stances'] for x in hs)} / "
+              f"{sum(x['under_2cm'] for x in ws)}/{sum(x['stances'] for x in ws)} | "
+              f"{1000 * np.median([x['max_slide'] for x in hs]):.0f} / {1000 * np.median([x['max_slide'] for x in ws]):.1f} | "
+              f"{np.median([x['duration'] for x in ws]):.1f} |")
     print("target: every stance's skate under 2 cm")
 
 
