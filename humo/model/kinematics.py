@@ -112,6 +112,21 @@ def _mulv(A: np.ndarray, v: np.ndarray) -> np.ndarray:
     return np.einsum("ijn,jn->in", A, v)
 
 
+def _levels(model: HumanModel) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Bodies grouped by depth in the tree, root excluded: [(bodies (k,), their parents (k,))].
+    A level's bodies only need the level above, so FK is one batched product per level (6 for
+    the human) instead of one per body (16): the per-call numpy overhead, not the arithmetic,
+    is what small batches pay for."""
+    if "levels" in model._cache:
+        return model._cache["levels"]
+    depth = np.zeros(model.n_bodies, int)
+    for b in range(1, model.n_bodies):  # parents come before children
+        depth[b] = depth[model.body_parent[b]] + 1
+    out = [(np.flatnonzero(depth == d), np.asarray(model.body_parent)[depth == d]) for d in range(1, depth.max() + 1)]
+    model._cache["levels"] = out
+    return out
+
+
 def pose_soa(model: HumanModel, Qf: np.ndarray) -> Pose:
     """World rotation and position of every body for (N, 38) configurations, batch last."""
     n = Qf.shape[0]
@@ -120,10 +135,16 @@ def pose_soa(model: HumanModel, Qf: np.ndarray) -> Pose:
     p = np.empty((model.n_bodies, 3, n))
     R[0] = L[0]
     p[0] = Qf[:, 0:3].T
-    for b in range(1, model.n_bodies):
-        par = model.body_parent[b]
-        R[b] = _mul(R[par], L[b])
-        p[b] = p[par] + _mulv(R[par], model.body_origin[b])
+    origin = model.body_origin
+    for bodies, parents in _levels(model):
+        Rp = R[parents]                                            # (k, 3, 3, n)
+        # (k, 3, 3, n) @ (k, 3, 3, n) as three broadcast products: einsum takes no BLAS path
+        # for a batch-last layout and costs more per call.
+        R[bodies] = (Rp[:, :, 0, None] * L[bodies, None, 0] + Rp[:, :, 1, None] * L[bodies, None, 1]
+                     + Rp[:, :, 2, None] * L[bodies, None, 2])
+        o = origin[bodies]                                         # (k, 3)
+        p[bodies] = p[parents] + (Rp[:, :, 0] * o[:, None, 0, None] + Rp[:, :, 1] * o[:, None, 1, None]
+                                  + Rp[:, :, 2] * o[:, None, 2, None])
     return Pose(R, p)
 
 
@@ -239,18 +260,24 @@ def dof_axes_soa(model: HumanModel, Qf: np.ndarray, pose: Pose | None = None) ->
         np.stack([zero, zero, one]),              # z axis
     ])
     Av = np.einsum("bij,sjbn->sbin", model.body_axes, v)  # (3, B, 3, N) in the parent frame
-    w = np.zeros((DOF, 3, n))
+    d, b, sl, par = _dof_slots(model)
+    w = np.empty((DOF, 3, n))
     pt = np.zeros((DOF, 3, n))
     w[0:3] = np.eye(3)[:, :, None]
-    for b in range(model.n_bodies):
-        par = model.body_parent[b]
-        for s in range(3):
-            d = model.body_dof[b, s]
-            if d < 0:
-                continue
-            w[d] = Av[s, b] if par < 0 else _mulv(pose.R[par], Av[s, b])
-            pt[d] = pose.p[b]
+    a = Av[sl, b]                                           # (K, 3, N) local axis of every DOF
+    Rp = pose.R[np.maximum(par, 0)]                         # (K, 3, 3, N); the root's is unused
+    world = Rp[:, :, 0] * a[:, None, 0] + Rp[:, :, 1] * a[:, None, 1] + Rp[:, :, 2] * a[:, None, 2]
+    w[d] = np.where((par < 0)[:, None, None], a, world)    # the root's parent is the world
+    pt[d] = pose.p[b]
     return Axes(w, pt)
+
+
+def _dof_slots(model: HumanModel) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Every rotational DOF as (DOF index, body, slot 0-2, parent body or -1), each (K,)."""
+    if "dof_slots" not in model._cache:
+        b, sl = np.nonzero(model.body_dof >= 0)
+        model._cache["dof_slots"] = (model.body_dof[b, sl], b, sl, np.asarray(model.body_parent)[b])
+    return model._cache["dof_slots"]
 
 
 def _ancestor_mask(model: HumanModel) -> np.ndarray:

@@ -210,9 +210,10 @@ def _try_order(ctx, q_start, q_goal, order, cfg, rng, deadline, progress, first_
         if X is None:
             log.info("step %d (%s) failed: %s", k, spec, rec)
             return None, (k, spec)
-        t0 = time.perf_counter()
-        X, rec.shortcuts = shortcut(space, X, rng, deadline=deadline, attempts=cfg.shortcut_attempts)
-        rec.seconds += time.perf_counter() - t0
+        if rec.iterations:  # a path of the search; the direct move (no iterations) has no shortcut
+            t0 = time.perf_counter()
+            X, rec.shortcuts = shortcut(space, X, rng, deadline=deadline, attempts=cfg.shortcut_attempts)
+            rec.seconds += time.perf_counter() - t0
         rec.solved = True
         planned = np.concatenate([planned, dofs])
         Xd, certified = _dense(space, X)

@@ -29,9 +29,20 @@ class Space(Protocol):
 
 @dataclass
 class Tree:
+    """A search tree: nodes X[:n] (capacity, d), parent[:n] (-1 for the root).
+
+    Nearest-neighbour queries (weighted L1) use a k-d tree over the first ``_indexed`` nodes
+    and a brute-force pass over the ones added since; the index is rebuilt when that tail
+    grows past an eighth of the tree (and 256 nodes), so the brute force stays small while the
+    rebuilds cost O(n log n) per doubling.  On More Bending's 25,000-node trees the brute
+    force over every node was a fifth of the search."""
+
     X: np.ndarray
     parent: np.ndarray
     n: int = 1
+    _index: object = field(default=None, repr=False)
+    _indexed: int = 0
+    _index_weights: np.ndarray | None = field(default=None, repr=False)
 
     @classmethod
     def rooted(cls, x: np.ndarray, capacity: int = 1024) -> "Tree":
@@ -53,13 +64,38 @@ class Tree:
         return int(idx[-1])
 
     def nearest(self, x: np.ndarray, weights: np.ndarray) -> int:
-        return int(np.argmin(np.abs(self.X[: self.n] - x) @ weights))
+        return int(self.nearest_many(np.asarray(x)[None], weights)[0])
 
     def nearest_many(self, T: np.ndarray, weights: np.ndarray) -> np.ndarray:
-        """(k,) nearest node of each target T (k, d), weighted L1."""
-        X = self.X[: self.n]
-        d = np.abs(X[None, :, :] - T[:, None, :]) @ weights  # (k, n)
-        return np.argmin(d, axis=1)
+        """(k,) nearest node of each target T (k, d), weighted L1 (the lowest index on ties
+        within the tail; the k-d tree's choice among exact ties in the indexed part)."""
+        w = np.asarray(weights, float)
+        tail = self.n - self._indexed
+        if self._index_weights is None or not np.array_equal(w, self._index_weights) \
+                or tail > max(256, self.n // 8):
+            self._reindex(w)
+        best = np.full(len(T), np.inf)
+        arg = np.zeros(len(T), dtype=np.int64)
+        if self._indexed:
+            d, i = self._index.query(T * w, k=1, p=1)
+            best, arg = np.asarray(d, float), np.asarray(i, np.int64)
+        if self.n > self._indexed:
+            X = self.X[self._indexed: self.n]
+            dt = np.abs(X[None, :, :] - T[:, None, :]) @ w  # (k, tail)
+            j = np.argmin(dt, axis=1)
+            dj = dt[np.arange(len(T)), j]
+            closer = dj < best
+            arg = np.where(closer, j + self._indexed, arg)
+        return arg
+
+    def _reindex(self, w: np.ndarray) -> None:
+        from scipy.spatial import cKDTree
+
+        if self.n < 256:  # small trees: brute force alone
+            self._index, self._indexed, self._index_weights = None, 0, w
+            return
+        self._index = cKDTree(self.X[: self.n] * w, leafsize=16, balanced_tree=False, compact_nodes=False)
+        self._indexed, self._index_weights = self.n, w
 
     def path_to(self, i: int) -> np.ndarray:
         out = []
@@ -79,7 +115,7 @@ class SearchStats:
 
 
 def rrt_connect(space: Space, x_start: np.ndarray, x_goal: np.ndarray, rng: np.random.Generator, *,
-                deadline: float, step: float, goal_bias: float = 0.05, batch: int = 32,
+                deadline: float, step: float, goal_bias: float = 0.05, batch: int = 128,
                 parallel: int = 24, max_iterations: int | None = None, local_bias: float = 0.25,
                 progress=None, resume: dict | None = None) -> tuple[np.ndarray | None, SearchStats]:
     """Search a path from x_start to x_goal (both (d,), valid).

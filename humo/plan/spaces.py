@@ -194,7 +194,10 @@ class _Base:
     def validate(self, Q: np.ndarray) -> np.ndarray:
         return check_configurations(self.ctx, Q, self.mask, self.new_mask)
 
-    chunk = 8  # points per line in the first batch of a line check
+    # Points per line in the first batch of a line check: an extension (step 0.25 m at 2 cm) fits
+    # in one batch, so one checker call per RRT round; a call costs about 3 ms whatever its
+    # size up to ~100 configurations (measured), so smaller first batches buy nothing.
+    chunk = 16
 
     def check_line(self, xa: np.ndarray, xb: np.ndarray, max_len: float):
         return self.check_lines(xa[None], xb[None], max_len)[0]
@@ -373,7 +376,11 @@ class ConstrainedSpace(_Base):
         near = near + rng.normal(0.0, 0.4, size=near.shape)
         pick = rng.random(n) < 0.5
         theta = np.clip(_follow(self.ctx, rng, np.where(pick[:, None], uniform, near), s, self.dofs), lo, hi)
-        X = self.project(np.concatenate([s[:, None], theta], axis=1))
+        # Not projected: a sample is only a target that extensions move towards (their points
+        # are projected), and A_k alone can seldom restore a short CoM margin - the IK on the
+        # few short samples of a batch cost as much as the rest of the search (More Bending).
+        # The balance check below drops them.
+        X = np.concatenate([s[:, None], theta], axis=1)
         return X[self.states_valid(X)]
 
     def endpoints(self) -> tuple[np.ndarray, np.ndarray]:
