@@ -100,18 +100,6 @@ def _local_rotations(model: HumanModel, Qf: np.ndarray) -> np.ndarray:
     return L.reshape(model.n_bodies, 3, 3, n)
 
 
-def _mul(A: np.ndarray, B: np.ndarray) -> np.ndarray:
-    """(3, 3, N) @ (3, 3, N) -> (3, 3, N)."""
-    return np.einsum("ijn,jkn->ikn", A, B)
-
-
-def _mulv(A: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """(3, 3, N) @ (3,) or (3, N) -> (3, N)."""
-    if v.ndim == 1:
-        return A[:, 0] * v[0] + A[:, 1] * v[1] + A[:, 2] * v[2]
-    return np.einsum("ijn,jn->in", A, v)
-
-
 def _levels(model: HumanModel) -> list[tuple[np.ndarray, np.ndarray]]:
     """Bodies grouped by depth in the tree, root excluded: [(bodies (k,), their parents (k,))].
     A level's bodies only need the level above, so FK is one batched product per level (6 for
@@ -138,13 +126,8 @@ def pose_soa(model: HumanModel, Qf: np.ndarray) -> Pose:
     origin = model.body_origin
     for bodies, parents in _levels(model):
         Rp = R[parents]                                            # (k, 3, 3, n)
-        # (k, 3, 3, n) @ (k, 3, 3, n) as three broadcast products: einsum takes no BLAS path
-        # for a batch-last layout and costs more per call.
-        R[bodies] = (Rp[:, :, 0, None] * L[bodies, None, 0] + Rp[:, :, 1, None] * L[bodies, None, 1]
-                     + Rp[:, :, 2, None] * L[bodies, None, 2])
-        o = origin[bodies]                                         # (k, 3)
-        p[bodies] = p[parents] + (Rp[:, :, 0] * o[:, None, 0, None] + Rp[:, :, 1] * o[:, None, 1, None]
-                                  + Rp[:, :, 2] * o[:, None, 2, None])
+        R[bodies] = np.einsum("kijn,kjln->kiln", Rp, L[bodies])
+        p[bodies] = p[parents] + np.einsum("kijn,kj->kin", Rp, origin[bodies])
     return Pose(R, p)
 
 
@@ -330,32 +313,57 @@ def com_jacobian(model: HumanModel, Q: np.ndarray) -> np.ndarray:
     return Jc.transpose(2, 1, 0).reshape(lead + (3, DOF))
 
 
-def point_jacobian_soa(model: HumanModel, axes: Axes, body: int, x: np.ndarray) -> np.ndarray:
-    """Jacobian (38, 3, N) of world points x (3, N) rigidly attached to ``body``."""
-    J = np.cross(axes.w, x[None] - axes.p, axis=1)
-    J[0:3] = np.eye(3)[:, :, None]
-    return J * _ancestor_mask(model)[body][:, None, None]
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise cross product of (k, 3, N) arrays along axis 1 (np.cross moves axes and costs
+    several times more per call on these small batch-last arrays)."""
+    return np.stack([a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1],
+                     a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2],
+                     a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]], axis=1)
 
 
-def rotation_jacobian_soa(model: HumanModel, axes: Axes, body: int) -> np.ndarray:
-    """Angular-velocity Jacobian (38, 3, N) of ``body`` in world axes."""
-    J = axes.w.copy()
-    J[0:3] = 0.0
-    return J * _ancestor_mask(model)[body][:, None, None]
+def _columns(dofs: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+    """(DOF indices (d,), positions among them of the root translations (t,), which are 0-2)."""
+    d = np.arange(DOF) if dofs is None else np.asarray(dofs)
+    return d, np.flatnonzero(d < 3)
+
+
+def point_jacobian_soa(model: HumanModel, axes: Axes, body: int, x: np.ndarray,
+                       dofs: np.ndarray | None = None) -> np.ndarray:
+    """Jacobian (d, 3, N) of world points x (3, N) rigidly attached to ``body``, for the DOFs
+    ``dofs`` (d,) (default: all 38); ``axes`` holds those DOFs' axes only (``Axes(w[dofs],
+    p[dofs])``) when ``dofs`` is given."""
+    d, tr = _columns(dofs)
+    J = _cross(axes.w, x[None] - axes.p)
+    J[tr] = np.eye(3)[d[tr]][:, :, None]
+    return J * _ancestor_mask(model)[body][d][:, None, None]
+
+
+def rotation_jacobian_soa(model: HumanModel, axes: Axes, body: int,
+                          dofs: np.ndarray | None = None) -> np.ndarray:
+    """Angular-velocity Jacobian (d, 3, N) of ``body`` in world axes (``dofs`` and ``axes`` as
+    in :func:`point_jacobian_soa`)."""
+    d, tr = _columns(dofs)
+    J = axes.w * _ancestor_mask(model)[body][d][:, None, None]
+    J[tr] = 0.0
+    return J
 
 
 def com_jacobian_soa(model: HumanModel, Qf: np.ndarray, pose: Pose | None = None,
-                     axes: Axes | None = None) -> np.ndarray:
-    """CoM Jacobian, batch last: (38, 3, N).  Uses subtree mass moments so the cost is
-    O(38 + B) vector operations rather than O(38 * B)."""
+                     axes: Axes | None = None, dofs: np.ndarray | None = None) -> np.ndarray:
+    """CoM Jacobian, batch last: (d, 3, N) for the DOFs ``dofs`` (default all 38; ``axes`` as in
+    :func:`point_jacobian_soa`).  Uses subtree mass moments so the cost is O(d + B) vector
+    operations rather than O(d * B)."""
     pose = pose if pose is not None else pose_soa(model, Qf)
+    d, tr = _columns(dofs)
     m = model.body_mass
     c = points_soa(pose, np.arange(model.n_bodies), model.body_com)  # (B, 3, N)
-    anc = _ancestor_mask(model).astype(float)  # (B, 38)
-    mc = anc.T @ (m[:, None] * c.reshape(len(m), -1))  # (38, 3N): sum over moved bodies
-    mc = mc.reshape(DOF, 3, -1)
-    msub = anc.T @ m  # (38,)
-    w, pt = axes if axes is not None else dof_axes_soa(model, Qf, pose)
-    J = np.cross(w, mc - msub[:, None, None] * pt, axis=1) / m.sum()
-    J[0:3] = np.eye(3)[:, :, None]
+    anc = _ancestor_mask(model)[:, d].astype(float)  # (B, d)
+    mc = anc.T @ (m[:, None] * c.reshape(len(m), -1))  # (d, 3N): sum over moved bodies
+    mc = mc.reshape(len(d), 3, -1)
+    msub = anc.T @ m  # (d,)
+    if axes is None:
+        full = dof_axes_soa(model, Qf, pose)
+        axes = Axes(full.w[d], full.p[d])
+    J = _cross(axes.w, mc - msub[:, None, None] * axes.p) / m.sum()
+    J[tr] = np.eye(3)[d[tr]][:, :, None]
     return J

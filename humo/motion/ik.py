@@ -134,21 +134,22 @@ def solve(
         pose = kin.Pose(pose.R[..., keep], pose.p[..., keep])
         com = None if com is None else com[keep]
         idx = act
-        axes = kin.dof_axes_soa(model, Qa, pose)
+        full = kin.dof_axes_soa(model, Qa, pose)
+        axes = kin.Axes(full.w[mov], full.p[mov])  # the movable DOFs' columns only
         rows_J, rows_e = [], []
         for gi, (b, pts) in enumerate(groups):
             x = kin.points_soa(pose, np.array([b]), pts[:1])[0]
-            rows_J.append(kin.point_jacobian_soa(model, axes, b, x) * W_CONTACT_POS)
+            rows_J.append(kin.point_jacobian_soa(model, axes, b, x, mov) * W_CONTACT_POS)
             rows_e.append((anchor_x[gi][:, idx] - x) * W_CONTACT_POS)
             if len(pts) > 1:
-                rows_J.append(kin.rotation_jacobian_soa(model, axes, b) * W_CONTACT_ROT)
+                rows_J.append(kin.rotation_jacobian_soa(model, axes, b, mov) * W_CONTACT_ROT)
                 rows_e.append(_rot_error(anchor_R[gi][..., idx], pose.R[b]) * W_CONTACT_ROT)
         for b, pt, pos, ori in frame_specs:
             x = kin.points_soa(pose, np.array([b]), pt[None])[0]
-            rows_J.append(kin.point_jacobian_soa(model, axes, b, x) * W_TARGET_POS)
+            rows_J.append(kin.point_jacobian_soa(model, axes, b, x, mov) * W_TARGET_POS)
             rows_e.append((pos[idx].T - x) * W_TARGET_POS)
             if ori is not None:
-                rows_J.append(kin.rotation_jacobian_soa(model, axes, b) * W_TARGET_ROT)
+                rows_J.append(kin.rotation_jacobian_soa(model, axes, b, mov) * W_TARGET_ROT)
                 rows_e.append(_rot_error(ori[idx].transpose(1, 2, 0), pose.R[b]) * W_TARGET_ROT)
         if margin is not None:
             # Move the CoM towards the polygon centre only as far as the margin needs (+5 mm),
@@ -159,15 +160,21 @@ def solve(
             # Only where the margin is short: a CoM row asking "stay" would fight the contact
             # rows near a straight knee (the feet then converge in a few steps, not 25).
             short = (need[:, 0] > 0).astype(float)
-            rows_J.append(kin.com_jacobian_soa(model, Qa, pose, axes)[:, :2] * short)  # (38, 2, n)
+            rows_J.append(kin.com_jacobian_soa(model, Qa, pose, axes, mov)[:, :2] * short)  # (d, 2, n)
             rows_e.append((to_c / np.maximum(dist, 1e-12) * need).T)
         if not rows_J:
             break
-        J = np.concatenate(rows_J, axis=1)[mov].transpose(2, 1, 0)  # (n, m, d) movable DOFs only
+        J = np.concatenate(rows_J, axis=1).transpose(2, 1, 0)  # (n, m, d) movable DOFs only
         e = np.concatenate(rows_e, axis=0).T  # (n, m)
         JT = J.transpose(0, 2, 1)
-        H = JT @ J + damping * np.eye(len(mov))
-        dq = np.linalg.solve(H, (JT @ e[..., None]))[..., 0]
+        if J.shape[1] < J.shape[2]:
+            # Fewer task rows than DOFs: the same damped step from the m x m system,
+            # (J^T J + l I)^-1 J^T e = J^T (J J^T + l I)^-1 e.
+            G = J @ JT + damping * np.eye(J.shape[1])
+            dq = (JT @ np.linalg.solve(G, e[..., None]))[..., 0]
+        else:
+            H = JT @ J + damping * np.eye(len(mov))
+            dq = np.linalg.solve(H, (JT @ e[..., None]))[..., 0]
         step = np.linalg.norm(dq, axis=-1, keepdims=True)
         dq *= np.minimum(1.0, max_step / np.maximum(step, 1e-12))  # trust region [rad]
         Qa = Qa.copy()
