@@ -19,6 +19,7 @@ from __future__ import annotations
 import logging
 import time
 from dataclasses import asdict, dataclass, field, replace
+from typing import Callable
 
 import numpy as np
 
@@ -109,10 +110,7 @@ def plan_phase(ctx: StepContext, q_start: np.ndarray, q_goal: np.ndarray, cfg: D
     """
     failures = []
     tried: list[tuple[str, ...]] = []
-    cache: dict = {}
-    # Unsuccessful searches by (steps before, step, attempt): a later round with a larger
-    # budget continues them (same path M_(k-1), same trees) instead of starting over.
-    searches: dict = {}
+    memo = _Memo()
     ranked: list[tuple[str, ...]] = [tuple(cfg.order)]
     for o in cfg.alternative_orders:
         if tuple(o) not in ranked:
@@ -123,12 +121,13 @@ def plan_phase(ctx: StepContext, q_start: np.ndarray, q_goal: np.ndarray, cfg: D
         i = 0
         while i < len(ranked) and r >= 2 * i and time.perf_counter() < deadline:
             order, budget = ranked[i], 2 ** (r - 2 * i)
-            round_cfg = replace(cfg, first_iterations=cfg.first_iterations * budget,
-                                step_iterations=cfg.step_iterations * budget)
+            phase = Phase(ctx, np.asarray(q_start, float), np.asarray(q_goal, float),
+                          replace(cfg, first_iterations=cfg.first_iterations * budget,
+                                  step_iterations=cfg.step_iterations * budget),
+                          deadline, progress, first_space)
             if order not in tried:
                 tried.append(order)
-            result, failure = _try_order(ctx, q_start, q_goal, order, round_cfg, rng, deadline, progress,
-                                         first_space, cache, searches)
+            result, failure = _try_order(phase, order, rng, memo)
             if result is not None:
                 result.orders_tried = tried
                 return result
@@ -183,43 +182,85 @@ def _step_dofs(model, spec: str, planned: np.ndarray) -> tuple[np.ndarray, np.nd
     return dofs, np.asarray(rest, int)
 
 
-def _try_order(ctx, q_start, q_goal, order, cfg, rng, deadline, progress, first_space, cache=None,
-               searches=None):
-    m = ctx.model
-    cache = {} if cache is None else cache
-    searches = {} if searches is None else searches
+@dataclass(frozen=True)
+class Phase:
+    """One round's search problem: the phase's context, its ends (38,), the decomposition
+    settings with this round's budget, the deadline (``time.perf_counter()``), the progress
+    callback and step 1's space factory (None: a :class:`LowerBodySpace`)."""
+
+    ctx: StepContext
+    q_start: np.ndarray
+    q_goal: np.ndarray
+    cfg: DecompositionConfig
+    deadline: float
+    progress: Callable | None = None
+    first_space: Callable | None = None
+
+
+@dataclass(frozen=True)
+class Step:
+    """Step ``k`` of ``n`` of a decomposition, frozen: what it plans and drags, what was planned
+    before it, and the path M_(k-1) it plans along (None for step 1)."""
+
+    k: int
+    n: int
+    spec: str                      # "A2>A3"
+    dofs: np.ndarray               # DOFs this step plans
+    drag: np.ndarray               # DOFs of the components it drags (follow their rule, checked)
+    planned: np.ndarray            # DOFs planned by the steps before
+    before: tuple[str, ...]        # the specs of the steps before
+    M: Path | None = None          # M_(k-1)
+    certified: bool = False        # M_(k-1) passed its checks densely: only new capsules meet the scene
+
+    def key(self, attempt: int) -> tuple:
+        return (self.before, self.spec, attempt)
+
+
+@dataclass
+class _Memo:
+    """What rounds of one phase share (the only mutable search state): steps already planned,
+    by the decomposition prefix that planned them -> (M, planned DOFs, records, certified); and
+    unsuccessful searches by (steps before, step, attempt) -> (M, space, RRT state), which a
+    larger budget continues (same M_(k-1), same trees) instead of starting over."""
+
+    planned: dict = field(default_factory=dict)
+    searches: dict = field(default_factory=dict)
+
+
+def _try_order(phase: Phase, order: tuple[str, ...], rng: np.random.Generator, memo: _Memo):
+    """Plan the steps of one decomposition -> (PhaseResult, None) or (None, (k, spec) failed)."""
+    m, ctx = phase.ctx.model, phase.ctx
     # Reuse the longest prefix of steps already planned by an earlier decomposition.
     k0, M, planned, records, certified = 0, None, np.zeros(0, int), [], False
     for k in range(len(order), 0, -1):
-        if order[:k] in cache:
-            M, planned, records, certified = cache[order[:k]]
+        if order[:k] in memo.planned:
+            M, planned, records, certified = memo.planned[order[:k]]
             records = [StepRecord(**asdict(r)) for r in records]
             k0 = k
             break
     for k in range(k0 + 1, len(order) + 1):
         spec = order[k - 1]
         dofs, drag = _step_dofs(m, spec, planned)
+        step = Step(k, len(order), spec, dofs, drag, planned, order[:k - 1], M, certified)
         rec = StepRecord(k, spec, len(dofs))
         records.append(rec)
         if k == 1:
-            X, space = _first_step(ctx, q_start, q_goal, spec, dofs, drag, cfg, rng, deadline, progress,
-                                   first_space, rec, len(order), searches)
+            X, space = _first_step(phase, step, rec, rng, memo)
         else:
-            X, space, M = _later_step(ctx, q_start, q_goal, M, planned, dofs, drag, cfg, rng, deadline,
-                                      progress, rec, k, len(order), searches, order[:k - 1], certified)
+            X, space, M = _later_step(phase, step, rec, rng, memo)
         if X is None:
             log.info("step %d (%s) failed: %s", k, spec, rec)
             return None, (k, spec)
         if rec.iterations:  # a path of the search; the direct move (no iterations) has no shortcut
             t0 = time.perf_counter()
-            X, rec.shortcuts = shortcut(space, X, rng, deadline=deadline, attempts=cfg.shortcut_attempts)
+            X, rec.shortcuts = shortcut(space, X, rng, deadline=phase.deadline, attempts=phase.cfg.shortcut_attempts)
             rec.seconds += time.perf_counter() - t0
         rec.solved = True
         planned = np.concatenate([planned, dofs])
         Xd, certified = _dense(space, X)
         M = Path.from_nodes(space.full(Xd), _owned(ctx.weights, planned))
         rec.path_nodes, rec.path_length = len(M.q), M.length
-        cache[order[:k]] = (M, planned, [StepRecord(**asdict(r)) for r in records], certified)
+        memo.planned[order[:k]] = (M, planned, [StepRecord(**asdict(r)) for r in records], certified)
     return PhaseResult(M, order, records), None
 
 
@@ -240,64 +281,67 @@ def _dense(space, X: np.ndarray) -> tuple[np.ndarray, bool]:
     return np.concatenate(parts), ok
 
 
-def _first_step(ctx, q_start, q_goal, spec, dofs, drag, cfg, rng, deadline, progress, first_space, rec, n,
-                searches):
-    m = ctx.model
-    key = ((), spec, 0)
-    if key in searches:
-        _, space, state = searches.pop(key)
+def _first_step(phase: Phase, step: Step, rec: StepRecord, rng: np.random.Generator, memo: _Memo):
+    """Step 1 by RRT-Connect (continuing an earlier search of it when there is one)."""
+    ctx, cfg = phase.ctx, phase.cfg
+    key = step.key(0)
+    if key in memo.searches:
+        _, space, state = memo.searches.pop(key)
     else:
         state = None
-        if first_space is None:
-            space = LowerBodySpace(ctx, q_start, q_goal, dofs, _root_box(q_start, q_goal, cfg.root_box, m),
-                                   drag=drag)
+        if phase.first_space is None:
+            space = LowerBodySpace(ctx, phase.q_start, phase.q_goal, step.dofs,
+                                   _root_box(phase.q_start, phase.q_goal, cfg.root_box, ctx.model), drag=step.drag)
         else:
             # A custom first space (walking) samples only some of A1; every other DOF of the step
             # follows its rule, and with the dragged ones it is checked.
-            space = first_space(ctx, q_start, q_goal, np.concatenate([dofs, drag]))
-    X, stats = rrt_connect(space, q_start[space.dofs], q_goal[space.dofs], rng, deadline=deadline,
+            space = phase.first_space(ctx, phase.q_start, phase.q_goal, np.concatenate([step.dofs, step.drag]))
+    X, stats = rrt_connect(space, phase.q_start[space.dofs], phase.q_goal[space.dofs], rng, deadline=phase.deadline,
                            max_iterations=cfg.first_iterations, step=cfg.step, goal_bias=cfg.goal_bias,
-                           progress=_tick(progress, 1, n), resume=state)
-    _record(rec, stats, space, searches, key)
+                           progress=_tick(phase.progress, 1, step.n), resume=state)
+    _record(rec, stats, space, memo, key)
     return X, space
 
 
-def _record(rec, stats, space, searches, key, M=None):
+def _record(rec, stats, space, memo: _Memo, key, M=None):
     rec.samples += stats.samples
     rec.iterations += stats.iterations
     rec.nodes += stats.nodes
     rec.seconds += stats.seconds
     if "state" in stats.extras:  # unsuccessful: keep it (with the M it searched along) for a larger budget
-        searches[key] = (M, space, stats.extras["state"])
+        memo.searches[key] = (M, space, stats.extras["state"])
 
 
-def _later_step(ctx, q_start, q_goal, M, planned, dofs, drag, cfg, rng, deadline, progress, rec, k, n,
-                searches, before, certified=False):
-    X, space = None, None
-    spec = rec.component
+def _later_step(phase: Phase, step: Step, rec: StepRecord, rng: np.random.Generator, memo: _Memo):
+    """Step k >= 2 along M_(k-1) by RRT-Connect; after a failure M_(k-1) is perturbed
+    (``cfg.perturbations`` times) and the step tried again.  -> (path or None, space, the M
+    it planned along)."""
+    ctx, cfg = phase.ctx, phase.cfg
+    X, space, M = None, None, step.M
     for attempt in range(cfg.perturbations + 1):
-        key = (before, spec, attempt)
+        key = step.key(attempt)
         state = None
-        if key in searches:
-            M, space, state = searches.pop(key)
+        if key in memo.searches:
+            M, space, state = memo.searches.pop(key)
             rec.perturbations += attempt > 0
         else:
             if attempt > 0:
-                M2 = perturb_path(ctx, M, planned, cfg.perturb_sigma * attempt, rng)
+                M2 = perturb_path(ctx, M, step.planned, cfg.perturb_sigma * attempt, rng)
                 if M2 is None:
                     continue
                 M = M2
                 rec.perturbations += 1
-            space = ConstrainedSpace(ctx, M, dofs, planned, q_start, q_goal, drag=drag, certified=certified)
+            space = ConstrainedSpace(ctx, M, step.dofs, step.planned, phase.q_start, phase.q_goal, drag=step.drag,
+                                     certified=step.certified)
         xs, xg = space.endpoints()
         if state is None and not space.states_valid(np.stack([xs, xg])).all():
             break  # the component's own start or goal is invalid on this sub-model
         rec.method = "rrt-connect"
-        X, stats = rrt_connect(space, xs, xg, rng, deadline=deadline, max_iterations=cfg.step_iterations,
-                               step=cfg.step, goal_bias=cfg.goal_bias, progress=_tick(progress, k, n),
+        X, stats = rrt_connect(space, xs, xg, rng, deadline=phase.deadline, max_iterations=cfg.step_iterations,
+                               step=cfg.step, goal_bias=cfg.goal_bias, progress=_tick(phase.progress, step.k, step.n),
                                resume=state)
-        _record(rec, stats, space, searches, key, M)
-        if X is not None or time.perf_counter() > deadline:
+        _record(rec, stats, space, memo, key, M)
+        if X is not None or time.perf_counter() > phase.deadline:
             break
     return X, space, M
 

@@ -31,13 +31,24 @@ from humo.motion.path import Path
 
 @dataclass
 class Counters:
+    """A tally the checks add to: the one mutable member of a :class:`StepContext`, shared by
+    every copy made with ``dataclasses.replace`` (a phase's statistics)."""
+
     checked: int = 0       # configurations collision-checked
     projected: int = 0     # configurations sent through the balance/feet IK
 
 
+def _frozen(a) -> np.ndarray:
+    a = np.array(a, dtype=float)
+    a.setflags(write=False)
+    return a
+
+
 @dataclass(frozen=True)
 class StepContext:
-    """What every space of one planning phase shares."""
+    """What every space of one planning phase shares; frozen: nothing changes after
+    construction (the derived members - the support polygon and the contact points at the
+    anchor - are computed once, here, unless given), apart from the ``counters`` tally."""
 
     model: HumanModel
     checker: Any                     # humo.collision.Checker
@@ -54,23 +65,34 @@ class StepContext:
     guide: Any = None
     p_follow: float = 0.0
     guide_noise: float = 0.02
-    hull: Any = None                 # the support polygon at the anchor (set in __post_init__)
-    anchor_points: Any = None        # (P, 3) the anchor's support contact points
+    hull: Any = None                 # the support polygon at the anchor (Hull; None: computed)
+    anchor_points: Any = None        # (P, 3) the anchor's support contact points (None: computed)
+    contact_bodies: Any = None       # (P,) body of each support contact point (computed)
+    contact_local: Any = None        # (P, 3) its position in the body frame [m] (computed)
 
     def __post_init__(self):
-        if self.support and self.hull is None:
-            object.__setattr__(self, "hull", support_hull(self.model, self.anchor, self.support))
-        if self.support and self.anchor_points is None:
-            object.__setattr__(self, "anchor_points", _support_points(self.model, kin.pose_soa(self.model, self.anchor[None]), self.support)[:, :, 0])
+        # The dataclass idiom for derived members of a frozen class: set once, while it is
+        # being built; read-only arrays, so no caller can change them later either.
+        derived = {"support": tuple(self.support), "anchor": _frozen(self.anchor), "weights": _frozen(self.weights)}
+        if self.support:
+            m = self.model
+            if self.hull is None:
+                derived["hull"] = support_hull(m, derived["anchor"], self.support)
+            if self.anchor_points is None:
+                derived["anchor_points"] = _frozen(
+                    _support_points(m, kin.pose_soa(m, derived["anchor"][None]), self.support)[:, :, 0])
+            if self.contact_bodies is None or self.contact_local is None:
+                b = np.concatenate([np.full(len(m.contacts[s][1]), m.contacts[s][0]) for s in self.support])
+                b.setflags(write=False)
+                derived["contact_bodies"] = b
+                derived["contact_local"] = _frozen(np.concatenate([m.contacts[s][1] for s in self.support]))
+        for k, v in derived.items():
+            object.__setattr__(self, k, v)
 
     @property
     def contact_body_points(self):
         """(bodies (P,), local points (P, 3)) of the support contacts."""
-        if "_cbp" not in self.__dict__:
-            b = np.concatenate([np.full(len(self.model.contacts[s][1]), self.model.contacts[s][0]) for s in self.support])
-            p = np.concatenate([self.model.contacts[s][1] for s in self.support])
-            self.__dict__["_cbp"] = (b, p)
-        return self.__dict__["_cbp"]
+        return self.contact_bodies, self.contact_local
 
     def capsule_mask(self, dofs: np.ndarray) -> np.ndarray:
         """Capsules of the components that own the given DOFs (the sub-model), held objects
