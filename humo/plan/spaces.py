@@ -216,10 +216,15 @@ class _Base:
     def validate(self, Q: np.ndarray) -> np.ndarray:
         return check_configurations(self.ctx, Q, self.mask, self.new_mask)
 
-    # Points per line in the first batch of a line check: an extension (step 0.25 m at 2 cm) fits
-    # in one batch, so one checker call per RRT round; a call costs about 3 ms whatever its
-    # size up to ~100 configurations (measured), so smaller first batches buy nothing.
+    # Points per line in the first batch of a line check, and the growth of the batches after
+    # it.  A checker call costs about 3 ms plus 20 us a configuration (More Bending), so an
+    # extension (at most ``step`` long, 13 points at 2 cm) goes in one batch; a connection
+    # (unbounded) starts with 4 points and grows 4x: most stop at their first point (the other
+    # tree's nearest node sits where one of its extensions was blocked), and a free one takes
+    # O(log n) calls.
     chunk = 16
+    chunk_unbounded = 4
+    growth = 4
 
     def check_line(self, xa: np.ndarray, xb: np.ndarray, max_len: float):
         return self.check_lines(xa[None], xb[None], max_len)[0]
@@ -235,7 +240,7 @@ class _Base:
         blocked = [False] * len(lines)
         pos = [0] * len(lines)
         prev = [xa for xa in XA]
-        size = self.chunk
+        size = self.chunk if np.isfinite(max_len) else self.chunk_unbounded
         while not all(done):
             live = [i for i in range(len(lines)) if not done[i]]
             parts = [lines[i][0][pos[i]:pos[i] + size] for i in live]
@@ -259,7 +264,7 @@ class _Base:
                 prev[i] = Xi[-1]
                 pos[i] += len(part)
                 done[i] = pos[i] >= len(lines[i][0])
-            size *= 2
+            size *= self.growth
         empty = XA[:0]
         return [(np.concatenate(o) if o else empty, bool(r and not blk))
                 for o, (_, r), blk in zip(out, lines, blocked)]
