@@ -26,6 +26,10 @@ class Space(Protocol):
         """Valid states (m, d) along the move from xa towards xb (xa excluded), at most
         ``max_len`` long; and whether xb itself was reached."""
 
+    def check_lines(self, XA: np.ndarray, XB: np.ndarray, max_len) -> list[tuple[np.ndarray, bool]]:
+        """:meth:`check_line` of k moves XA (k, d) -> XB (k, d) in one batch; ``max_len`` a
+        number or one per move (k,)."""
+
 
 @dataclass
 class Tree:
@@ -120,12 +124,15 @@ def rrt_connect(space: Space, x_start: np.ndarray, x_goal: np.ndarray, rng: np.r
                 progress=None, resume: dict | None = None) -> tuple[np.ndarray | None, SearchStats]:
     """Search a path from x_start to x_goal (both (d,), valid).
 
-    Each iteration extends the active tree towards ``parallel`` random targets at once (every
-    extension at most ``step`` long in the space's metric [m]), checked in one batched call,
-    then tries to connect the other tree to each new node, also in one call; the trees swap
-    roles after every iteration.  Returns (path (m, d), stats), or (None, stats) after
-    ``max_iterations`` extensions or when the deadline (a ``time.perf_counter()`` value)
-    passes.  With an extension budget the result depends only on the generator's state.
+    Each iteration grows the active tree in one batched line check: towards ``parallel``
+    random targets (every extension at most ``step`` long in the space's metric [m]) and,
+    unbounded, towards each node the other tree added in the previous iteration (the
+    *connection* of RRT-Connect: reaching one ends the search); the trees then swap roles, so
+    the new extensions are connected to in the next iteration, in the other tree's batch.  One
+    checker call per iteration instead of two: a call costs about as much as a hundred
+    configurations.  Returns (path (m, d), stats), or (None, stats) after ``max_iterations``
+    extensions or when the deadline (a ``time.perf_counter()`` value) passes.  With an
+    extension budget the result depends only on the generator's state.
 
     Targets: the other tree's root with probability ``goal_bias``; with ``local_bias`` a node
     of the active tree displaced by a random move about ``step`` long (so a tree that starts
@@ -148,8 +155,10 @@ def rrt_connect(space: Space, x_start: np.ndarray, x_goal: np.ndarray, rng: np.r
         ta, tb = Tree.rooted(x_start), Tree.rooted(x_goal)
         a_is_start = True
         pool = np.empty((0, len(x_start)))
+        pending = np.zeros(0, dtype=np.int64)  # nodes of tb that ta is to connect to
     else:
         ta, tb, a_is_start, pool = resume["ta"], resume["tb"], resume["a_is_start"], resume["pool"]
+        pending = resume["pending"]
     total = 0 if resume is None else resume["iterations"]  # iterations of this search, resumed ones too
     while time.perf_counter() < deadline and (max_iterations is None or total < max_iterations):
         targets = []
@@ -168,41 +177,47 @@ def rrt_connect(space: Space, x_start: np.ndarray, x_goal: np.ndarray, rng: np.r
                     continue
             targets.append(pool[0])
             pool = pool[1:]
-        if not targets:
+        if not targets and not len(pending):
             continue
         stats.iterations += len(targets)
         total += len(targets)
-        T = np.stack(targets)
-        near = ta.nearest_many(T, space.weights)
+        T = np.stack(targets) if targets else np.empty((0, ta.X.shape[1]))
+        E = tb.X[pending]
+        # Connections first in the batch (their results are read first), then extensions;
+        # both from the nearest nodes of ta before either adds any.
+        goal = np.concatenate([E, T])
+        near = ta.nearest_many(goal, space.weights)
+        limit = np.concatenate([np.full(len(E), np.inf), np.full(len(T), step)])
+        results = space.check_lines(ta.X[near], goal, limit)
+        for i in range(len(E)):
+            states, reached = results[i]
+            head = int(near[i])
+            if reached:
+                if len(states) > 1:
+                    head = ta.add_chain(head, states[:-1])
+                pa = ta.path_to(head)
+                pb = tb.path_to(int(pending[i]))[::-1]
+                path = np.concatenate([pa, pb])
+                if not a_is_start:
+                    path = path[::-1]
+                stats.nodes = ta.n + tb.n
+                stats.seconds = time.perf_counter() - t0
+                return path, stats
+            if len(states):
+                ta.add_chain(head, states)
         new_nodes = []
-        for i, (states, _) in enumerate(space.check_lines(ta.X[near], T, step)):
+        for i in range(len(E), len(goal)):
+            states, _ = results[i]
             if len(states):
                 new_nodes.append(ta.add_chain(int(near[i]), states))
-        if new_nodes:
-            E = ta.X[new_nodes]
-            nb = tb.nearest_many(E, space.weights)
-            for i, (states2, reached2) in enumerate(space.check_lines(tb.X[nb], E, np.inf)):
-                head = int(nb[i])
-                if reached2:
-                    if len(states2) > 1:
-                        head = tb.add_chain(head, states2[:-1])
-                    pa = ta.path_to(new_nodes[i])
-                    pb = tb.path_to(head)[::-1]
-                    path = np.concatenate([pa, pb])
-                    if not a_is_start:
-                        path = path[::-1]
-                    stats.nodes = ta.n + tb.n
-                    stats.seconds = time.perf_counter() - t0
-                    return path, stats
-                if len(states2):
-                    tb.add_chain(head, states2)
+        pending = np.asarray(new_nodes, dtype=np.int64)  # the other tree connects to them next
         ta, tb = tb, ta
         a_is_start = not a_is_start
         if progress is not None:
             progress(ta.n + tb.n)
     stats.nodes = ta.n + tb.n
     stats.seconds = time.perf_counter() - t0
-    stats.extras["state"] = {"ta": ta, "tb": tb, "a_is_start": a_is_start, "pool": pool,
+    stats.extras["state"] = {"ta": ta, "tb": tb, "a_is_start": a_is_start, "pool": pool, "pending": pending,
                              "iterations": total}
     return None, stats
 

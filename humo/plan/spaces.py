@@ -149,11 +149,11 @@ def failing_frames(ctx: StepContext, Q: np.ndarray) -> np.ndarray:
     return bad
 
 
-def _lines(space, XA: np.ndarray, XB: np.ndarray, max_len: float, res: float):
+def _lines(space, XA: np.ndarray, XB: np.ndarray, max_len, res: float):
     """For k moves XA (k, d) -> XB (k, d): the points (m_i, d) from xa towards xb, at most
-    ``max_len`` long in the space's metric, spaced so that no checked body point travels more
-    than ``res`` between two of them (the space's ``travel`` bound, one batched call); and
-    whether the last point is xb."""
+    ``max_len`` (a number or (k,)) long in the space's metric, spaced so that no checked body
+    point travels more than ``res`` between two of them (the space's ``travel`` bound, one
+    batched call); and whether the last point is xb."""
     d = np.abs(XB - XA) @ space.weights
     L = np.minimum(d, max_len)
     frac = np.where(d > 1e-12, L / np.maximum(d, 1e-12), 1.0)
@@ -229,21 +229,22 @@ class _Base:
     def check_line(self, xa: np.ndarray, xb: np.ndarray, max_len: float):
         return self.check_lines(xa[None], xb[None], max_len)[0]
 
-    def check_lines(self, XA: np.ndarray, XB: np.ndarray, max_len: float) -> list[tuple[np.ndarray, bool]]:
-        """Batched :meth:`check_line` of k moves XA (k, d) -> XB (k, d): every round projects
-        and checks the next chunk of every live line in one call; chunks double in size, so a
-        blocked line stops costing at its first invalid chunk and a long free one takes
-        O(log n) rounds."""
-        lines = _lines(self, XA, XB, max_len, self.ctx.resolution)
+    def check_lines(self, XA: np.ndarray, XB: np.ndarray, max_len) -> list[tuple[np.ndarray, bool]]:
+        """Batched :meth:`check_line` of k moves XA (k, d) -> XB (k, d), ``max_len`` a number or
+        one per move (k,): every round projects and checks the next chunk of every live line
+        in one call; chunks grow by ``growth``, so a blocked line stops costing at its first
+        invalid chunk and a long free one takes O(log n) rounds."""
+        limit = np.broadcast_to(np.asarray(max_len, float), (len(XA),))
+        lines = _lines(self, XA, XB, limit, self.ctx.resolution)
         out = [[] for _ in lines]
         done = [len(p) == 0 for p, _ in lines]
         blocked = [False] * len(lines)
         pos = [0] * len(lines)
         prev = [xa for xa in XA]
-        size = self.chunk if np.isfinite(max_len) else self.chunk_unbounded
+        size = np.where(np.isfinite(limit), self.chunk, self.chunk_unbounded).astype(int)
         while not all(done):
             live = [i for i in range(len(lines)) if not done[i]]
-            parts = [lines[i][0][pos[i]:pos[i] + size] for i in live]
+            parts = [lines[i][0][pos[i]:pos[i] + size[i]] for i in live]
             X = self.project(np.concatenate(parts))
             ok = self.validate(self.full(X))
             # Continuity: a projected point may not jump away from its predecessor (one batched
@@ -264,7 +265,7 @@ class _Base:
                 prev[i] = Xi[-1]
                 pos[i] += len(part)
                 done[i] = pos[i] >= len(lines[i][0])
-            size *= self.growth
+            size = size * self.growth
         empty = XA[:0]
         return [(np.concatenate(o) if o else empty, bool(r and not blk))
                 for o, (_, r), blk in zip(out, lines, blocked)]

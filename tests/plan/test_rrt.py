@@ -32,7 +32,8 @@ class Plane:
         return pts[:k], bool(L >= d and k == n)
 
     def check_lines(self, XA, XB, max_len):
-        return [self.check_line(a, b, max_len) for a, b in zip(XA, XB)]
+        limit = np.broadcast_to(np.asarray(max_len, float), (len(XA),))
+        return [self.check_line(a, b, m) for a, b, m in zip(XA, XB, limit)]
 
 
 def _valid_path(space, path):
