@@ -307,7 +307,9 @@ class LowerBodySpace(_Base):
         Q[:, self.dofs] = X
         return Q
 
-    def project(self, X: np.ndarray) -> np.ndarray:
+    def project(self, X: np.ndarray, iterations: int = 25, max_step: float = 0.2) -> np.ndarray:
+        """States X (n, d) put on the constraints: feet at the anchor and, with balance, the CoM
+        margin (IK on the space's DOFs; ``max_step`` its trust region [rad | m])."""
         c = self.ctx
         if not c.balance and not c.support:
             return X
@@ -315,7 +317,7 @@ class LowerBodySpace(_Base):
         c.counters.projected += len(Q)
         r = ik.solve(c.model, Q, hold=c.support if c.balance else (), anchors=np.broadcast_to(c.anchor, Q.shape),
                      support=c.support, margin=c.margin if c.balance else None, movable=self.movable,
-                     iterations=25)
+                     iterations=iterations, max_step=max_step)
         return r.q[:, self.dofs]
 
     def sample(self, rng: np.random.Generator, n: int) -> np.ndarray:
@@ -330,7 +332,11 @@ class LowerBodySpace(_Base):
         m = self.ctx.model
         X = _follow(self.ctx, rng, X, u[:, 0], self.dofs)
         X = np.clip(X, m.lower[self.dofs], m.upper[self.dofs])
-        X = self.project(X)
+        # A random root pose is far from where the feet allow: with the line points' trust
+        # region (0.2) the IK needs 25-40 iterations, with 0.8 it needs 15 and more samples end
+        # valid (Walk & Bend: 29 % of them against 23 %, in 55 % of the time).  A sample is a
+        # target; how far the IK jumps to reach it does not matter.
+        X = self.project(X, iterations=15, max_step=0.8)
         return X[self.states_valid(X)]
 
 
