@@ -47,7 +47,7 @@ class PlannerConfig:
     # them room (a held tool against a passage wall); the torso and head are planned after
     # (ducking under a pipe).
     walk_decomposition: DecompositionConfig = field(
-        default_factory=lambda: DecompositionConfig(order=("A1>A4,A5", "A2>A4,A5", "A3>A4,A5", "A4", "A5")))
+        default_factory=lambda: DecompositionConfig(order=("A1>A4,A5", "A2>A3,A4,A5", "A3>A4,A5", "A4", "A5")))
     timing: TimingConfig = field(default_factory=TimingConfig)
     feet_tolerance: float = 0.01         # start and goal feet closer than this: no walking [m]
 
