@@ -1,5 +1,6 @@
 """Where ``humo plan``'s time goes: one ``humo.plan.planner.plan`` call per scene under
-cProfile, its own time summed by module (scene loading and the collision scene build left out).
+cProfile, its time summed by humo module, numpy's and the other libraries' counted where humo
+called them (scene loading and the collision scene build left out).
 
     python benchmarks/profile_plan.py [--seed 0] [--top 8] [scene ...]
 
@@ -21,25 +22,38 @@ REPO = Path(__file__).resolve().parents[1]
 SCENES = ["picking", "placing", "walk_bend", "more_bending"]
 
 
-def module_of(filename: str, function: str) -> str:
-    """A short label for where a function lives: ``humo/collision`` (the checker, one owner),
-    another ``humo/<file>``, ``numpy`` (its Python layer and C functions), or a package."""
+def module_of(filename: str) -> str | None:
+    """``humo/collision`` (the checker, one owner) or ``humo/<file>`` for humo's code, None
+    for everything else (numpy, scipy, trimesh, built-ins)."""
     if "/humo/collision/" in filename:
         return "humo/collision"
     if "/humo/" in filename:
         return "humo/" + filename.split("/humo/")[-1]
-    if "numpy" in filename or (filename == "~" and ("numpy" in function or "method" in function)):
-        return "numpy"
-    if "site-packages/" in filename:
-        return filename.split("site-packages/")[-1].split("/")[0]
-    return "python"
+    return None
 
 
 def by_module(stats: pstats.Stats) -> collections.Counter:
-    """Own time [s] per module label."""
+    """Own time [s] per humo module, the time of library code (numpy, Embree, ...) counted
+    where humo called it: shared among a library function's callers in proportion to the
+    time each call site spent in it, up to the nearest humo frame."""
+    st = stats.stats
     out: collections.Counter = collections.Counter()
-    for (filename, _, function), (_, _, tottime, _, _) in stats.stats.items():
-        out[module_of(filename, function)] += tottime
+
+    def charge(func, seconds, depth=0):
+        mod = module_of(func[0])
+        if mod is not None or depth > 12:
+            out[mod or "other"] += seconds
+            return
+        callers = st[func][4] if func in st else {}
+        total = sum(c[2] for c in callers.values())
+        if not callers or total <= 0:
+            out["other"] += seconds
+            return
+        for caller, c in callers.items():
+            charge(caller, seconds * c[2] / total, depth + 1)
+
+    for func, (_, _, tottime, _, _) in st.items():
+        charge(func, tottime)
     return out
 
 

@@ -23,7 +23,7 @@ import numpy as np
 from humo.model import kinematics as kin
 from humo.model.skeleton import DOF, HumanModel
 from humo.motion import ik
-from humo.motion.balance import com_margin, hull_margin, support_hull
+from humo.motion.balance import hull_margin, support_hull
 from humo.motion.metric import body_reach
 from humo.motion.ik import com_xy
 from humo.motion.path import Path
@@ -105,16 +105,17 @@ class StepContext:
 
 
 def check_configurations(ctx: StepContext, Q: np.ndarray, mask: np.ndarray | None,
-                         new: np.ndarray | None = None) -> np.ndarray:
+                         new: np.ndarray | None = None, pose: kin.Pose | None = None) -> np.ndarray:
     """(n,) bool for full configurations (n, 38): joint limits, contact feet held at the
     anchor (2 mm), static balance, and no collision of the capsules in ``mask`` (all when
     None), inflated by resolution / 2, with the scene, the floor (support bodies excepted) or
     each other.  ``new`` (C,) bool: only these capsules of the sub-model are tested against the
     scene and the floor, and only pairs with one of them for self-collision (the rest of the
-    sub-model rides on a path M_(k-1) that was certified already)."""
+    sub-model rides on a path M_(k-1) that was certified already).  ``pose``: Q's pose, when
+    the caller has it already."""
     ok = ctx.model.within_limits(Q)
     if ctx.balance and ctx.support:
-        pose = kin.pose_soa(ctx.model, Q)  # one pose for CoM and feet
+        pose = kin.pose_soa(ctx.model, Q) if pose is None else pose  # one pose for CoM and feet
         ok &= hull_margin(ctx.hull, com_xy(ctx.model, pose)) >= ctx.margin - 1e-6
         b, p = ctx.contact_body_points
         feet = kin.points_soa(pose, b, p)  # (P, 3, n)
@@ -213,8 +214,13 @@ class _Base:
 
     new_mask = None  # capsules tested against the scene (None: all of ``mask``)
 
-    def validate(self, Q: np.ndarray) -> np.ndarray:
-        return check_configurations(self.ctx, Q, self.mask, self.new_mask)
+    def validate(self, Q: np.ndarray, pose: kin.Pose | None = None) -> np.ndarray:
+        return check_configurations(self.ctx, Q, self.mask, self.new_mask, pose)
+
+    def project_and_validate(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Projected states (n, d) and whether each is valid (n,)."""
+        X = self.project(X)
+        return X, self.validate(self.full(X))
 
     # Points per line in the first batch of a line check, and the growth of the batches after
     # it.  A checker call costs about 3 ms plus 20 us a configuration (More Bending), so an
@@ -245,8 +251,7 @@ class _Base:
         while not all(done):
             live = [i for i in range(len(lines)) if not done[i]]
             parts = [lines[i][0][pos[i]:pos[i] + size[i]] for i in live]
-            X = self.project(np.concatenate(parts))
-            ok = self.validate(self.full(X))
+            X, ok = self.project_and_validate(np.concatenate(parts))
             # Continuity: a projected point may not jump away from its predecessor (one batched
             # travel bound for every live line).
             starts = np.cumsum([0] + [len(p) for p in parts])[:-1]
@@ -382,19 +387,33 @@ class ConstrainedSpace(_Base):
         return Q
 
     def project(self, X: np.ndarray) -> np.ndarray:
+        return self._project(X)[0]
+
+    def _project(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray, kin.Pose | None]:
+        """Projected states, their configurations and (with balance) their pose: A_k's joints
+        moved by IK where the CoM margin is short."""
         c = self.ctx
-        if not c.balance:
-            return X
         Q = self.full(X)
-        bad = com_margin(c.model, Q, c.support, c.hull) < c.margin
-        if not bad.any():
-            return X
-        c.counters.projected += int(bad.sum())
+        if not c.balance:
+            return X, Q, None
+        pose = kin.pose_soa(c.model, Q)
+        bad = np.flatnonzero(hull_margin(c.hull, com_xy(c.model, pose)) < c.margin)
+        if not len(bad):
+            return X, Q, pose
+        c.counters.projected += len(bad)
         r = ik.solve(c.model, Q[bad], hold=(), anchors=np.broadcast_to(c.anchor, Q[bad].shape),
                      support=c.support, margin=c.margin, movable=self.movable, iterations=15)
         X = X.copy()
         X[bad, 1:] = r.q[:, self.dofs]
-        return X
+        Q[bad] = self.full(X[bad])
+        fixed = kin.pose_soa(c.model, Q[bad])
+        pose.R[..., bad], pose.p[..., bad] = fixed.R, fixed.p
+        return X, Q, pose
+
+    def project_and_validate(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        # One forward kinematics for the balance test of both (the checker does its own).
+        X, Q, pose = self._project(X)
+        return X, self.validate(Q, pose)
 
     def sample(self, rng: np.random.Generator, n: int) -> np.ndarray:
         m = self.ctx.model
