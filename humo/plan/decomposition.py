@@ -268,16 +268,24 @@ def _dense(space, X: np.ndarray) -> tuple[np.ndarray, bool]:
     """Every point the space checks along the path X (m, d), in order (the projected states
     of each move), and whether every move passed again.  A path through them stays within the
     collision resolution of checked states, so the next step need not test this step's
-    capsules against the scene again."""
+    capsules against the scene again.  X's states were all checked by this space (tree
+    nodes, line points); a move between two of them no longer than the resolution is already
+    certified by them, so only the longer ones (a projection may put consecutive line points
+    up to 2.5 resolutions apart) are checked again, with points in between."""
     if len(X) < 2:
         return X, True
-    parts, ok = [X[:1]], True
-    for (states, reached), xb in zip(space.check_lines(X[:-1], X[1:], np.inf), X[1:]):
-        if reached:
-            parts.append(states[:-1])
-        else:
-            ok = False  # a re-projection came out differently: keep the node only
-        parts.append(xb[None])
+    long = np.flatnonzero(space.travel(X[:-1], X[1:]) > space.ctx.resolution)
+    inner = [np.zeros((0, X.shape[1]))] * (len(X) - 1)
+    ok = True
+    if len(long):
+        for i, (states, reached) in zip(long, space.check_lines(X[long], X[long + 1], np.inf)):
+            if reached:
+                inner[i] = states[:-1]
+            else:
+                ok = False  # a re-projection came out differently: keep the node only
+    parts = [X[:1]]
+    for i in range(len(X) - 1):
+        parts += [inner[i], X[i + 1:i + 2]]
     return np.concatenate(parts), ok
 
 
