@@ -20,6 +20,8 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 SCENES = ["picking", "placing", "walk_bend", "more_bending"]
 PAPER = {"picking": 0.339, "placing": 2.402, "walk_bend": 9.765}  # Table 2, planning [s]
+#: More Bending is not in the paper; its target is Walk & Bend's time (issue 14).
+TARGET = {**PAPER, "more_bending": PAPER["walk_bend"]}
 
 
 def _run(args):
@@ -65,13 +67,13 @@ def main() -> None:
         succ = [r for r in rs if r[0]]
         rate = len(succ) / len(rs)
         med = statistics.median([r[1] for r in succ]) if succ else float("nan")
-        paper = PAPER.get(name)
+        paper = TARGET.get(name)
         if paper and succ:
             ratio = f"{paper / med:.1f}x faster" if med <= paper else f"{med / paper:.1f}x slower"
         else:
             ratio = "-"
         rows.append((name, f"{100 * rate:.0f}% ({len(succ)}/{len(rs)})", f"{med:.3f} s",
-                     f"{paper:.3f} s" if paper else "-", ratio,
+                     (f"{paper:.3f} s" if name in PAPER else f"({paper:.3f} s target)") if paper else "-", ratio,
                      f"{statistics.median([r[2] for r in rs]):.2f} s"))
     print(f"\n## planning: {a.seeds} seeds per scene, {a.time_limit:.0f} s limit each, {a.jobs} processes")
     print(f"machine: {common.machine()}\n")
