@@ -77,3 +77,36 @@ def test_hull_margin_matches_batched(model, rng):
     sq = np.array([[0, 0], [1, 0], [1, 2], [0, 2.0]])
     assert polygon_margin(sq[None], np.array([[0.3, 1.5]]))[0] == pytest.approx(0.3)
     assert polygon_margin(sq[None], np.array([[1.3, 1.5]]))[0] == pytest.approx(-0.3)
+
+
+def test_damped_step_row_space_form_equals_joint_space_form(rng):
+    """With fewer task rows than DOFs the step comes from the m x m system; it is the same
+    damped least-squares step as the d x d one (before the trust region)."""
+    from humo.motion.ik import _damped_step
+
+    J, e = rng.normal(size=(5, 8, 20)), rng.normal(size=(5, 8))
+    JT = J.transpose(0, 2, 1)
+    primal = np.linalg.solve(JT @ J + 1e-3 * np.eye(20), JT @ e[..., None])[..., 0]
+    np.testing.assert_allclose(_damped_step(J, e, 1e-3, np.inf), primal, rtol=1e-8, atol=1e-10)
+    short = _damped_step(J, e, 1e-3, 0.2)
+    assert np.all(np.linalg.norm(short, axis=-1) <= 0.2 + 1e-12)
+
+
+def test_jacobian_columns_of_some_dofs_equal_the_full_ones(model, rng):
+    """The IK asks the kinematics for its movable DOFs' columns only: they must be the same
+    columns as in the full 38-DOF Jacobians (points, rotation, CoM)."""
+    from humo.model import kinematics as kin
+
+    Q = model.clip(model.posture("stand") + rng.normal(0, 0.3, size=(4, 38)))
+    pose = kin.pose_soa(model, Q)
+    full = kin.dof_axes_soa(model, Q, pose)
+    for dofs in (np.arange(38), np.array([0, 2, 4, 7, 20, 37]), model.components["A5"]):
+        axes = kin.Axes(full.w[dofs], full.p[dofs])
+        b = model.body_names.index("rwrist")
+        x = kin.points_soa(pose, np.array([b]), np.array([[0.05, 0.0, 0.02]]))[0]
+        np.testing.assert_allclose(kin.point_jacobian_soa(model, axes, b, x, dofs),
+                                   kin.point_jacobian_soa(model, full, b, x)[dofs], atol=1e-12)
+        np.testing.assert_allclose(kin.rotation_jacobian_soa(model, axes, b, dofs),
+                                   kin.rotation_jacobian_soa(model, full, b)[dofs], atol=1e-12)
+        np.testing.assert_allclose(kin.com_jacobian_soa(model, Q, pose, axes, dofs),
+                                   kin.com_jacobian_soa(model, Q, pose, full)[dofs], atol=1e-12)

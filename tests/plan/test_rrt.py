@@ -94,3 +94,20 @@ def test_local_targets_stay_near_the_tree_and_inside_the_bounds():
     assert 0.05 < np.median(d) < 0.2                      # about one step from its node
     spread = np.std(T - tree.X[np.argmin(np.abs(T[:, None, :] - tree.X[None, : tree.n]).sum(-1), axis=1)], axis=0)
     assert spread[0] > 2.5 * spread[1]                    # heavier coordinates move less
+
+
+def test_tree_nearest_matches_brute_force():
+    """The k-d tree plus brute-forced tail gives the weighted-L1 nearest node, while the tree
+    grows past several rebuilds and when the metric weights change."""
+    from humo.plan.rrt import Tree
+
+    rng = np.random.default_rng(3)
+    tree = Tree.rooted(rng.random(6))
+    w = rng.random(6) + 0.1
+    for k in range(60):
+        tree.add_chain(int(rng.integers(tree.n)), rng.random((int(rng.integers(1, 200)), 6)))
+        T = rng.random((24, 6))
+        weights = w if k < 40 else w[::-1]
+        brute = np.argmin(np.abs(tree.X[: tree.n][None] - T[:, None]) @ weights, axis=1)
+        np.testing.assert_array_equal(tree.nearest_many(T, weights), brute)
+    assert tree._indexed > 1000  # the index was used, not only the brute force

@@ -113,3 +113,21 @@ def test_constrained_samples_include_both_ends_of_the_previous_path(model):
     assert abs(np.mean((X[:, 0] > 0) & (X[:, 0] < 1)) - (1 - 2 * e)) < 0.08
     lo, hi = sp.bounds
     assert np.all(X >= lo - 1e-12) and np.all(X <= hi + 1e-12)
+
+
+def test_step_context_is_frozen_and_replace_keeps_it_whole(model):
+    import dataclasses
+
+    import pytest
+
+    qs, _ = _task(model)
+    ctx = _ctx(model, qs)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        ctx.margin = 0.0
+    with pytest.raises(ValueError):
+        ctx.anchor[0] = 1.0  # read-only: no caller can move the held feet afterwards
+    assert ctx.anchor_points.shape == (len(ctx.contact_bodies), 3) and not ctx.weights.flags.writeable
+    g = dataclasses.replace(ctx, guide=lambda u: np.repeat(qs[None], len(u), 0), hull=ctx.hull,
+                            anchor_points=ctx.anchor_points)
+    assert g.hull is ctx.hull and g.counters is ctx.counters and g.guide is not None
+    np.testing.assert_array_equal(g.contact_local, ctx.contact_local)
