@@ -100,16 +100,19 @@ def _local_rotations(model: HumanModel, Qf: np.ndarray) -> np.ndarray:
     return L.reshape(model.n_bodies, 3, 3, n)
 
 
-def _mul(A: np.ndarray, B: np.ndarray) -> np.ndarray:
-    """(3, 3, N) @ (3, 3, N) -> (3, 3, N)."""
-    return np.einsum("ijn,jkn->ikn", A, B)
-
-
-def _mulv(A: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """(3, 3, N) @ (3,) or (3, N) -> (3, N)."""
-    if v.ndim == 1:
-        return A[:, 0] * v[0] + A[:, 1] * v[1] + A[:, 2] * v[2]
-    return np.einsum("ijn,jn->in", A, v)
+def _levels(model: HumanModel) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Bodies grouped by depth in the tree, root excluded: [(bodies (k,), their parents (k,))].
+    A level's bodies only need the level above, so FK is one batched product per level (6 for
+    the human) instead of one per body (16): the per-call numpy overhead, not the arithmetic,
+    is what small batches pay for."""
+    if "levels" in model._cache:
+        return model._cache["levels"]
+    depth = np.zeros(model.n_bodies, int)
+    for b in range(1, model.n_bodies):  # parents come before children
+        depth[b] = depth[model.body_parent[b]] + 1
+    out = [(np.flatnonzero(depth == d), np.asarray(model.body_parent)[depth == d]) for d in range(1, depth.max() + 1)]
+    model._cache["levels"] = out
+    return out
 
 
 def pose_soa(model: HumanModel, Qf: np.ndarray) -> Pose:
@@ -120,10 +123,11 @@ def pose_soa(model: HumanModel, Qf: np.ndarray) -> Pose:
     p = np.empty((model.n_bodies, 3, n))
     R[0] = L[0]
     p[0] = Qf[:, 0:3].T
-    for b in range(1, model.n_bodies):
-        par = model.body_parent[b]
-        R[b] = _mul(R[par], L[b])
-        p[b] = p[par] + _mulv(R[par], model.body_origin[b])
+    origin = model.body_origin
+    for bodies, parents in _levels(model):
+        Rp = R[parents]                                            # (k, 3, 3, n)
+        R[bodies] = np.einsum("kijn,kjln->kiln", Rp, L[bodies])
+        p[bodies] = p[parents] + np.einsum("kijn,kj->kin", Rp, origin[bodies])
     return Pose(R, p)
 
 
@@ -239,18 +243,24 @@ def dof_axes_soa(model: HumanModel, Qf: np.ndarray, pose: Pose | None = None) ->
         np.stack([zero, zero, one]),              # z axis
     ])
     Av = np.einsum("bij,sjbn->sbin", model.body_axes, v)  # (3, B, 3, N) in the parent frame
-    w = np.zeros((DOF, 3, n))
+    d, b, sl, par = _dof_slots(model)
+    w = np.empty((DOF, 3, n))
     pt = np.zeros((DOF, 3, n))
     w[0:3] = np.eye(3)[:, :, None]
-    for b in range(model.n_bodies):
-        par = model.body_parent[b]
-        for s in range(3):
-            d = model.body_dof[b, s]
-            if d < 0:
-                continue
-            w[d] = Av[s, b] if par < 0 else _mulv(pose.R[par], Av[s, b])
-            pt[d] = pose.p[b]
+    a = Av[sl, b]                                           # (K, 3, N) local axis of every DOF
+    Rp = pose.R[np.maximum(par, 0)]                         # (K, 3, 3, N); the root's is unused
+    world = Rp[:, :, 0] * a[:, None, 0] + Rp[:, :, 1] * a[:, None, 1] + Rp[:, :, 2] * a[:, None, 2]
+    w[d] = np.where((par < 0)[:, None, None], a, world)    # the root's parent is the world
+    pt[d] = pose.p[b]
     return Axes(w, pt)
+
+
+def _dof_slots(model: HumanModel) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Every rotational DOF as (DOF index, body, slot 0-2, parent body or -1), each (K,)."""
+    if "dof_slots" not in model._cache:
+        b, sl = np.nonzero(model.body_dof >= 0)
+        model._cache["dof_slots"] = (model.body_dof[b, sl], b, sl, np.asarray(model.body_parent)[b])
+    return model._cache["dof_slots"]
 
 
 def _ancestor_mask(model: HumanModel) -> np.ndarray:
@@ -303,32 +313,57 @@ def com_jacobian(model: HumanModel, Q: np.ndarray) -> np.ndarray:
     return Jc.transpose(2, 1, 0).reshape(lead + (3, DOF))
 
 
-def point_jacobian_soa(model: HumanModel, axes: Axes, body: int, x: np.ndarray) -> np.ndarray:
-    """Jacobian (38, 3, N) of world points x (3, N) rigidly attached to ``body``."""
-    J = np.cross(axes.w, x[None] - axes.p, axis=1)
-    J[0:3] = np.eye(3)[:, :, None]
-    return J * _ancestor_mask(model)[body][:, None, None]
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise cross product of (k, 3, N) arrays along axis 1 (np.cross moves axes and costs
+    several times more per call on these small batch-last arrays)."""
+    return np.stack([a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1],
+                     a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2],
+                     a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]], axis=1)
 
 
-def rotation_jacobian_soa(model: HumanModel, axes: Axes, body: int) -> np.ndarray:
-    """Angular-velocity Jacobian (38, 3, N) of ``body`` in world axes."""
-    J = axes.w.copy()
-    J[0:3] = 0.0
-    return J * _ancestor_mask(model)[body][:, None, None]
+def _columns(dofs: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+    """(DOF indices (d,), positions among them of the root translations (t,), which are 0-2)."""
+    d = np.arange(DOF) if dofs is None else np.asarray(dofs)
+    return d, np.flatnonzero(d < 3)
+
+
+def point_jacobian_soa(model: HumanModel, axes: Axes, body: int, x: np.ndarray,
+                       dofs: np.ndarray | None = None) -> np.ndarray:
+    """Jacobian (d, 3, N) of world points x (3, N) rigidly attached to ``body``, for the DOFs
+    ``dofs`` (d,) (default: all 38); ``axes`` holds those DOFs' axes only (``Axes(w[dofs],
+    p[dofs])``) when ``dofs`` is given."""
+    d, tr = _columns(dofs)
+    J = _cross(axes.w, x[None] - axes.p)
+    J[tr] = np.eye(3)[d[tr]][:, :, None]
+    return J * _ancestor_mask(model)[body][d][:, None, None]
+
+
+def rotation_jacobian_soa(model: HumanModel, axes: Axes, body: int,
+                          dofs: np.ndarray | None = None) -> np.ndarray:
+    """Angular-velocity Jacobian (d, 3, N) of ``body`` in world axes (``dofs`` and ``axes`` as
+    in :func:`point_jacobian_soa`)."""
+    d, tr = _columns(dofs)
+    J = axes.w * _ancestor_mask(model)[body][d][:, None, None]
+    J[tr] = 0.0
+    return J
 
 
 def com_jacobian_soa(model: HumanModel, Qf: np.ndarray, pose: Pose | None = None,
-                     axes: Axes | None = None) -> np.ndarray:
-    """CoM Jacobian, batch last: (38, 3, N).  Uses subtree mass moments so the cost is
-    O(38 + B) vector operations rather than O(38 * B)."""
+                     axes: Axes | None = None, dofs: np.ndarray | None = None) -> np.ndarray:
+    """CoM Jacobian, batch last: (d, 3, N) for the DOFs ``dofs`` (default all 38; ``axes`` as in
+    :func:`point_jacobian_soa`).  Uses subtree mass moments so the cost is O(d + B) vector
+    operations rather than O(d * B)."""
     pose = pose if pose is not None else pose_soa(model, Qf)
+    d, tr = _columns(dofs)
     m = model.body_mass
     c = points_soa(pose, np.arange(model.n_bodies), model.body_com)  # (B, 3, N)
-    anc = _ancestor_mask(model).astype(float)  # (B, 38)
-    mc = anc.T @ (m[:, None] * c.reshape(len(m), -1))  # (38, 3N): sum over moved bodies
-    mc = mc.reshape(DOF, 3, -1)
-    msub = anc.T @ m  # (38,)
-    w, pt = axes if axes is not None else dof_axes_soa(model, Qf, pose)
-    J = np.cross(w, mc - msub[:, None, None] * pt, axis=1) / m.sum()
-    J[0:3] = np.eye(3)[:, :, None]
+    anc = _ancestor_mask(model)[:, d].astype(float)  # (B, d)
+    mc = anc.T @ (m[:, None] * c.reshape(len(m), -1))  # (d, 3N): sum over moved bodies
+    mc = mc.reshape(len(d), 3, -1)
+    msub = anc.T @ m  # (d,)
+    if axes is None:
+        full = dof_axes_soa(model, Qf, pose)
+        axes = Axes(full.w[d], full.p[d])
+    J = _cross(axes.w, mc - msub[:, None, None] * axes.p) / m.sum()
+    J[tr] = np.eye(3)[d[tr]][:, :, None]
     return J

@@ -26,12 +26,27 @@ class Space(Protocol):
         """Valid states (m, d) along the move from xa towards xb (xa excluded), at most
         ``max_len`` long; and whether xb itself was reached."""
 
+    def check_lines(self, XA: np.ndarray, XB: np.ndarray, max_len) -> list[tuple[np.ndarray, bool]]:
+        """:meth:`check_line` of k moves XA (k, d) -> XB (k, d) in one batch; ``max_len`` a
+        number or one per move (k,)."""
+
 
 @dataclass
 class Tree:
+    """A search tree: nodes X[:n] (capacity, d), parent[:n] (-1 for the root).
+
+    Nearest-neighbour queries (weighted L1) use a k-d tree over the first ``_indexed`` nodes
+    and a brute-force pass over the ones added since; the index is rebuilt when that tail
+    grows past an eighth of the tree (and 256 nodes), so the brute force stays small while the
+    rebuilds cost O(n log n) per doubling.  On More Bending's 25,000-node trees the brute
+    force over every node was a fifth of the search."""
+
     X: np.ndarray
     parent: np.ndarray
     n: int = 1
+    _index: object = field(default=None, repr=False)
+    _indexed: int = 0
+    _index_weights: np.ndarray | None = field(default=None, repr=False)
 
     @classmethod
     def rooted(cls, x: np.ndarray, capacity: int = 1024) -> "Tree":
@@ -53,13 +68,38 @@ class Tree:
         return int(idx[-1])
 
     def nearest(self, x: np.ndarray, weights: np.ndarray) -> int:
-        return int(np.argmin(np.abs(self.X[: self.n] - x) @ weights))
+        return int(self.nearest_many(np.asarray(x)[None], weights)[0])
 
     def nearest_many(self, T: np.ndarray, weights: np.ndarray) -> np.ndarray:
-        """(k,) nearest node of each target T (k, d), weighted L1."""
-        X = self.X[: self.n]
-        d = np.abs(X[None, :, :] - T[:, None, :]) @ weights  # (k, n)
-        return np.argmin(d, axis=1)
+        """(k,) nearest node of each target T (k, d), weighted L1 (the lowest index on ties
+        within the tail; the k-d tree's choice among exact ties in the indexed part)."""
+        w = np.asarray(weights, float)
+        tail = self.n - self._indexed
+        if self._index_weights is None or not np.array_equal(w, self._index_weights) \
+                or tail > max(256, self.n // 8):
+            self._reindex(w)
+        best = np.full(len(T), np.inf)
+        arg = np.zeros(len(T), dtype=np.int64)
+        if self._indexed:
+            d, i = self._index.query(T * w, k=1, p=1)
+            best, arg = np.asarray(d, float), np.asarray(i, np.int64)
+        if self.n > self._indexed:
+            X = self.X[self._indexed: self.n]
+            dt = np.abs(X[None, :, :] - T[:, None, :]) @ w  # (k, tail)
+            j = np.argmin(dt, axis=1)
+            dj = dt[np.arange(len(T)), j]
+            closer = dj < best
+            arg = np.where(closer, j + self._indexed, arg)
+        return arg
+
+    def _reindex(self, w: np.ndarray) -> None:
+        from scipy.spatial import cKDTree
+
+        if self.n < 256:  # small trees: brute force alone
+            self._index, self._indexed, self._index_weights = None, 0, w
+            return
+        self._index = cKDTree(self.X[: self.n] * w, leafsize=16, balanced_tree=False, compact_nodes=False)
+        self._indexed, self._index_weights = self.n, w
 
     def path_to(self, i: int) -> np.ndarray:
         out = []
@@ -79,17 +119,20 @@ class SearchStats:
 
 
 def rrt_connect(space: Space, x_start: np.ndarray, x_goal: np.ndarray, rng: np.random.Generator, *,
-                deadline: float, step: float, goal_bias: float = 0.05, batch: int = 32,
+                deadline: float, step: float, goal_bias: float = 0.05, batch: int = 128,
                 parallel: int = 24, max_iterations: int | None = None, local_bias: float = 0.25,
                 progress=None, resume: dict | None = None) -> tuple[np.ndarray | None, SearchStats]:
     """Search a path from x_start to x_goal (both (d,), valid).
 
-    Each iteration extends the active tree towards ``parallel`` random targets at once (every
-    extension at most ``step`` long in the space's metric [m]), checked in one batched call,
-    then tries to connect the other tree to each new node, also in one call; the trees swap
-    roles after every iteration.  Returns (path (m, d), stats), or (None, stats) after
-    ``max_iterations`` extensions or when the deadline (a ``time.perf_counter()`` value)
-    passes.  With an extension budget the result depends only on the generator's state.
+    Each iteration grows the active tree in one batched line check: towards ``parallel``
+    random targets (every extension at most ``step`` long in the space's metric [m]) and,
+    unbounded, towards each node the other tree added in the previous iteration (the
+    *connection* of RRT-Connect: reaching one ends the search); the trees then swap roles, so
+    the new extensions are connected to in the next iteration, in the other tree's batch.  One
+    checker call per iteration instead of two: a call costs about as much as a hundred
+    configurations.  Returns (path (m, d), stats), or (None, stats) after ``max_iterations``
+    extensions or when the deadline (a ``time.perf_counter()`` value) passes.  With an
+    extension budget the result depends only on the generator's state.
 
     Targets: the other tree's root with probability ``goal_bias``; with ``local_bias`` a node
     of the active tree displaced by a random move about ``step`` long (so a tree that starts
@@ -112,8 +155,10 @@ def rrt_connect(space: Space, x_start: np.ndarray, x_goal: np.ndarray, rng: np.r
         ta, tb = Tree.rooted(x_start), Tree.rooted(x_goal)
         a_is_start = True
         pool = np.empty((0, len(x_start)))
+        pending = np.zeros(0, dtype=np.int64)  # nodes of tb that ta is to connect to
     else:
         ta, tb, a_is_start, pool = resume["ta"], resume["tb"], resume["a_is_start"], resume["pool"]
+        pending = resume["pending"]
     total = 0 if resume is None else resume["iterations"]  # iterations of this search, resumed ones too
     while time.perf_counter() < deadline and (max_iterations is None or total < max_iterations):
         targets = []
@@ -132,41 +177,47 @@ def rrt_connect(space: Space, x_start: np.ndarray, x_goal: np.ndarray, rng: np.r
                     continue
             targets.append(pool[0])
             pool = pool[1:]
-        if not targets:
+        if not targets and not len(pending):
             continue
         stats.iterations += len(targets)
         total += len(targets)
-        T = np.stack(targets)
-        near = ta.nearest_many(T, space.weights)
+        T = np.stack(targets) if targets else np.empty((0, ta.X.shape[1]))
+        E = tb.X[pending]
+        # Connections first in the batch (their results are read first), then extensions;
+        # both from the nearest nodes of ta before either adds any.
+        goal = np.concatenate([E, T])
+        near = ta.nearest_many(goal, space.weights)
+        limit = np.concatenate([np.full(len(E), np.inf), np.full(len(T), step)])
+        results = space.check_lines(ta.X[near], goal, limit)
+        for i in range(len(E)):
+            states, reached = results[i]
+            head = int(near[i])
+            if reached:
+                if len(states) > 1:
+                    head = ta.add_chain(head, states[:-1])
+                pa = ta.path_to(head)
+                pb = tb.path_to(int(pending[i]))[::-1]
+                path = np.concatenate([pa, pb])
+                if not a_is_start:
+                    path = path[::-1]
+                stats.nodes = ta.n + tb.n
+                stats.seconds = time.perf_counter() - t0
+                return path, stats
+            if len(states):
+                ta.add_chain(head, states)
         new_nodes = []
-        for i, (states, _) in enumerate(space.check_lines(ta.X[near], T, step)):
+        for i in range(len(E), len(goal)):
+            states, _ = results[i]
             if len(states):
                 new_nodes.append(ta.add_chain(int(near[i]), states))
-        if new_nodes:
-            E = ta.X[new_nodes]
-            nb = tb.nearest_many(E, space.weights)
-            for i, (states2, reached2) in enumerate(space.check_lines(tb.X[nb], E, np.inf)):
-                head = int(nb[i])
-                if reached2:
-                    if len(states2) > 1:
-                        head = tb.add_chain(head, states2[:-1])
-                    pa = ta.path_to(new_nodes[i])
-                    pb = tb.path_to(head)[::-1]
-                    path = np.concatenate([pa, pb])
-                    if not a_is_start:
-                        path = path[::-1]
-                    stats.nodes = ta.n + tb.n
-                    stats.seconds = time.perf_counter() - t0
-                    return path, stats
-                if len(states2):
-                    tb.add_chain(head, states2)
+        pending = np.asarray(new_nodes, dtype=np.int64)  # the other tree connects to them next
         ta, tb = tb, ta
         a_is_start = not a_is_start
         if progress is not None:
             progress(ta.n + tb.n)
     stats.nodes = ta.n + tb.n
     stats.seconds = time.perf_counter() - t0
-    stats.extras["state"] = {"ta": ta, "tb": tb, "a_is_start": a_is_start, "pool": pool,
+    stats.extras["state"] = {"ta": ta, "tb": tb, "a_is_start": a_is_start, "pool": pool, "pending": pending,
                              "iterations": total}
     return None, stats
 

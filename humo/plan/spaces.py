@@ -23,7 +23,7 @@ import numpy as np
 from humo.model import kinematics as kin
 from humo.model.skeleton import DOF, HumanModel
 from humo.motion import ik
-from humo.motion.balance import com_margin, hull_margin, support_hull
+from humo.motion.balance import hull_margin, support_hull
 from humo.motion.metric import body_reach
 from humo.motion.ik import com_xy
 from humo.motion.path import Path
@@ -31,13 +31,24 @@ from humo.motion.path import Path
 
 @dataclass
 class Counters:
+    """A tally the checks add to: the one mutable member of a :class:`StepContext`, shared by
+    every copy made with ``dataclasses.replace`` (a phase's statistics)."""
+
     checked: int = 0       # configurations collision-checked
     projected: int = 0     # configurations sent through the balance/feet IK
 
 
+def _frozen(a) -> np.ndarray:
+    a = np.array(a, dtype=float)
+    a.setflags(write=False)
+    return a
+
+
 @dataclass(frozen=True)
 class StepContext:
-    """What every space of one planning phase shares."""
+    """What every space of one planning phase shares; frozen: nothing changes after
+    construction (the derived members - the support polygon and the contact points at the
+    anchor - are computed once, here, unless given), apart from the ``counters`` tally."""
 
     model: HumanModel
     checker: Any                     # humo.collision.Checker
@@ -54,23 +65,34 @@ class StepContext:
     guide: Any = None
     p_follow: float = 0.0
     guide_noise: float = 0.02
-    hull: Any = None                 # the support polygon at the anchor (set in __post_init__)
-    anchor_points: Any = None        # (P, 3) the anchor's support contact points
+    hull: Any = None                 # the support polygon at the anchor (Hull; None: computed)
+    anchor_points: Any = None        # (P, 3) the anchor's support contact points (None: computed)
+    contact_bodies: Any = None       # (P,) body of each support contact point (computed)
+    contact_local: Any = None        # (P, 3) its position in the body frame [m] (computed)
 
     def __post_init__(self):
-        if self.support and self.hull is None:
-            object.__setattr__(self, "hull", support_hull(self.model, self.anchor, self.support))
-        if self.support and self.anchor_points is None:
-            object.__setattr__(self, "anchor_points", _support_points(self.model, kin.pose_soa(self.model, self.anchor[None]), self.support)[:, :, 0])
+        # The dataclass idiom for derived members of a frozen class: set once, while it is
+        # being built; read-only arrays, so no caller can change them later either.
+        derived = {"support": tuple(self.support), "anchor": _frozen(self.anchor), "weights": _frozen(self.weights)}
+        if self.support:
+            m = self.model
+            if self.hull is None:
+                derived["hull"] = support_hull(m, derived["anchor"], self.support)
+            if self.anchor_points is None:
+                derived["anchor_points"] = _frozen(
+                    _support_points(m, kin.pose_soa(m, derived["anchor"][None]), self.support)[:, :, 0])
+            if self.contact_bodies is None or self.contact_local is None:
+                b = np.concatenate([np.full(len(m.contacts[s][1]), m.contacts[s][0]) for s in self.support])
+                b.setflags(write=False)
+                derived["contact_bodies"] = b
+                derived["contact_local"] = _frozen(np.concatenate([m.contacts[s][1] for s in self.support]))
+        for k, v in derived.items():
+            object.__setattr__(self, k, v)
 
     @property
     def contact_body_points(self):
         """(bodies (P,), local points (P, 3)) of the support contacts."""
-        if "_cbp" not in self.__dict__:
-            b = np.concatenate([np.full(len(self.model.contacts[s][1]), self.model.contacts[s][0]) for s in self.support])
-            p = np.concatenate([self.model.contacts[s][1] for s in self.support])
-            self.__dict__["_cbp"] = (b, p)
-        return self.__dict__["_cbp"]
+        return self.contact_bodies, self.contact_local
 
     def capsule_mask(self, dofs: np.ndarray) -> np.ndarray:
         """Capsules of the components that own the given DOFs (the sub-model), held objects
@@ -83,16 +105,17 @@ class StepContext:
 
 
 def check_configurations(ctx: StepContext, Q: np.ndarray, mask: np.ndarray | None,
-                         new: np.ndarray | None = None) -> np.ndarray:
+                         new: np.ndarray | None = None, pose: kin.Pose | None = None) -> np.ndarray:
     """(n,) bool for full configurations (n, 38): joint limits, contact feet held at the
     anchor (2 mm), static balance, and no collision of the capsules in ``mask`` (all when
     None), inflated by resolution / 2, with the scene, the floor (support bodies excepted) or
     each other.  ``new`` (C,) bool: only these capsules of the sub-model are tested against the
     scene and the floor, and only pairs with one of them for self-collision (the rest of the
-    sub-model rides on a path M_(k-1) that was certified already)."""
+    sub-model rides on a path M_(k-1) that was certified already).  ``pose``: Q's pose, when
+    the caller has it already."""
     ok = ctx.model.within_limits(Q)
     if ctx.balance and ctx.support:
-        pose = kin.pose_soa(ctx.model, Q)  # one pose for CoM and feet
+        pose = kin.pose_soa(ctx.model, Q) if pose is None else pose  # one pose for CoM and feet
         ok &= hull_margin(ctx.hull, com_xy(ctx.model, pose)) >= ctx.margin - 1e-6
         b, p = ctx.contact_body_points
         feet = kin.points_soa(pose, b, p)  # (P, 3, n)
@@ -127,11 +150,11 @@ def failing_frames(ctx: StepContext, Q: np.ndarray) -> np.ndarray:
     return bad
 
 
-def _lines(space, XA: np.ndarray, XB: np.ndarray, max_len: float, res: float):
+def _lines(space, XA: np.ndarray, XB: np.ndarray, max_len, res: float):
     """For k moves XA (k, d) -> XB (k, d): the points (m_i, d) from xa towards xb, at most
-    ``max_len`` long in the space's metric, spaced so that no checked body point travels more
-    than ``res`` between two of them (the space's ``travel`` bound, one batched call); and
-    whether the last point is xb."""
+    ``max_len`` (a number or (k,)) long in the space's metric, spaced so that no checked body
+    point travels more than ``res`` between two of them (the space's ``travel`` bound, one
+    batched call); and whether the last point is xb."""
     d = np.abs(XB - XA) @ space.weights
     L = np.minimum(d, max_len)
     frac = np.where(d > 1e-12, L / np.maximum(d, 1e-12), 1.0)
@@ -191,31 +214,44 @@ class _Base:
 
     new_mask = None  # capsules tested against the scene (None: all of ``mask``)
 
-    def validate(self, Q: np.ndarray) -> np.ndarray:
-        return check_configurations(self.ctx, Q, self.mask, self.new_mask)
+    def validate(self, Q: np.ndarray, pose: kin.Pose | None = None) -> np.ndarray:
+        return check_configurations(self.ctx, Q, self.mask, self.new_mask, pose)
 
-    chunk = 8  # points per line in the first batch of a line check
+    def project_and_validate(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Projected states (n, d) and whether each is valid (n,)."""
+        X = self.project(X)
+        return X, self.validate(self.full(X))
+
+    # Points per line in the first batch of a line check, and the growth of the batches after
+    # it.  A checker call costs about 3 ms plus 20 us a configuration (More Bending), so an
+    # extension (at most ``step`` long, 13 points at 2 cm) goes in one batch; a connection
+    # (unbounded) starts with 4 points and grows 4x: most stop at their first point (the other
+    # tree's nearest node sits where one of its extensions was blocked), and a free one takes
+    # O(log n) calls.
+    chunk = 16
+    chunk_unbounded = 4
+    growth = 4
 
     def check_line(self, xa: np.ndarray, xb: np.ndarray, max_len: float):
         return self.check_lines(xa[None], xb[None], max_len)[0]
 
-    def check_lines(self, XA: np.ndarray, XB: np.ndarray, max_len: float) -> list[tuple[np.ndarray, bool]]:
-        """Batched :meth:`check_line` of k moves XA (k, d) -> XB (k, d): every round projects
-        and checks the next chunk of every live line in one call; chunks double in size, so a
-        blocked line stops costing at its first invalid chunk and a long free one takes
-        O(log n) rounds."""
-        lines = _lines(self, XA, XB, max_len, self.ctx.resolution)
+    def check_lines(self, XA: np.ndarray, XB: np.ndarray, max_len) -> list[tuple[np.ndarray, bool]]:
+        """Batched :meth:`check_line` of k moves XA (k, d) -> XB (k, d), ``max_len`` a number or
+        one per move (k,): every round projects and checks the next chunk of every live line
+        in one call; chunks grow by ``growth``, so a blocked line stops costing at its first
+        invalid chunk and a long free one takes O(log n) rounds."""
+        limit = np.broadcast_to(np.asarray(max_len, float), (len(XA),))
+        lines = _lines(self, XA, XB, limit, self.ctx.resolution)
         out = [[] for _ in lines]
         done = [len(p) == 0 for p, _ in lines]
         blocked = [False] * len(lines)
         pos = [0] * len(lines)
         prev = [xa for xa in XA]
-        size = self.chunk
+        size = np.where(np.isfinite(limit), self.chunk, self.chunk_unbounded).astype(int)
         while not all(done):
             live = [i for i in range(len(lines)) if not done[i]]
-            parts = [lines[i][0][pos[i]:pos[i] + size] for i in live]
-            X = self.project(np.concatenate(parts))
-            ok = self.validate(self.full(X))
+            parts = [lines[i][0][pos[i]:pos[i] + size[i]] for i in live]
+            X, ok = self.project_and_validate(np.concatenate(parts))
             # Continuity: a projected point may not jump away from its predecessor (one batched
             # travel bound for every live line).
             starts = np.cumsum([0] + [len(p) for p in parts])[:-1]
@@ -234,7 +270,7 @@ class _Base:
                 prev[i] = Xi[-1]
                 pos[i] += len(part)
                 done[i] = pos[i] >= len(lines[i][0])
-            size *= 2
+            size = size * self.growth
         empty = XA[:0]
         return [(np.concatenate(o) if o else empty, bool(r and not blk))
                 for o, (_, r), blk in zip(out, lines, blocked)]
@@ -276,7 +312,9 @@ class LowerBodySpace(_Base):
         Q[:, self.dofs] = X
         return Q
 
-    def project(self, X: np.ndarray) -> np.ndarray:
+    def project(self, X: np.ndarray, iterations: int = 25, max_step: float = 0.2) -> np.ndarray:
+        """States X (n, d) put on the constraints: feet at the anchor and, with balance, the CoM
+        margin (IK on the space's DOFs; ``max_step`` its trust region [rad | m])."""
         c = self.ctx
         if not c.balance and not c.support:
             return X
@@ -284,7 +322,7 @@ class LowerBodySpace(_Base):
         c.counters.projected += len(Q)
         r = ik.solve(c.model, Q, hold=c.support if c.balance else (), anchors=np.broadcast_to(c.anchor, Q.shape),
                      support=c.support, margin=c.margin if c.balance else None, movable=self.movable,
-                     iterations=25)
+                     iterations=iterations, max_step=max_step)
         return r.q[:, self.dofs]
 
     def sample(self, rng: np.random.Generator, n: int) -> np.ndarray:
@@ -299,7 +337,11 @@ class LowerBodySpace(_Base):
         m = self.ctx.model
         X = _follow(self.ctx, rng, X, u[:, 0], self.dofs)
         X = np.clip(X, m.lower[self.dofs], m.upper[self.dofs])
-        X = self.project(X)
+        # A random root pose is far from where the feet allow: with the line points' trust
+        # region (0.2) the IK needs 25-40 iterations, with 0.8 it needs 15 and more samples end
+        # valid (Walk & Bend: 29 % of them against 23 %, in 55 % of the time).  A sample is a
+        # target; how far the IK jumps to reach it does not matter.
+        X = self.project(X, iterations=15, max_step=0.8)
         return X[self.states_valid(X)]
 
 
@@ -345,19 +387,33 @@ class ConstrainedSpace(_Base):
         return Q
 
     def project(self, X: np.ndarray) -> np.ndarray:
+        return self._project(X)[0]
+
+    def _project(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray, kin.Pose | None]:
+        """Projected states, their configurations and (with balance) their pose: A_k's joints
+        moved by IK where the CoM margin is short."""
         c = self.ctx
-        if not c.balance:
-            return X
         Q = self.full(X)
-        bad = com_margin(c.model, Q, c.support, c.hull) < c.margin
-        if not bad.any():
-            return X
-        c.counters.projected += int(bad.sum())
+        if not c.balance:
+            return X, Q, None
+        pose = kin.pose_soa(c.model, Q)
+        bad = np.flatnonzero(hull_margin(c.hull, com_xy(c.model, pose)) < c.margin)
+        if not len(bad):
+            return X, Q, pose
+        c.counters.projected += len(bad)
         r = ik.solve(c.model, Q[bad], hold=(), anchors=np.broadcast_to(c.anchor, Q[bad].shape),
                      support=c.support, margin=c.margin, movable=self.movable, iterations=15)
         X = X.copy()
         X[bad, 1:] = r.q[:, self.dofs]
-        return X
+        Q[bad] = self.full(X[bad])
+        fixed = kin.pose_soa(c.model, Q[bad])
+        pose.R[..., bad], pose.p[..., bad] = fixed.R, fixed.p
+        return X, Q, pose
+
+    def project_and_validate(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        # One forward kinematics for the balance test of both (the checker does its own).
+        X, Q, pose = self._project(X)
+        return X, self.validate(Q, pose)
 
     def sample(self, rng: np.random.Generator, n: int) -> np.ndarray:
         m = self.ctx.model
@@ -373,7 +429,11 @@ class ConstrainedSpace(_Base):
         near = near + rng.normal(0.0, 0.4, size=near.shape)
         pick = rng.random(n) < 0.5
         theta = np.clip(_follow(self.ctx, rng, np.where(pick[:, None], uniform, near), s, self.dofs), lo, hi)
-        X = self.project(np.concatenate([s[:, None], theta], axis=1))
+        # Not projected: a sample is only a target that extensions move towards (their points
+        # are projected), and A_k alone can seldom restore a short CoM margin - the IK on the
+        # few short samples of a batch cost as much as the rest of the search (More Bending).
+        # The balance check below drops them.
+        X = np.concatenate([s[:, None], theta], axis=1)
         return X[self.states_valid(X)]
 
     def endpoints(self) -> tuple[np.ndarray, np.ndarray]:
