@@ -30,7 +30,11 @@ def check(scene_path: str) -> int:
     click.echo(f"scene {sc.name} ({sc.path}): {len(sc.obstacles)} obstacles, {sc.triangle_count():,} triangles")
     for o in sc.obstacles:
         kind = "solid" if o.watertight else "surface (not watertight)"
-        click.echo(f"  {o.name:<14} {o.kind:<12} {len(o.mesh.faces):>8,} triangles  {kind}")
+        lo, hi = (np.round(x, 3).tolist() for x in o.mesh.bounds)
+        click.echo(f"  {o.name:<14} {o.kind:<12} {len(o.mesh.faces):>8,} triangles  {kind:<24}  bounds {lo}..{hi} m")
+    if sc.floor_from:
+        click.echo(f"floor: z = {sc.floor_z:.3f} m from {sc.floor_from} ({sc.floor_dropped:,} floor triangles "
+                   f"left out of collision)")
     for h in sc.held:
         click.echo(f"  held: {h.name} in {h.body}, {h.mass:g} kg, {len(h.capsules)} capsule(s)")
     checker = Checker(sc, model)

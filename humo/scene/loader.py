@@ -16,6 +16,7 @@ import trimesh
 from humo.io.config import Node, read_yaml
 from humo.model.rotations import euler_zyx_to_matrix
 from humo.model.skeleton import DOF, HumanModel, joint_angles, place_on_floor
+from humo.scene import placing
 from humo.scene import primitives as prim
 from humo.scene.schema import FRAMES, Held, Obstacle, Scene, Target
 
@@ -75,9 +76,6 @@ def load(path: str | Path, model: HumanModel | None = None) -> Scene:
         required=["name", "obstacles", "start", "goal"],
     )
     digest = hashlib.sha256(path.read_bytes())
-    floor_z = 0.0
-    if "floor" in top:
-        floor_z = top["floor"].mapping(["height"], required=["height"])["height"].number(-10.0, 10.0)
 
     obstacles = []
     names = set()
@@ -91,6 +89,9 @@ def load(path: str | Path, model: HumanModel | None = None) -> Scene:
         triangles += len(ob.mesh.faces)
     if not obstacles:
         raise top["obstacles"].error("a scene needs at least one obstacle")
+    floor_z, floor_from, floor_dropped = 0.0, "", 0
+    if "floor" in top:
+        floor_z, floor_from, floor_dropped, obstacles = _floor(top["floor"], obstacles)
 
     held = tuple(_held(h, base) for h in top["held"].sequence()) if "held" in top else ()
     start, start_sup, _ = _configuration(top["start"], base, floor_z, targets_allowed=False)
@@ -125,18 +126,60 @@ def load(path: str | Path, model: HumanModel | None = None) -> Scene:
         obstacles=tuple(obstacles), floor_z=floor_z, start=start, goal=goal, goal_targets=targets,
         start_support=start_sup, goal_support=goal_sup, locomotion=locomotion, held=held, bounds=(lo, hi),
         time_limit=time_limit, seed=seed, sha256=digest.hexdigest(),
+        floor_from=floor_from, floor_dropped=floor_dropped,
     )
+
+
+def _floor(node: Node, obstacles: list[Obstacle]) -> tuple[float, str, int, list[Obstacle]]:
+    """(floor height [m], obstacle it came from or "", triangles dropped, obstacles) for
+    ``floor: {height: Z}`` or ``floor: {from_mesh: NAME}``."""
+    f = node.mapping(["height", "from_mesh"])
+    if ("height" in f) == ("from_mesh" in f):
+        raise node.error("give either 'height' (the floor plane [m]) or 'from_mesh' (an obstacle whose lowest "
+                         "large horizontal surface is the floor)")
+    if "height" in f:
+        return f["height"].number(-10.0, 10.0), "", 0, obstacles
+    names = [o.name for o in obstacles]
+    name = f["from_mesh"].string(names)
+    k = names.index(name)
+    ob = obstacles[k]
+    found = placing.find_floor(ob.mesh)
+    if found is None:
+        raise f["from_mesh"].error(
+            f"obstacle {name!r} has no horizontal upward-facing surface of at least {placing.FLOOR_MIN_AREA:g} m^2 "
+            f"(its posed bounds are {np.round(ob.mesh.bounds, 3).tolist()} m; check 'up' and 'units')")
+    if not -10.0 <= found.height <= 10.0:
+        raise f["from_mesh"].error(f"the floor of {name!r} lies at z = {found.height:.3f} m; floors must lie within "
+                                   f"+-10 m (move the mesh with 'pose')")
+    rest = placing.without_faces(ob.mesh, found.faces)
+    log.info("floor at z = %.4f m from obstacle %r: %d triangles (%.2f m^2) dropped from collision",
+             found.height, name, len(found.faces), found.area)
+    out = list(obstacles)
+    if len(rest.faces) == 0:
+        del out[k]
+        if not out:
+            raise f["from_mesh"].error(f"obstacle {name!r} is only a floor: the scene needs another obstacle")
+    else:
+        out[k] = Obstacle(name=ob.name, kind=ob.kind, mesh=rest, watertight=False, parts=(), source=ob.source)
+    return found.height, name, len(found.faces), out
 
 
 # -- obstacles -----------------------------------------------------------------------------
 def _obstacle(node: Node, folder: Path, digest, budget: int = MAX_TRIANGLES) -> Obstacle:
     """One obstacle; ``budget``: how many triangles the scene may still take."""
-    o = node.mapping(["name", "type", "file", "params", "pose", "scale"], required=["name", "type"])
+    o = node.mapping(["name", "type", "file", "params", "pose", "scale", "units", "up", "crop"], required=["name", "type"])
     name = o["name"].string()
     kind = o["type"].string(KINDS)
+    P = np.eye(4)
+    if kind != "mesh":
+        for key in ("units", "up", "crop"):
+            if key in o:
+                raise o[key].error(f"only type 'mesh' takes {key!r}; {kind!r} is generated in metres, z up")
     if kind == "mesh":
+        P = placing.placement(o["units"].string(list(placing.UNITS)) if "units" in o else "m",
+                              o["up"].string(list(placing.UP_AXES)) if "up" in o else "z")
         if "params" in o:
-            raise o["params"].error("a mesh obstacle takes no params (give 'file', 'pose', 'scale')")
+            raise o["params"].error("a mesh obstacle takes no params (give 'file', 'units', 'up', 'pose', 'scale', 'crop')")
         if "file" not in o:
             raise node.error("missing required key 'file' (a mesh obstacle needs a mesh file)")
         parts, source = _mesh_file(o["file"], folder, digest, budget)
@@ -171,7 +214,7 @@ def _obstacle(node: Node, folder: Path, digest, budget: int = MAX_TRIANGLES) -> 
         if np.any(np.asarray(s) < SCALE_RANGE[0]) or np.any(np.asarray(s) > SCALE_RANGE[1]):
             raise sn.error(f"every scale factor must lie in [{SCALE_RANGE[0]:g}, {SCALE_RANGE[1]:g}], got {np.asarray(s).tolist()}")
         S[:3, :3] = np.diag(np.broadcast_to(s, (3,)))
-    M = T @ S
+    M = T @ S @ P
     lo = np.min([p.bounds[0] for p in parts], axis=0)
     hi = np.max([p.bounds[1] for p in parts], axis=0)
     corners = np.array([[x, y, z, 1.0] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
@@ -184,6 +227,19 @@ def _obstacle(node: Node, folder: Path, digest, budget: int = MAX_TRIANGLES) -> 
         p = p.copy()
         p.apply_transform(M)
         posed.append(p)
+    if "crop" in o:
+        c = o["crop"].mapping(["lo", "hi"], required=["lo", "hi"])
+        clo, chi = c["lo"].vector(3), c["hi"].vector(3)
+        if np.any(clo >= chi):
+            raise c["hi"].error(f"every upper bound must exceed its lower bound, got lo {clo.tolist()} hi {chi.tolist()}")
+        cut, dropped = placing.crop(posed[0], clo, chi)
+        if len(cut.faces) == 0:
+            raise o["crop"].error(f"the crop box {clo.tolist()}..{chi.tolist()} holds none of the mesh's triangles "
+                                  f"(after units, up, scale and pose they span "
+                                  f"{np.round(posed[0].bounds, 3).tolist()} m)")
+        if dropped:
+            log.info("%s: crop dropped %d of %d triangles", name, dropped, len(posed[0].faces))
+        posed = [cut]
     watertight = all(_is_solid(p) for p in posed)
     mesh = trimesh.util.concatenate(posed) if len(posed) > 1 else posed[0]
     if not np.all(np.isfinite(mesh.vertices)):
@@ -237,7 +293,10 @@ def _mesh_file(node: Node, folder: Path, digest, budget: int = MAX_TRIANGLES) ->
     if not keep.all():
         log.warning("%s: dropping %d zero-area faces", rel, int((~keep).sum()))
         m.update_faces(keep)
-    m.update_faces(m.unique_faces())
+    unique = m.unique_faces()  # (F,) bool, the first of each set of faces on the same vertices
+    if not unique.all():
+        log.warning("%s: dropping %d duplicate faces", rel, int((~unique).sum()))
+        m.update_faces(unique)
     m.remove_unreferenced_vertices()
     if len(m.faces) == 0:
         raise node.error(f"mesh {rel!r} is degenerate: every face has zero area")

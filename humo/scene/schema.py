@@ -74,6 +74,8 @@ class Scene:
     seed: int
     description: str = ""
     sha256: str = ""                             # of the YAML text and every mesh file it names
+    floor_from: str = ""                         # obstacle the floor height was taken from, or ""
+    floor_dropped: int = 0                       # its floor triangles, dropped from collision
     _cache: dict = field(default_factory=dict, repr=False, compare=False)
 
     def model(self, base: HumanModel) -> HumanModel:
