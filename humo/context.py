@@ -32,13 +32,47 @@ def model_from_meta(meta: dict) -> HumanModel:
         raise ArtifactError(f"model recorded in the artifact cannot be loaded ({exc})") from None
 
 
-def find_scene(artifact_path: Path, scene: str | Path) -> Path:
-    """A scene path recorded in an artifact, as given or beside the artifact."""
+def find_scene(artifact_path: Path, scene: str | Path, meta: dict | None = None) -> Path:
+    """The scene file an artifact records as ``scene`` (its ``meta["scene"]``, the path as
+    given when it was made, relative to that working directory).
+
+    Tried in order: ``meta["scene_from_artifact"]`` (the same file relative to the artifact's
+    folder, recorded by :func:`humo.io.artifacts.save`), ``scene`` beside the artifact, as
+    recorded (absolute, or from the working directory) and under each folder above the
+    artifact.  The first whose sha256 is ``meta["scene_sha256"]`` wins; when none matches,
+    the first that exists, with a warning.  Messages keep the recorded path."""
+    from humo.io.artifacts import sha256_file
+
     p = Path(scene)
-    for cand in (p, Path(artifact_path).parent / p):
-        if cand.exists():
-            return cand
-    raise ArtifactError(f"{artifact_path}: its scene {p} is not found; pass --scene PATH")
+    art = Path(artifact_path)
+    meta = meta or {}
+    cands = []
+    rel = meta.get("scene_from_artifact")
+    if isinstance(rel, str) and rel:
+        cands.append(art.parent / rel)
+    cands += [art.parent / p, p]
+    if not p.is_absolute():
+        cands += [d / p for d in art.resolve().parent.parents]
+    found, seen = [], set()
+    for c in cands:
+        try:
+            key = c.resolve()
+        except (OSError, RuntimeError):
+            continue
+        if key not in seen and c.is_file():
+            seen.add(key)
+            found.append(c)
+    if not found:
+        raise ArtifactError(f"{artifact_path}: its scene {p} is not found; pass --scene PATH")
+    want = meta.get("scene_sha256")
+    if not want:
+        return found[0]
+    for c in found:
+        if sha256_file(c) == want:
+            return c
+    log.warning("%s: its scene %s was found at %s, but that file differs from the one it was made with "
+                "(sha256 %s..., recorded %s...)", artifact_path, p, found[0], sha256_file(found[0])[:12], str(want)[:12])
+    return found[0]
 
 
 @dataclass
@@ -59,7 +93,7 @@ class Context:
         ref = scene if scene is not None else meta.get("scene")
         if ref is None:
             raise ArtifactError(f"{path}: records no scene; pass --scene PATH")
-        sp = Path(scene) if scene is not None else find_scene(Path(path), ref)
+        sp = Path(scene) if scene is not None else find_scene(Path(path), ref, meta)
         if not sp.exists():
             raise HumoError(f"--scene {sp}: no such file")
         sc = scene_mod.load(sp)

@@ -53,7 +53,7 @@ def check_artifact(path: str | Path, scene: str | Path | None = None, step: floa
     path = Path(path)
     art = artifacts.load(path, CHECK_KINDS)  # the kind (and meta), before anything heavier
     src = load_source(path, no_scene=True)   # the model the artifact records
-    scene_path = _scene_path(path, scene, art.meta.get("scene"))
+    scene_path = _scene_path(path, scene, art.meta.get("scene"), art.meta)
     sc = scene_mod.load(scene_path)
     model = sc.model(src.model)
     t1 = time.perf_counter()
@@ -66,9 +66,10 @@ def check_artifact(path: str | Path, scene: str | Path | None = None, step: floa
     return replace(report, seconds=seconds)
 
 
-def _scene_path(path: Path, scene, ref: str | None) -> Path:
-    """The scene file: ``scene`` (--scene), else the artifact's ``meta["scene"]`` relative to
-    the working directory or to the artifact's folder (as :mod:`humo.export.source` finds it)."""
+def _scene_path(path: Path, scene, ref: str | None, meta: dict | None = None) -> Path:
+    """The scene file: ``scene`` (--scene), else the artifact's ``meta["scene"]`` found as
+    :func:`humo.context.find_scene` finds it (beside the artifact, then as recorded; checked
+    by its sha256)."""
     if scene is not None:
         p = Path(scene)
         if not p.exists():
@@ -76,10 +77,9 @@ def _scene_path(path: Path, scene, ref: str | None) -> Path:
         return p
     if ref is None:
         raise ArtifactError(f"{path}: records no scene; pass --scene PATH")
-    for cand in (Path(ref), path.parent / ref):
-        if cand.exists():
-            return cand
-    raise ArtifactError(f"{path}: its scene {ref} is not found; pass --scene PATH")
+    from humo.context import find_scene
+
+    return find_scene(path, ref, meta)
 
 
 def check_motion(model: HumanModel, scene, checker, Q: np.ndarray, t: np.ndarray | None, kind: str,

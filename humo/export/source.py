@@ -40,9 +40,9 @@ class Source:
     scene_path: Path | None
 
 
-def _find_scene(artifact_path: Path, scene: str | Path) -> Path:
+def _find_scene(artifact_path: Path, scene: str | Path, meta: dict | None = None) -> Path:
     try:
-        return find_scene(artifact_path, scene)
+        return find_scene(artifact_path, scene, meta)
     except ArtifactError as exc:  # an export can also go without its scene
         raise ArtifactError(f"{exc}, or --no-scene") from None
 
@@ -73,7 +73,7 @@ def load_source(path: str | Path, scene: str | Path | None = None, no_scene: boo
     scene_ref = None if no_scene else (scene if scene is not None else meta.get("scene"))
     obstacles, floor_z, scene_path = (), 0.0, None
     if scene_ref is not None:
-        scene_path = Path(scene) if scene is not None else _find_scene(path, scene_ref)
+        scene_path = Path(scene) if scene is not None else _find_scene(path, scene_ref, meta)
         if not scene_path.exists():
             raise HumoError(f"--scene {scene_path}: no such file")
         obstacles, floor_z, model = load_scene(scene_path, model)

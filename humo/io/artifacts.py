@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
 import sys
 import zipfile
 from dataclasses import dataclass, field
@@ -60,11 +61,18 @@ class Artifact:
 def save(path: str | Path, artifact: Artifact) -> Path:
     """Write ``artifact`` to ``path`` atomically; returns the path."""
     path = Path(path)
+    meta = dict(artifact.meta)
+    # The scene as seen from the artifact's folder too, so that the artifact can be read from
+    # any working directory (humo.context.find_scene); a stale one is dropped.
+    meta.pop("scene_from_artifact", None)
+    ref = meta.get("scene")
+    if isinstance(ref, str) and ref and Path(ref).is_file():
+        meta["scene_from_artifact"] = os.path.relpath(Path(ref).resolve(), path.resolve().parent)
     payload = {
         "kind": np.array(artifact.kind),
         "schema_version": np.array(SCHEMA_VERSION),
         "q": artifact.q,
-        "meta": np.array(json.dumps(_jsonable(dict(artifact.meta)), sort_keys=True)),
+        "meta": np.array(json.dumps(_jsonable(meta), sort_keys=True)),
     }
     if artifact.t is not None:
         payload["t"] = artifact.t
