@@ -45,6 +45,9 @@ SELF_VECTOR_LIMIT = 200_000
 #: Elements per pass of the exact kernels: 16k float64 temporaries (128 kB) stay in cache,
 #: about 30 % faster than whole-batch passes (measured, 2-core Xeon).
 CHUNK = 16384
+#: [m] how far beyond the reachable region the narrow phase's grids reach: room for the
+#: margins that inflate the capsules (edges: resolution / 2; the planner's safety margin).
+REGION_PAD = 0.25
 
 
 class Checker:
@@ -67,12 +70,32 @@ class Checker:
         owner = np.concatenate([np.full(len(o.mesh.faces), k) for k, o in enumerate(scene.obstacles)])
         import hashlib
 
+        self.body = tables(model, sample_spacing)
+        # The region the body can reach: the root's bounds grown by the body's reach (a walk's
+        # corridor runs from start to goal, both inside the bounds).  The field covers it and
+        # the narrow phase's grids hold only the triangles that meet it (grown by REGION_PAD
+        # for margins); queries beyond it stay exact, through a grid built on first need.
+        lo_b, hi_b = (np.asarray(x, float) for x in scene.bounds)
+        for q in (scene.start, scene.goal):
+            lo_b, hi_b = np.minimum(lo_b, q[:3]), np.maximum(hi_b, q[:3])
+        reach = self.body.reach + 0.05
+        rlo, rhi = lo_b - reach, hi_b + reach
+        rlo[2] = max(rlo[2], self.floor_z - 0.1)
+        self.region = (rlo, rhi)
         digest = hashlib.sha256(np.ascontiguousarray(tris).tobytes()).hexdigest()[:32]
-        self.tri = TriangleSet(tris, owner, cache_key=digest, cache_dir=cache_dir)
-        everything = trimesh.util.concatenate([o.mesh for o in scene.obstacles])
+        self.tri = TriangleSet(tris, owner, cache_key=digest, cache_dir=cache_dir,
+                               region=(rlo - REGION_PAD, rhi + REGION_PAD))
         from trimesh.ray.ray_pyembree import RayMeshIntersector
 
-        self._rays = RayMeshIntersector(everything)  # the Embree BVH over every obstacle
+        everything = trimesh.util.concatenate([o.mesh for o in scene.obstacles])
+        solid = any(o.watertight for o in scene.obstacles)
+        if solid or not self.tri.far:
+            self._rays = RayMeshIntersector(everything)  # the Embree BVH over every obstacle
+        else:
+            # Surfaces only: Embree's axis test is a shortcut (the exact narrow phase finds the
+            # same contacts), so it needs only the triangles in reach.
+            near = tris[self.tri.near].reshape(-1, 3)
+            self._rays = RayMeshIntersector(trimesh.Trimesh(near, np.arange(len(near)).reshape(-1, 3), process=False))
         self._rays.intersects_any(np.zeros((1, 3)), np.array([[0.0, 0.0, 1.0]]))  # build it now, not at first use
         part, n = [], 0
         for o in scene.obstacles:  # o.mesh is its parts concatenated in order
@@ -85,7 +108,6 @@ class Checker:
         part = np.concatenate(part)
         assert len(part) == len(everything.faces)
         self.solids = Solids(everything, self._rays, part) if n else None
-        self.body = tables(model, sample_spacing)
         # Test far-reaching capsules (hands, held objects, feet) first: in a cluttered scene
         # they hit most often, and every hit removes a configuration from the later loops.
         if "stand" in model.postures:
@@ -96,10 +118,8 @@ class Checker:
             self._order = np.argsort(-far)
         else:
             self._order = np.arange(len(model.capsule_names))
-        lo_b, hi_b = (np.asarray(x, float) for x in scene.bounds)
-        reach = self.body.reach + 0.05
-        lo = np.maximum(lo_b - reach, self.tri.lo - 0.3)
-        hi = np.minimum(hi_b + reach, self.tri.hi + 0.3)
+        lo = np.maximum(rlo, self.tri.lo - 0.3)
+        hi = np.minimum(rhi, self.tri.hi + 0.3)
         lo[2] = max(lo[2], self.floor_z - 0.1)
         hi = np.maximum(hi, lo + 1e-3)
         try:
@@ -137,6 +157,12 @@ class Checker:
         g = np.maximum(np.maximum(lo - P, P - hi), 0.0)
         return np.sqrt((g * g).sum(0))
 
+    def _field_lower(self, e: np.ndarray, P: np.ndarray) -> np.ndarray:
+        """Lower bound [m] of the obstacle distance anywhere in the voxels of points P (3, ...)
+        whose nearest-centre values are e (...)."""
+        low = e - self.field.slack_lo
+        return np.minimum(low, self.field.gap(P)) if self.field.capped else low
+
     def _field_bounds(self, a: np.ndarray, b: np.ndarray, c: int, rr: float, fine: int = 0):
         """Lower and upper bounds of (axis distance - rr) for capsule c's segments a, b (3, n),
         from field samples along the axis: every ``sample_spacing`` at the nearest voxel
@@ -163,6 +189,8 @@ class Checker:
             e, ok, off = self.field.lookup(P, offsets=True)
             lo_pt = e - off - self.field.centre_lo
             hi_pt = np.where(ok, e + off + self.field.centre_hi, np.inf)
+        if self.field.capped:  # obstacles beyond the field's box: at least this far
+            lo_pt = np.minimum(lo_pt, self.field.gap(P))
         if not ok.all():
             out = ~ok
             lo_pt[out] = self._outside_lower(P[:, out])
@@ -207,9 +235,10 @@ class Checker:
         # left open and nothing has hit yet.
         open_items = []
         caps = self._order[mask[self._order]]
-        e, ok = self.field.lookup(0.5 * (A[caps] + B[caps]).transpose(1, 0, 2))  # (K, N)
+        mid = 0.5 * (A[caps] + B[caps]).transpose(1, 0, 2)      # (3, K, N)
+        e, ok = self.field.lookup(mid)                          # (K, N)
         reach = (self.body.half_length[caps] + (r[caps] + margin))[:, None]
-        maybe = ~(ok & (e - self.field.slack_lo > reach))
+        maybe = ~(ok & (self._field_lower(e, mid) > reach))
         for k, c in enumerate(caps):
             rest = np.flatnonzero(maybe[k] & ~hit)
             if len(rest) == 0:
@@ -341,7 +370,10 @@ class Checker:
         upper = np.empty((len(caps), N))
         for k, c in enumerate(caps):
             lower[k], upper[k] = self._field_bounds(A[c], B[c], c, r[c])
-        best = upper.min(0)  # an upper bound of the answer (inf where nothing is known)
+        best = upper.min(0)  # an upper bound of the answer (inf where the field knows nothing)
+        unknown = np.flatnonzero(~np.isfinite(best))
+        if len(unknown):
+            best[unknown] = self._centroid_upper(A[caps][:, :, unknown], r[caps])
         kk, nn = np.nonzero(lower <= best[None, :])  # the capsules the field cannot rule out
         c = caps[kk]
         a, b = A[c, :, nn], B[c, :, nn]                  # (K, 3)
@@ -353,7 +385,7 @@ class Checker:
             # An axis that reaches no surface lies wholly inside or outside each solid: one
             # end point decides.  The field proves most of them outside without a ray.
             e, ok = self.field.lookup(a.T)
-            test = (d > 0.0) & ~(ok & (e - self.field.slack_lo > 0.0))
+            test = (d > 0.0) & ~(ok & (self._field_lower(e, a.T) > 0.0))
             if test.any():
                 idx = np.flatnonzero(test)
                 inside = idx[self.solids.points_inside(a[idx])]
@@ -362,6 +394,20 @@ class Checker:
         out = np.full(N, np.inf)
         np.minimum.at(out, nn, val)
         return out.reshape(lead)
+
+    def _centroid_upper(self, A: np.ndarray, r: np.ndarray) -> np.ndarray:
+        """An upper bound (n,) [m] of the clearance of capsules with end points A (C, 3, n)
+        and radii r (C,): a triangle's centroid lies on it, so the distance from an end point
+        to the nearest centroid bounds the capsule's distance to the obstacles.  For
+        configurations the field does not cover (a KD-tree of the centroids, built on first
+        need)."""
+        tree = self.__dict__.get("_centroids")
+        if tree is None:
+            from scipy.spatial import cKDTree
+
+            tree = self.__dict__["_centroids"] = cKDTree(self.tri.center)
+        d, _ = tree.query(A.transpose(0, 2, 1).reshape(-1, 3))
+        return (d.reshape(A.shape[0], A.shape[2]) - r[:, None]).min(0)
 
     def _depth(self, p: np.ndarray) -> np.ndarray:
         """Distance [m] from points (K, 3) inside solids to the nearest surface, searched out
@@ -380,7 +426,7 @@ class Checker:
     def _maybe_inside(self, p: np.ndarray) -> bool:
         """False when the field proves the point (3,) outside every solid."""
         e, ok = self.field.lookup(p.reshape(3, 1))
-        return not (ok[0] and e[0] - self.field.slack_lo > 0.0)
+        return not (ok[0] and self._field_lower(e, p.reshape(3, 1))[0] > 0.0)
 
     def edge_free(self, Qa, Qb, support=None, capsules=None) -> np.ndarray:
         """(N, 38) x (N, 38) -> (N,) bool: the straight line from Qa to Qb is free.

@@ -36,8 +36,11 @@ from scipy import ndimage
 log = logging.getLogger(__name__)
 
 UNIT = 1e-4            # [m] per stored count
-FORMAT_VERSION = 4
+FORMAT_VERSION = 5
 MAX_VOXELS = 16_000_000
+#: [m] the coarsest spacing worth a dense field: a region needing coarser voxels (a whole
+#: building's floor) gets no field, and every capsule goes to the exact narrow phase.
+MAX_SPACING = 0.05
 #: Surface samples at most (about 60 bytes each while binning): obstacle triangles far
 #: larger than the grid spacing (a 100 m slab at h = 1 cm) would need billions.
 MAX_SAMPLES = 40_000_000
@@ -53,6 +56,27 @@ class DistanceField:
     rho: float                 # covering radius of the surface samples [m]
     seconds: float = 0.0       # build (or load) time
     cached: bool = False
+    #: faces of the box (lo x, y, z, hi x, y, z) with obstacles beyond them, left unsampled
+    clipped: tuple = (False,) * 6
+
+    @cached_property
+    def capped(self) -> bool:
+        """Some obstacles lie beyond the box: lower bounds must also take :meth:`gap`."""
+        return any(self.clipped)
+
+    def gap(self, P: np.ndarray) -> np.ndarray:
+        """Lower bound [m] of the distance from points P (3, ...) to the obstacles beyond the
+        clipped faces (not in the field): every such obstacle point lies more than h/2
+        beyond the outermost voxel centres (nearer ones were binned into the edge voxels).
+        inf when no face is clipped."""
+        out = np.full(P.shape[1:], np.inf)
+        top = self.origin + (np.array(self.counts.shape) - 1) * self.h
+        for k in range(3):
+            if self.clipped[k]:
+                np.minimum(out, P[k] - (self.origin[k] - 0.5 * self.h), out=out)
+            if self.clipped[3 + k]:
+                np.minimum(out, (top[k] + 0.5 * self.h) - P[k], out=out)
+        return np.maximum(out, 0.0)
 
     @property
     def shape(self) -> tuple[int, int, int]:
@@ -128,23 +152,54 @@ class DistanceField:
         return np.where(ok, lo - self.centre_lo, 0.0), np.where(ok, hi + self.centre_hi, np.inf), ok
 
 
-def surface_samples(tris: np.ndarray, spacing: float) -> tuple[np.ndarray, float]:
+@dataclass(frozen=True, eq=False)
+class NoField:
+    """What the checker uses when the reachable region is too large for a dense field: every
+    lookup is "outside the grid" (proves nothing), so the exact narrow phase decides."""
+
+    h: float = float("inf")
+    rho: float = 0.0
+    seconds: float = 0.0
+    cached: bool = False
+    shape: tuple = (0, 0, 0)
+    capped: bool = False
+    slack_lo = slack_hi = centre_lo = centre_hi = 0.0
+
+    def lookup(self, P: np.ndarray, offsets: bool = False):
+        z = np.zeros(P.shape[1:])
+        ok = np.zeros(P.shape[1:], bool)
+        return (z, ok, z.copy()) if offsets else (z, ok)
+
+    def corner_bounds(self, P: np.ndarray):
+        return np.zeros(P.shape[1:]), np.full(P.shape[1:], np.inf), np.zeros(P.shape[1:], bool)
+
+
+def surface_samples(tris: np.ndarray, spacing: float, origin: np.ndarray | None = None) -> tuple[np.ndarray, float]:
     """Points covering triangles (T, 3, 3): every triangle point lies within ``rho`` of one.
 
     Each triangle gets a lattice a + (i/n) (b - a) + (j/m) (c - a) spanned by its two edges
     at the vertex a of its largest angle, with n, m chosen so that both lattice steps are at
     most ``spacing``.  Every point of the triangle lies in a lattice cell whose first corner
     is a kept point, so rho is the longest cell diagonal; the steps are chosen so that it is
-    at most ``spacing`` (and it is computed, not assumed).  Returns (points (S, 3), rho [m])."""
+    at most ``spacing`` (and it is computed, not assumed).  Returns (points (S, 3), rho [m]).
+
+    With ``origin`` (3,) [m], for binning: the points relative to it, float32 (rounding below
+    1e-6 m within 100 m, far below rho), shared vertices not merged."""
     t = np.asarray(tris, float)
+    if origin is not None:
+        t = t - np.asarray(origin, float)
     if len(t) == 0:
-        return np.zeros((0, 3)), 0.0
+        return np.zeros((0, 3), np.float32 if origin is not None else float), 0.0
     e = np.stack([t[:, 2] - t[:, 1], t[:, 0] - t[:, 2], t[:, 1] - t[:, 0]], 1)  # edge opposite vertex k
     L2 = np.einsum("tek,tek->te", e, e)
     # A triangle whose edges are all <= spacing is covered by its vertices (any of its points
     # is within longest-edge / sqrt(3) of one): fine meshes need no lattice at all.
     small = L2.max(1) <= spacing * spacing
-    corners = np.unique(t[small].reshape(-1, 3).view(np.dtype((np.void, 24)))).view(float).reshape(-1, 3)
+    corners = t[small].reshape(-1, 3)
+    if origin is None:
+        corners = np.unique(np.ascontiguousarray(corners).view(np.dtype((np.void, 24)))).view(float).reshape(-1, 3)
+    else:
+        corners = corners.astype(np.float32)
     t, e, L2 = t[~small], e[~small], L2[~small]
     if len(t) == 0:
         return corners, float(np.sqrt(L2.max()) if len(L2) else spacing) / np.sqrt(3.0)
@@ -179,7 +234,10 @@ def surface_samples(tris: np.ndarray, spacing: float) -> tuple[np.ndarray, float
     v = (jj / m[tri]).astype(np.float32)[:, None]
     # float32 is plenty to find a point's voxel: its rounding (< 1e-6 m here) is far below rho.
     pts = a.astype(np.float32)[tri] + u * ab.astype(np.float32)[tri] + v * ac.astype(np.float32)[tri]
-    return np.concatenate([corners, pts.astype(float)]), max(rho, spacing / np.sqrt(3.0)) + 1e-6
+    rho = max(rho, spacing / np.sqrt(3.0)) + 1e-6
+    if origin is not None:
+        return np.concatenate([corners, pts]), rho
+    return np.concatenate([corners, pts.astype(float)]), rho
 
 
 def grid_box(lo: np.ndarray, hi: np.ndarray, h_min: float) -> tuple[np.ndarray, float, tuple[int, int, int]]:
@@ -192,16 +250,33 @@ def grid_box(lo: np.ndarray, hi: np.ndarray, h_min: float) -> tuple[np.ndarray, 
 
 
 def build(tris: np.ndarray, solids, lo: np.ndarray, hi: np.ndarray, h_min: float = 0.01,
-          cache_dir: Path | None = None) -> DistanceField:
-    """The field of triangles (T, 3, 3) [m] over the box [lo, hi].
+          cache_dir: Path | None = None) -> DistanceField | NoField:
+    """The field of triangles (T, 3, 3) [m] over the box [lo, hi] (3,) [m].
 
-    ``solids``: an object with ``column_winding(x (M,), y (M,), z0, nz, h) -> (M, nz) int``
+    Only the triangles that reach the box are sampled (a building far from the task costs
+    nothing).  The faces of the box beyond which triangles lie are recorded (``clipped``):
+    lower bounds near them also take :meth:`DistanceField.gap`.  A box that would need voxels coarser than
+    MAX_SPACING gets :class:`NoField` (one log line).
+
+    ``solids``: an object with ``column_inside(x (M,), y (M,), z0, nz, h) -> (M, nz) bool``
     (the Embree winding counter, see :mod:`humo.collision.inside`) or None.  Cached in
     ``cache_dir`` (default ``$HUMO_CACHE`` or ``~/.cache/humo``) by the hash of the inputs."""
     t0 = time.perf_counter()
-    origin, h, shape = grid_box(np.asarray(lo, float), np.asarray(hi, float), h_min)
+    lo, hi = np.asarray(lo, float), np.asarray(hi, float)
+    origin, h, shape = grid_box(lo, hi, h_min)
+    if h > MAX_SPACING:
+        log.info("collision: the reachable region (%.0f m^3) would need distance-field voxels of %.0f mm (> %.0f mm): "
+                 "no field, every capsule is checked by Embree and the exact narrow phase",
+                 float(np.prod(hi - lo)), h * 1e3, MAX_SPACING * 1e3)
+        return NoField()
+    tris = np.asarray(tris, float)
+    top = origin + (np.array(shape) - 1) * h               # the last voxel centre
+    tlo, thi = tris.min(1), tris.max(1)
+    near = np.all((thi >= origin - h) & (tlo <= top + h), axis=1)
+    beyond = np.concatenate([(tlo < origin).any(0), (thi > top).any(0)]) if len(tris) else np.zeros(6, bool)
+    tris = tris[near]
     key = hashlib.sha256()
-    key.update(f"field v{FORMAT_VERSION} {shape} {h:.9f} {origin.tolist()}".encode())
+    key.update(f"field v{FORMAT_VERSION} {shape} {h:.9f} {origin.tolist()} {beyond.tolist()}".encode())
     key.update(np.ascontiguousarray(tris, dtype=np.float64).tobytes())
     key.update(b"solids" if solids is not None else b"surfaces")
     if solids is not None:
@@ -210,12 +285,12 @@ def build(tris: np.ndarray, solids, lo: np.ndarray, hi: np.ndarray, h_min: float
     shape_ok = lambda z: z["counts"].shape == shape  # noqa: E731  (a foreign file of the same name)
 
     def compute() -> dict:
-        pts, rho = surface_samples(tris, 0.5 * h)
+        pts, rho = surface_samples(tris, 0.5 * h, origin)
         marked = np.zeros(shape, bool)
-        idx = np.floor((pts - origin) / h + 0.5).astype(np.intp)  # nearest voxel centre
-        ok = np.all((idx >= 0) & (idx < np.array(shape)), axis=1)
-        idx = idx[ok]
-        marked[idx[:, 0], idx[:, 1], idx[:, 2]] = True
+        idx = np.floor(pts * np.float32(1.0 / h) + np.float32(0.5)).astype(np.int32)  # nearest voxel centre
+        ok = np.all((idx >= 0) & (idx < np.array(shape, np.int32)), axis=1)
+        idx = idx[ok].astype(np.intp)
+        marked.reshape(-1)[(idx[:, 0] * shape[1] + idx[:, 1]) * shape[2] + idx[:, 2]] = True
         if solids is not None:
             _fill_solids(marked, origin, h, solids)
         if marked.any():
@@ -228,7 +303,8 @@ def build(tris: np.ndarray, solids, lo: np.ndarray, hi: np.ndarray, h_min: float
     arrays, cached = _cached(f"field-{digest[:32]}", compute, cache_dir, check=shape_ok, what="field cache")
     counts = arrays["counts"]
     counts.setflags(write=False)
-    return DistanceField(origin, h, counts, float(arrays["rho"]), time.perf_counter() - t0, cached=cached)
+    return DistanceField(origin, h, counts, float(arrays["rho"]), time.perf_counter() - t0, cached=cached,
+                         clipped=tuple(bool(b) for b in beyond))
 
 
 def _fill_solids(marked: np.ndarray, origin: np.ndarray, h: float, solids) -> None:

@@ -6,18 +6,31 @@ radius R) gathers the triangles of the cells its R-inflated bounding box overlap
 by bounding spheres against min(R, the best vertex distance), and runs the exact
 segment-triangle kernel on what is left.  The answer is exact (floating point) for every
 triangle within R of the segment.
+
+With a ``region`` (the box the body can reach), the grids cover only that box and only the
+triangles that meet it: a building's far wings cost nothing at setup.  A query that leaves
+the region goes to a third, coarse grid of every triangle, built on first need (one log
+line); so answers stay exact everywhere.  A grid of more than MAX_CELLS cells is stored
+sparse (its non-empty cells, sorted, found by binary search).
 """
 from __future__ import annotations
+
+import hashlib
+import logging
 
 import numpy as np
 
 from humo.collision import geometry as geo
+
+log = logging.getLogger(__name__)
 
 #: Cells of a grid, and (triangle, cell) entries, at most (8 bytes each, a few arrays of
 #: them while binning): a scene larger or with larger triangles than the default spacing
 #: allows for gets coarser cells rather than a grid that cannot be allocated.
 MAX_CELLS = 2**24
 MAX_ENTRIES = 2**24
+#: A grid with more than this many cells per (triangle, cell) entry is stored sparse.
+SPARSE_RATIO = 8
 #: Segments per pass of :meth:`TriangleSet.batch_touch` (about 100 candidate triangles
 #: each): bounds the memory of a large batch; smaller passes measured no faster.
 TOUCH_ITEMS = 2048
@@ -38,33 +51,45 @@ def _centre_distance(P: np.ndarray, D: np.ndarray, center: np.ndarray, it: np.nd
 
 
 def cell_size(lo: np.ndarray, hi: np.ndarray, tlo: np.ndarray, thi: np.ndarray, g: float) -> float:
-    """``g`` [m], or the smallest of g * 1.25^k that keeps the grid over [lo, hi] within
-    MAX_CELLS cells and the triangles' boxes (tlo, thi) (T, 3) within MAX_ENTRIES entries
-    (or two per triangle, for a scene of that many triangles)."""
+    """``g`` [m], or the smallest of g * 1.25^k that keeps the triangles' boxes (tlo, thi)
+    (T, 3) within MAX_ENTRIES entries of the grid over [lo, hi] (or two per triangle, for a
+    scene of that many triangles).  A grid of more than MAX_CELLS cells is stored sparse."""
     limit = max(MAX_ENTRIES, 2 * len(tlo))
     while True:
         shape = np.maximum(1, np.ceil((hi - lo) / g))
         i0 = np.clip(np.floor((tlo - lo) / g), 0, shape - 1)
         i1 = np.clip(np.floor((thi - lo) / g), 0, shape - 1)
-        if float(np.prod(shape)) <= MAX_CELLS and float(np.prod(i1 - i0 + 1, axis=1).sum()) <= limit:
+        if float(np.prod(i1 - i0 + 1, axis=1).sum()) <= limit:
             return g
         g *= 1.25
 
 
 class _Grid:
-    """Triangles binned by cell: CSR ``start`` (cells + 1,), ``ids`` (pairs,)."""
+    """Triangles binned by cell: CSR ``start``, ``ids`` (pairs,) global triangle ids.
 
-    def __init__(self, lo: np.ndarray, hi: np.ndarray, tlo: np.ndarray, thi: np.ndarray, g: float, cached=None):
+    Dense (at most MAX_CELLS cells): ``start`` (cells + 1,).  Sparse: ``keys`` (K,) the
+    sorted flat ids of the non-empty cells and ``start`` (K + 1,).  ``index`` (T',) maps
+    the binned triangles (tlo, thi) to global ids (default: the identity)."""
+
+    def __init__(self, lo: np.ndarray, hi: np.ndarray, tlo: np.ndarray, thi: np.ndarray, g: float, cached=None,
+                 index: np.ndarray | None = None):
         self.g = g
         self.origin = lo
         self.shape = np.maximum(1, np.ceil((hi - lo) / g).astype(np.int64))
-        if cached is not None and len(cached["start"]) == int(self.shape.prod()) + 1:
-            self.ids, self.start = cached["ids"], cached["start"]
-            return
         i0 = np.clip(np.floor((tlo - lo) / g).astype(np.int64), 0, self.shape - 1)
         i1 = np.clip(np.floor((thi - lo) / g).astype(np.int64), 0, self.shape - 1)
         n = i1 - i0 + 1
         cnt = n.prod(1)
+        cells = float(np.prod(self.shape.astype(float)))
+        # Sparse when dense would not fit, or would be mostly empty (a few triangles in a large
+        # region): binary search costs more per lookup than an index, so dense where it pays.
+        self.sparse = cells > MAX_CELLS or cells > SPARSE_RATIO * max(int(cnt.sum()), 1)
+        if cached is not None and self.sparse and "keys" in cached:
+            self.ids, self.start, self.keys = cached["ids"], cached["start"], cached["keys"]
+            return
+        if cached is not None and not self.sparse and "keys" not in cached and len(cached["start"]) == int(cells) + 1:
+            self.ids, self.start = cached["ids"], cached["start"]
+            return
         T = len(tlo)
         tri = np.repeat(np.arange(T), cnt)
         first = np.repeat(np.cumsum(cnt) - cnt, cnt)
@@ -76,8 +101,31 @@ class _Grid:
         ck = np.repeat(i0[:, 2], cnt) + lk
         cell = (ci * self.shape[1] + cj) * self.shape[2] + ck
         order = np.argsort(cell, kind="stable")
-        self.ids = tri[order].astype(np.int32)
-        self.start = np.searchsorted(cell[order], np.arange(int(self.shape.prod()) + 1)).astype(np.int64)
+        tri = tri[order]
+        self.ids = (tri if index is None else np.asarray(index)[tri]).astype(np.int32)
+        cell = cell[order]
+        # int32 offsets: entries stay below MAX_ENTRIES (or two per triangle) < 2^31
+        if self.sparse:
+            self.keys, first = np.unique(cell, return_index=True)
+            self.start = np.append(first, len(cell)).astype(np.int32)
+        else:
+            self.start = np.searchsorted(cell, np.arange(int(self.shape.prod()) + 1)).astype(np.int32)
+
+    def arrays(self) -> dict:
+        out = {"ids": self.ids, "start": self.start}
+        if self.sparse:
+            out["keys"] = self.keys
+        return out
+
+    def span(self, cell: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(s, e): the ``ids`` range of each flat cell id (empty cells give s == e)."""
+        if not self.sparse:
+            return self.start[cell], self.start[cell + 1]
+        pos = np.searchsorted(self.keys, cell)
+        pos = np.minimum(pos, len(self.keys) - 1)
+        found = self.keys[pos] == cell
+        s = np.where(found, self.start[pos], 0)
+        return s, np.where(found, self.start[pos + 1], 0)
 
     def cells(self, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, int]:
         """Flat ids of the cells overlapping the box [lo, hi], and their count."""
@@ -106,7 +154,7 @@ class _Grid:
         cj = a[rep, 1] + (local // nk) % nj
         ck = a[rep, 2] + local % nk
         cell = (ci * self.shape[1] + cj) * self.shape[2] + ck
-        s, e = self.start[cell], self.start[cell + 1]
+        s, e = self.span(cell)
         full = e > s
         rep, ci, cj, ck, s, e = rep[full], ci[full], cj[full], ck[full], s[full], e[full]
         # Keep the cells near the segment itself, not just its bounding box (a diagonal
@@ -130,7 +178,7 @@ class _Grid:
         return items[np.repeat(rep, m)], self.ids[offs].astype(np.int64)
 
     def gather(self, cells: np.ndarray) -> np.ndarray:
-        s, e = self.start[cells], self.start[cells + 1]
+        s, e = self.span(cells)
         n = e - s
         tot = int(n.sum())
         if tot == 0:
@@ -140,10 +188,14 @@ class _Grid:
 
 
 class TriangleSet:
-    """All obstacle triangles (T, 3, 3) [m] with ``owner`` (T,) obstacle index."""
+    """All obstacle triangles (T, 3, 3) [m] with ``owner`` (T,) obstacle index.
+
+    ``region``: (lo (3,), hi (3,)) [m], the box queries keep to (the body's reach); the fine
+    and coarse grids cover it and hold only the triangles that meet it.  None: the whole
+    mesh."""
 
     def __init__(self, tris: np.ndarray, owner: np.ndarray, fine: float = 0.04, coarse: float = 0.16,
-                 cache_key: str | None = None, cache_dir=None):
+                 cache_key: str | None = None, cache_dir=None, region=None):
         tris = np.asarray(tris, float)
         self.tris = tris
         self.owner = np.asarray(owner, np.int64)
@@ -166,26 +218,62 @@ class TriangleSet:
         self.plane_dev = np.maximum(np.abs((n * (v1 - v0)).sum(1)), np.abs((n * (v2 - v0)).sum(1)))
         lo, hi = tlo.min(0) - 1e-6, thi.max(0) + 1e-6
         self.lo, self.hi = lo, hi
-        fine = cell_size(lo, hi, tlo, thi, fine)
-        coarse = cell_size(lo, hi, tlo, thi, max(coarse, fine))
+        self._tlo, self._thi = tlo, thi
+        glo, ghi = lo, hi
+        self.rlo, self.rhi = lo, hi          # a query box inside this one needs no far grid
+        if region is not None:
+            self.rlo, self.rhi = np.asarray(region[0], float), np.asarray(region[1], float)
+            glo = np.maximum(self.rlo, lo)
+            ghi = np.maximum(np.minimum(self.rhi, hi), glo + 1e-3)
+        self.glo, self.ghi = glo, ghi        # the box the fine and coarse grids cover
+        near = np.flatnonzero(np.all((thi >= glo) & (tlo <= ghi), axis=1))
+        self.near = near                     # the triangles in those grids
+        self.far = len(near) < len(tris)     # some triangles only in the far grid
+        ntlo, nthi = tlo[near], thi[near]
+        fine = cell_size(glo, ghi, ntlo, nthi, fine)
+        coarse = cell_size(glo, ghi, ntlo, nthi, max(coarse, fine))
+        self._far_grid = None
         from humo.collision.field import cached_arrays
 
         def build_fine():
-            grid = _Grid(lo, hi, tlo, thi, fine)
-            return {"ids": grid.ids, "start": grid.start}
+            return _Grid(glo, ghi, ntlo, nthi, fine, index=near).arrays()
 
-        arrays = cached_arrays(f"grid-{fine}-{cache_key}", build_fine, cache_dir) if cache_key else None
-        self._fine = _Grid(lo, hi, tlo, thi, fine, cached=arrays)
-        self._coarse_args = (lo, hi, tlo, thi, coarse)
+        key = None
+        if cache_key:
+            box = hashlib.sha256(np.concatenate([glo, ghi]).tobytes()).hexdigest()[:12]
+            key = f"grid-{fine}-{cache_key}-{box}"
+        arrays = cached_arrays(key, build_fine, cache_dir) if key else None
+        self._fine = _Grid(glo, ghi, ntlo, nthi, fine, cached=arrays, index=near)
+        self._coarse_args = (glo, ghi, ntlo, nthi, coarse)
         self._coarse = None
+        if self.far:
+            log.info("narrow phase: %d of %d triangles meet the reachable region %s..%s m; the others are "
+                     "left out of its grids", len(near), len(tris), np.round(glo, 2).tolist(), np.round(ghi, 2).tolist())
 
     @property
     def grids(self) -> list:
         """[fine, coarse]; the coarse grid (long-range queries: clearance, explain) is built
         on first use."""
         if self._coarse is None:
-            self._coarse = _Grid(*self._coarse_args)
+            self._coarse = _Grid(*self._coarse_args[:5], index=self.near)
         return [self._fine, self._coarse]
+
+    @property
+    def far_grid(self) -> _Grid:
+        """A coarse grid of every triangle, for the queries that leave the region; built on
+        first need."""
+        if self._far_grid is None:
+            g = cell_size(self.lo, self.hi, self._tlo, self._thi, self._coarse_args[4])
+            log.info("narrow phase: a query left the reachable region; building a %.2f m grid of all %d triangles",
+                     g, len(self.tris))
+            self._far_grid = _Grid(self.lo, self.hi, self._tlo, self._thi, g)
+        return self._far_grid
+
+    def _inside(self, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+        """(..., 3) boxes -> (...) bool: the region's grids answer for the box."""
+        if not self.far:
+            return np.ones(lo.shape[:-1], bool)
+        return np.all((lo >= self.rlo) & (hi <= self.rhi), axis=-1)
 
     def __len__(self) -> int:
         return len(self.tris)
@@ -196,6 +284,9 @@ class TriangleSet:
         hi = np.maximum(p, q) + R
         if np.any(hi < self.lo) or np.any(lo > self.hi):
             return np.zeros(0, np.int64)
+        if not self._inside(lo, hi):
+            cells, _ = self.far_grid.cells(lo, hi)
+            return self.far_grid.gather(cells)
         for grid in self.grids:
             n = np.prod(np.clip(np.floor((np.minimum(hi, self.hi) - np.maximum(lo, self.lo)) / grid.g) + 1, 1, None))
             if n <= 800 or grid is self.grids[-1]:
@@ -271,17 +362,22 @@ class TriangleSet:
 
     def _grid_batches(self, P: np.ndarray, Q: np.ndarray, R: np.ndarray, max_cells: int):
         """The segments [P_k, Q_k] (K, 3) whose R-inflated box meets the mesh's, split by grid:
-        [(fine grid, items), (coarse grid, items)] (non-empty ones only), the coarse grid for a
-        box that would span more than ``max_cells`` fine cells."""
+        [(fine grid, items), (coarse grid, items), (far grid, items)] (non-empty ones only),
+        the coarse grid for a box that would span more than ``max_cells`` fine cells, the far
+        grid for a box that leaves the region while triangles lie outside it."""
         lo = np.minimum(P, Q) - R[:, None]
         hi = np.maximum(P, Q) + R[:, None]
         live = np.all((hi >= self.lo) & (lo <= self.hi), axis=1)
+        inside = self._inside(lo, hi)
         fine = self._fine
-        span = np.prod(np.floor((np.minimum(hi, self.hi) - np.maximum(lo, self.lo)) / fine.g) + 1, axis=1)
+        span = np.prod(np.floor((np.minimum(hi, self.ghi) - np.maximum(lo, self.glo)) / fine.g) + 1, axis=1)
         out = []
-        for grid, sel in ((fine, live & (span <= max_cells)), (self.grids[1], live & (span > max_cells))):
+        near = live & inside
+        for which, sel in (("fine", near & (span <= max_cells)), ("coarse", near & (span > max_cells)),
+                           ("far", live & ~inside)):
             items = np.flatnonzero(sel)
             if len(items):
+                grid = fine if which == "fine" else self.grids[1] if which == "coarse" else self.far_grid
                 out.append((grid, items))
         return out
 
