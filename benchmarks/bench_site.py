@@ -80,19 +80,24 @@ from humo import model, scene
 from humo.collision import Checker
 sc = scene.load(sys.argv[1]); m = sc.model(model.load())
 t1 = time.perf_counter()
+c1 = time.process_time()
 ch = Checker(sc, m)
-t2 = time.perf_counter()
+c2 = time.process_time()
 free = ch.in_collision(sc.start[None])[0], ch.in_collision(sc.goal[None])[0]
-print(json.dumps({"triangles": sc.triangle_count(), "load": t1 - t0, "setup": ch.build_seconds,
+import humo
+print(json.dumps({"humo": humo.__file__, "triangles": sc.triangle_count(), "load": t1 - t0, "setup": ch.build_seconds, "setup_cpu": c2 - c1,
                   "field": list(ch.field.shape), "h": ch.field.h, "cached": bool(ch.field.cached),
                   "start_goal_hit": [bool(x) for x in free],
                   "peak_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))
 """
 
 
-def measure(scene_path: Path, cache: Path) -> dict:
-    env = {**os.environ, "HUMO_CACHE": str(cache), "PYTHONPATH": str(ROOT)}
-    run = subprocess.run([sys.executable, "-c", _CHILD, str(scene_path)], env=env, capture_output=True, text=True)
+def measure(scene_path: Path, cache: Path, root: Path = ROOT) -> dict:
+    """One fresh process: load ``scene_path`` and set up its checker with humo from ``root``."""
+    env = {**os.environ, "HUMO_CACHE": str(cache), "PYTHONPATH": str(root)}
+    # cwd: the cache's folder, not this checkout (python -c puts the working directory first)
+    run = subprocess.run([sys.executable, "-c", _CHILD, str(scene_path)], env=env, capture_output=True, text=True,
+                         cwd=cache.parent)
     if run.returncode:
         raise SystemExit(f"{scene_path}: {run.stderr.strip().splitlines()[-1] if run.stderr.strip() else run.returncode}")
     return json.loads(run.stdout.strip().splitlines()[-1])
@@ -102,17 +107,20 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--scene", type=Path, help="measure this scene instead of the generated site")
     ap.add_argument("--json", type=Path, help="write the figures here")
+    ap.add_argument("--root", type=Path, default=ROOT,
+                    help="the folder holding the humo package to time (an earlier commit: "
+                         "git archive COMMIT humo | tar -x -C OLD)")
     args = ap.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         path = args.scene.resolve() if args.scene else make_site(tmp)
         cache = tmp / "cache"
-        cold = measure(path, cache)
-        warm = measure(path, cache)
+        cold = measure(path, cache, args.root)
+        warm = measure(path, cache, args.root)
         mb = sum(f.stat().st_size for f in cache.rglob("*") if f.is_file()) / 2**20
     res = {"scene": str(args.scene or "generated site"), "cold": cold, "warm": warm, "cache_mb": mb}
     print(f"{res['scene']}: {cold['triangles']:,} triangles; load {cold['load']:.2f} s; collision setup cold "
-          f"{cold['setup']:.2f} s (peak {cold['peak_mb']:,.0f} MB), warm {warm['setup']:.2f} s "
+          f"{cold['setup']:.2f} s ({cold['setup_cpu']:.2f} s CPU, peak {cold['peak_mb']:,.0f} MB), warm {warm['setup']:.2f} s "
           f"(peak {warm['peak_mb']:,.0f} MB); field {'x'.join(map(str, cold['field']))} h = {cold['h'] * 1e3:.1f} mm; "
           f"cache {mb:.1f} MB; start/goal in collision: {cold['start_goal_hit']}")
     if args.json:
