@@ -131,3 +131,37 @@ def test_only_meshes_take_units_up_and_crop(tmp_path, model):
                  "start: {posture: stand}\ngoal: {posture: stand}\n")
     with pytest.raises(ConfigError, match=r"obstacles\[0\]\.up: only type 'mesh' takes 'up'"):
         scene_mod.load(p, model)
+
+
+PLAN = """\
+name: room
+floor: {from_mesh: room}
+bounds: {lo: [-0.2, -0.2, 0.6], hi: [0.2, 0.2, 1.4]}
+obstacles:
+  - {name: room, type: mesh, file: room.stl, units: mm, up: y}
+start: {posture: stand}
+goal:
+  posture: stand
+  targets: [{frame: rhand, position: [0.45, -0.45, 1.15]}]
+task: {time_limit: 20, seed: 0}
+"""
+
+
+def test_a_mm_y_up_mesh_with_its_own_floor_plans(room, tmp_path, monkeypatch, capsys):
+    """The issue's case: a CAD export in millimetres, y up, with its own floor 25 cm above
+    the origin, planned and checked from a 10-line YAML and nothing else."""
+    monkeypatch.setenv("HUMO_CACHE", str(tmp_path / "cache"))
+    room.write_text(PLAN)
+    out = tmp_path / "hmp.npz"
+    assert main(["plan", str(room), "-o", str(out)]) == 0
+    assert main(["check", str(out)]) == 0
+    assert capsys.readouterr().out.rstrip().endswith("PASS")
+    from humo import model as model_mod
+    from humo.io import artifacts
+
+    art = artifacts.load(out)
+    m = model_mod.load()
+    for q in (art.q[0], art.q[-1]):  # standing on the mesh's floor, not on z = 0
+        low = min(kin.contact_points(m, q, s)[:, 2].min() for s in ("lfoot", "rfoot"))
+        assert low == pytest.approx(0.25, abs=1e-3)
+    assert np.linalg.norm(kin.frame_points(m, art.q[-1], "rhand") - [0.45, -0.45, 1.15]) < 0.02
