@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import logging
 import time
+from collections import Counter, deque
 
 import numpy as np
 import trimesh
@@ -48,6 +49,9 @@ CHUNK = 16384
 #: [m] how far beyond the reachable region the narrow phase's grids reach: room for the
 #: margins that inflate the capsules (edges: resolution / 2; the planner's safety margin).
 REGION_PAD = 0.25
+#: Colliding configurations remembered per call, and calls remembered, for :meth:`blocked`.
+BLOCKED_PER_CALL = 4
+BLOCKED_CALLS = 64
 
 
 class Checker:
@@ -126,6 +130,7 @@ class Checker:
             self.field = fieldmod.build(tris, self.solids, lo, hi, h_min=h_min, cache_dir=cache_dir)
         except ConfigError as exc:
             raise ConfigError(f"{scene.path}: {exc}") from None
+        self._blocked: deque = deque(maxlen=BLOCKED_CALLS)
         self.build_seconds = time.perf_counter() - t0
         log.info("collision scene %s: %d triangles, field %s h=%.4f m (%s, %.2f s), build %.2f s",
                  scene.name, len(tris), self.field.shape, self.field.h,
@@ -268,6 +273,8 @@ class Checker:
         # 5. the exact narrow phase for what the field left open
         if open_items:
             self._narrow(A, B, open_items, hit, margin)
+        if hit.any():  # what the searches ran into last, for a failure's message (blocked)
+            self._blocked.append((Qf[np.flatnonzero(hit)[-BLOCKED_PER_CALL:]].copy(), support, margin))
         return hit
 
     def _self_hits(self, A, B, pairs, margin) -> np.ndarray:
@@ -465,14 +472,41 @@ class Checker:
             e0 = e1
         return free.reshape(lead)
 
-    def explain(self, q, support=None) -> list[tuple[str, str, float]]:
+    def blocked(self, n: int = 100) -> list[tuple[str, str, int, np.ndarray]]:
+        """What the last colliding checks ran into: (capsule, obstacle | "floor" | other
+        capsule, how many of the last ``n`` colliding configurations met it, their mean root
+        position (3,) [m]), most often first.  Each remembered configuration is explained
+        with the margin and support it was checked with."""
+        qs = [(q, sup, mg) for Q, sup, mg in reversed(self._blocked) for q in Q[::-1]][:n]
+        count: Counter = Counter()
+        where: dict = {}
+        for q, sup, mg in qs:
+            for pair in {(a, b) for a, b, _ in self.explain(q, support=sup, margin=mg)}:
+                count[pair] += 1
+                where.setdefault(pair, []).append(q[:3])
+        return [(a, b, k, np.mean(where[(a, b)], axis=0)) for (a, b), k in count.most_common()]
+
+    def blocked_message(self, n: int = 100, top: int = 4) -> str:
+        """One clause for a planning failure: "most often blocked ... by rhand - car (41 of
+        the last 100 colliding checks, root near (1.62, 0.10, 0.95) m), ..."; "" when no
+        check has collided."""
+        rows = self.blocked(n)
+        if not rows:
+            return ""
+        seen = min(n, sum(len(Q) for Q, _, _ in self._blocked))
+        what = ", ".join(f"{a} - {b} ({k} of {seen}, root near {tuple(np.round(w, 2).tolist())} m)"
+                         for a, b, k, w in rows[:top])
+        return f"the last {seen} colliding checks were blocked most often by {what}"
+
+    def explain(self, q, support=None, margin: float = 0.0) -> list[tuple[str, str, float]]:
         """Every contact of one configuration (38,): (capsule, obstacle name | "floor" |
-        other capsule, depth [m] > 0), deepest first."""
+        other capsule, depth [m] > 0), deepest first.  ``margin`` [m]: every capsule
+        inflated by this much, as :meth:`in_collision` takes it."""
         q = np.asarray(q, float).reshape(1, DOF)
         m = self.model
         A, B = capsules_soa(m, pose_soa(m, q))
         A, B = A[:, :, 0], B[:, :, 0]
-        r = self.body.radius
+        r = self.body.radius + margin
         names = m.capsule_names
         support = self.scene.start_support if support is None else tuple(support)
         sup = self.body.support_capsules(m, support)

@@ -103,7 +103,7 @@ def plan(scene, base_model: HumanModel, *, seed: int = 0, time_limit: float = 60
         gait = gait_envelope(model)
         result = _phase("walk", lambda: plan_phase(
             ctx_w, q_start, q_stance, cfg.walk_decomposition, rng, deadline, _phase_progress(progress, "walk"),
-            first_space=lambda c, a, b, checked: WalkSpace(c, a, b, gait, box, checked)))
+            first_space=lambda c, a, b, checked: WalkSpace(c, a, b, gait, box, checked)), checker)
         walk_path, kept_w = smooth_path(ctx_w, result.path)
         Qw, sw, tw = retime(walk_path, default_duration(walk_path, cfg.timing), cfg.timing.fps)
         Qw, sw, tw, added_w = certify(ctx_w, walk_path, Qw, sw, tw, scene.start_support)
@@ -116,7 +116,7 @@ def plan(scene, base_model: HumanModel, *, seed: int = 0, time_limit: float = 60
     ctx = StepContext(model, checker, tuple(scene.goal_support), q_act_start if walking else q_start,
                       cfg.margin, res, weights)
     result = _phase("act" if walking else "", lambda: plan_phase(
-        ctx, q_act_start, q_goal, cfg.decomposition, rng, deadline, _phase_progress(progress, "act")))
+        ctx, q_act_start, q_goal, cfg.decomposition, rng, deadline, _phase_progress(progress, "act")), checker)
     seconds["planning"] = time.perf_counter() - t2
     t4 = time.perf_counter()
     act_path, kept = smooth_path(ctx, result.path)
@@ -210,14 +210,16 @@ def _walk_box(scene, q_start, q_end):
     return lo, hi
 
 
-def _phase(name: str, run):
-    """Run one phase; a failure names the phase when the task has two."""
+def _phase(name: str, run, checker=None):
+    """Run one phase; a failure names the phase when the task has two, and what its last
+    searches collided with most often (``checker.blocked_message``)."""
     try:
         return run()
     except PlanningFailed as e:
-        if not name:
+        why = checker.blocked_message() if hasattr(checker, "blocked_message") else ""
+        if not name and not why:
             raise
-        raise PlanningFailed(f"{name} phase: {e}") from None
+        raise PlanningFailed(f"{name + ' phase: ' if name else ''}{e}{'; ' + why if why else ''}") from None
 
 
 def _phase_progress(progress, name):
