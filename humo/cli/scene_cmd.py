@@ -42,18 +42,101 @@ def check(scene_path: str) -> int:
     click.echo(f"collision scene: built in {checker.build_seconds:.2f} s (distance field {'x'.join(map(str, f.shape))}, "
                f"h = {f.h * 1000:.1f} mm, {'from cache' if f.cached else 'computed'})")
     ok = True
-    for label, q, support in (("start", sc.start, sc.start_support), ("goal", sc.goal, sc.goal_support)):
-        ok &= _report(label, q, support, model, checker, sc.floor_z)
-    if sc.goal_targets:
-        for t in sc.goal_targets:
-            x = kin.frame_points(model, sc.goal, t.frame)
-            click.echo(f"goal target {t.frame}: {np.round(t.position, 3).tolist()} (goal posture reaches it within "
-                       f"{np.linalg.norm(x - t.position) * 100:.1f} cm)")
+    goal = sc.goal
+    if sc.goal_targets:  # the goal plan will use
+        from humo.scene.goal import RESTARTS
+
+        g = _goal(sc, model, checker, sc.seed)
+        goal = g.q
+        how = "from the goal posture" if g.restart == 0 else f"from IK start {g.restart + 1} of {RESTARTS}"
+        click.echo(f"goal: solved from its targets {how} (the goal humo plan uses)" if g.ok else f"goal: {g.message}")
+        ok &= g.ok
+    for label, q, support in (("start", sc.start, sc.start_support), ("goal", goal, sc.goal_support)):
+        # a goal solved from targets is held to what plan asks of it (its CoM margin)
+        need = _planner_margin() if label == "goal" and sc.goal_targets else MIN_MARGIN
+        ok &= _report(label, q, support, model, checker, sc.floor_z, need)
+    for t in sc.goal_targets:
+        x = kin.frame_points(model, goal, t.frame)
+        click.echo(f"goal target {t.frame}: {np.round(t.position, 3).tolist()} (the goal reaches it within "
+                   f"{np.linalg.norm(x - t.position) * 100:.1f} cm)")
     click.echo("ok" if ok else "FAILED")
     return 0 if ok else 1
 
 
-def _report(label, q, support, model, checker, floor_z) -> bool:
+def _goal(sc, model, checker, seed, com_margin=None):
+    """The goal as ``humo plan`` solves it (the planner's search margin; its CoM margin
+    unless ``com_margin`` [m] is given)."""
+    from humo.plan.planner import PlannerConfig
+    from humo.scene.goal import solve
+
+    cfg = PlannerConfig()
+    return solve(sc, model, checker, com_margin=cfg.margin if com_margin is None else com_margin,
+                 clearance=0.5 * cfg.resolution, seed=seed)
+
+
+@scene.command("goal")
+@click.argument("scene_path", metavar="SCENE", type=click.Path(dir_okay=False))
+@click.option("--target", "targets", multiple=True, metavar="FRAME=X,Y,Z",
+              help="A goal target [m], instead of the scene's (repeatable), e.g. rhand=0.5,-0.2,1.1.")
+@click.option("--seed", type=click.IntRange(min=0), default=None, help="Seed of the IK restarts (default: the scene's).")
+def goal_cmd(scene_path: str, targets: tuple[str, ...], seed: int | None) -> int:
+    """Solve SCENE's goal from its targets (or --target FRAME=X,Y,Z) as humo plan does:
+    collision-aware IK, feet held, clear by the planner's margin, balanced with the 2 cm CoM
+    margin scene check asks of a goal posture; print it as the YAML 'goal:' block to paste
+    into the scene.  Exit 0 when solved, 1 when no IK start gives a clear goal."""
+    import dataclasses
+
+    import numpy as np
+    import yaml
+
+    from humo import model as model_mod
+    from humo.collision import Checker
+    from humo.errors import ConfigError
+    from humo.scene import load
+    from humo.scene.goal import joints_yaml
+    from humo.scene.schema import FRAMES, Target
+
+    sc = load(scene_path)
+    if targets:
+        parsed = []
+        for t in targets:
+            frame, _, xyz = t.partition("=")
+            try:
+                pos = np.array([float(v) for v in xyz.split(",")])
+            except ValueError:
+                pos = np.zeros(0)
+            if frame not in FRAMES or pos.shape != (3,) or not np.isfinite(pos).all():
+                raise ConfigError(f"--target {t}: expected FRAME=X,Y,Z with FRAME one of {', '.join(FRAMES)} "
+                                  f"and three finite numbers [m]")
+            parsed.append(Target(frame=frame, position=pos))
+        sc = dataclasses.replace(sc, goal_targets=tuple(parsed))
+    if not sc.goal_targets:
+        raise ConfigError(f"{scene_path}: goal: no targets to solve for; give goal.targets or --target")
+    model = sc.model(model_mod.load())
+    # balanced as scene check asks of a goal posture, so that the printed block passes it
+    g = _goal(sc, model, Checker(sc, model), sc.seed if seed is None else seed, com_margin=MIN_MARGIN)
+    if not g.ok:
+        click.echo(f"error: {g.message}", err=True)
+        return 1
+    q = g.q
+    block = {"goal": {"posture": "stand", "support": list(sc.goal_support),
+                      "root": {"x": round(float(q[0]), 4), "y": round(float(q[1]), 4), "z": round(float(q[2]), 4),
+                               "yaw": round(float(np.degrees(q[3])), 2), "pitch": round(float(np.degrees(q[4])), 2),
+                               "roll": round(float(np.degrees(q[5])), 2)},
+                      "joints": joints_yaml(model, q, model.posture("stand"))}}
+    click.echo(f"# solved by humo scene goal (IK start {g.restart + 1}, target error {g.target_error * 1000:.1f} mm, "
+               f"CoM margin {g.com_margin * 1000:.0f} mm)")
+    click.echo(yaml.safe_dump(block, sort_keys=False, default_flow_style=None, width=100).rstrip())
+    return 0
+
+
+def _planner_margin() -> float:
+    from humo.plan.planner import PlannerConfig
+
+    return PlannerConfig().margin
+
+
+def _report(label, q, support, model, checker, floor_z, need=MIN_MARGIN) -> bool:
     from humo.model import kinematics as kin
     from humo.motion.balance import com_margin
 
@@ -73,9 +156,9 @@ def _report(label, q, support, model, checker, floor_z) -> bool:
         click.echo(f"{label}: OUTSIDE joint limits at {', '.join(bad)}")
     margin = float(com_margin(model, q, support))
     low = min(float(kin.contact_points(model, q, s)[:, 2].min()) for s in support) - floor_z
-    bal = margin >= MIN_MARGIN and abs(low) <= 1e-3
+    bal = margin >= need - 1e-6 and abs(low) <= 1e-3
     click.echo(f"{label}: {'statically balanced' if bal else 'NOT statically balanced'} (CoM margin {margin * 100:.1f} cm, "
-               f"need {MIN_MARGIN * 100:.0f}; support {', '.join(support)}, lowest support point {low * 1000:.1f} mm from the floor)")
+               f"need {need * 100:.0f}; support {', '.join(support)}, lowest support point {low * 1000:.1f} mm from the floor)")
     return free and lim and bal
 
 

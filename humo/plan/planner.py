@@ -83,9 +83,20 @@ def plan(scene, base_model: HumanModel, *, seed: int = 0, time_limit: float = 60
     q_goal = np.asarray(scene.goal, float)
     t1 = time.perf_counter()
     if getattr(scene, "goal_targets", ()):
-        q_goal = solve_goal(model, q_goal, scene.goal_targets, scene.goal_support, cfg.margin)
+        # the goal ``humo scene check`` reports: collision-aware IK, clear by the search's margin
+        from humo.scene.goal import solve as scene_goal
+
+        g = scene_goal(scene, model, checker, com_margin=cfg.margin, clearance=0.5 * res, seed=seed)
+        if not g.ok:
+            raise PlanningFailed(g.message)
+        q_goal = g.q
     _check_endpoint(model, checker, "start", q_start, scene.start_support, cfg.margin)
     _check_endpoint(model, checker, "goal", q_goal, scene.goal_support, cfg.margin)
+    if bool(np.asarray(checker.in_collision(q_goal[None], support=tuple(scene.goal_support), margin=0.5 * res))[0]):
+        hits = checker.explain(q_goal, support=tuple(scene.goal_support), margin=0.5 * res)
+        raise PlanningFailed(f"the goal configuration is within the planner's {500 * res:.0f} mm margin of a "
+                             f"collision, so no search can reach it: "
+                             + ("; ".join(f"{a} meets {b}" for a, b, _ in hits[:3]) or "contact at the margin"))
     seconds["endpoints"] = time.perf_counter() - t1
 
     walking = getattr(scene, "locomotion", None) == "walk" or _feet_moved(model, q_start, q_goal, scene, cfg)
