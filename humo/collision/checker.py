@@ -194,12 +194,15 @@ class Checker:
             e, ok, off = self.field.lookup(P, offsets=True)
             lo_pt = e - off - self.field.centre_lo
             hi_pt = np.where(ok, e + off + self.field.centre_hi, np.inf)
-        if self.field.capped:  # obstacles beyond the field's box: at least this far
-            lo_pt = np.minimum(lo_pt, self.field.gap(P))
         if not ok.all():
             out = ~ok
             lo_pt[out] = self._outside_lower(P[:, out])
-        return lo_pt.min(0) - half_spacing - rr, hi_pt.min(0) - rr
+        lower = lo_pt.min(0)
+        if self.field.capped:
+            # Obstacles beyond the field's box are at least gap away; gap is a minimum of
+            # affine functions, so along the axis it is least at an end point.
+            lower = np.minimum(lower, np.minimum(self.field.gap(a), self.field.gap(b)))
+        return lower - half_spacing - rr, hi_pt.min(0) - rr
 
     # -- the public checks -----------------------------------------------------------------
     def in_collision(self, Q, support=None, capsules=None, *, margin: float = 0.0,
