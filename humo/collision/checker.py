@@ -166,7 +166,7 @@ class Checker:
         """Lower bound [m] of the obstacle distance anywhere in the voxels of points P (3, ...)
         whose nearest-centre values are e (...)."""
         low = e - self.field.slack_lo
-        return np.minimum(low, self.field.gap(P)) if self.field.capped else low
+        return self.field.cap_lower(low, P) if self.field.capped else low
 
     def _field_bounds(self, a: np.ndarray, b: np.ndarray, c: int, rr: float, fine: int = 0):
         """Lower and upper bounds of (axis distance - rr) for capsule c's segments a, b (3, n),
@@ -201,7 +201,7 @@ class Checker:
         if self.field.capped:
             # Obstacles beyond the field's box are at least gap away; gap is a minimum of
             # affine functions, so along the axis it is least at an end point.
-            lower = np.minimum(lower, np.minimum(self.field.gap(a), self.field.gap(b)))
+            self.field.cap_lower(self.field.cap_lower(lower, a), b)
         return lower - half_spacing - rr, hi_pt.min(0) - rr
 
     # -- the public checks -----------------------------------------------------------------

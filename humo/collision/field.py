@@ -64,19 +64,31 @@ class DistanceField:
         """Some obstacles lie beyond the box: lower bounds must also take :meth:`gap`."""
         return any(self.clipped)
 
-    def gap(self, P: np.ndarray) -> np.ndarray:
-        """Lower bound [m] of the distance from points P (3, ...) to the obstacles beyond the
-        clipped faces (not in the field): every such obstacle point lies more than h/2
-        beyond the outermost voxel centres (nearer ones were binned into the edge voxels).
-        inf when no face is clipped."""
-        out = np.full(P.shape[1:], np.inf)
+    @cached_property
+    def _faces(self) -> tuple:
+        """(axis, sign, plane) of each clipped face: gap = sign * (P[axis] - plane)."""
         top = self.origin + (np.array(self.counts.shape) - 1) * self.h
+        out = []
         for k in range(3):
             if self.clipped[k]:
-                np.minimum(out, P[k] - (self.origin[k] - 0.5 * self.h), out=out)
+                out.append((k, 1.0, float(self.origin[k] - 0.5 * self.h)))
             if self.clipped[3 + k]:
-                np.minimum(out, (top[k] + 0.5 * self.h) - P[k], out=out)
-        return np.maximum(out, 0.0)
+                out.append((k, -1.0, float(top[k] + 0.5 * self.h)))
+        return tuple(out)
+
+    def cap_lower(self, low: np.ndarray, P: np.ndarray) -> np.ndarray:
+        """low (...) := min(low, distance from points P (3, ...) to every clipped face), in
+        place: every obstacle beyond a clipped face (not in the field) lies more than h/2
+        beyond the outermost voxel centres (nearer ones were binned into the edge voxels), so
+        it is at least that far.  Returns low."""
+        for k, sign, plane in self._faces:
+            np.minimum(low, (P[k] - plane) if sign > 0 else (plane - P[k]), out=low)
+        return low
+
+    def gap(self, P: np.ndarray) -> np.ndarray:
+        """Lower bound [m] of the distance from points P (3, ...) to the obstacles beyond the
+        clipped faces (:meth:`cap_lower`); inf when no face is clipped."""
+        return np.maximum(self.cap_lower(np.full(P.shape[1:], np.inf), P), 0.0)
 
     @property
     def shape(self) -> tuple[int, int, int]:
