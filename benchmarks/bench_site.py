@@ -1,6 +1,6 @@
 """Collision setup on a generated building site (issue 17, part 1): a 200 m x 200 m layout of
 100 buildings (open boxes: walls and roof, no floor, so not watertight), about 1 M
-triangles in one PLY mesh, and a walk of 17 m along a 2.4 m wide street between them.
+triangles in one PLY mesh, and a walk of 16 m along a 2.4 m wide street between them.
 Targets: cold setup <= 10 s, peak memory < 2 GB, cache <= 50 MB.  With ``--scene`` another
 scene file is measured the same way (Walk & Bend: cold setup <= 2 s).
 

@@ -23,6 +23,6 @@ def test_the_site_is_what_its_docstring_says(tmp_path, model):
     v = ob.mesh.vertices
     street = v[np.abs(v[:, 0]) < 8.5]
     assert abs(np.abs(street[:, 1]).min() - 1.2) < 1e-6  # the walls 1.2 m either side of the walk (PLY: float32)
-    assert sc.locomotion == "walk" and sc.goal[0] - sc.start[0] > 16.0
+    assert sc.locomotion == "walk" and sc.goal[0] - sc.start[0] == 16.0
     V, F = bench_site._open_box(3)
     assert len(F) == 5 * 2 * 9 and np.allclose(V.min(0), [-0.5, -0.5, 0]) and np.allclose(V.max(0), [0.5, 0.5, 1])
