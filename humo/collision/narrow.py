@@ -121,6 +121,9 @@ class _Grid:
         """(s, e): the ``ids`` range of each flat cell id (empty cells give s == e)."""
         if not self.sparse:
             return self.start[cell], self.start[cell + 1]
+        if len(self.keys) == 0:
+            z = np.zeros(np.shape(cell), np.int32)
+            return z, z
         pos = np.searchsorted(self.keys, cell)
         pos = np.minimum(pos, len(self.keys) - 1)
         found = self.keys[pos] == cell

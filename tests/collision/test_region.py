@@ -166,3 +166,12 @@ def test_sparse_and_dense_grids_agree(rng, monkeypatch):
     assert np.array_equal(res[0][0], res[10**12][0]) and np.array_equal(res[0][1], res[10**12][1])
     assert np.allclose(res[0][0], ref, atol=0, rtol=0, equal_nan=False) or np.array_equal(res[0][0], ref)
     assert np.array_equal(res[0][1], ref <= R) and np.isfinite(ref).sum() > 50
+    # a region that no triangle meets: an empty sparse grid, every answer from the far grid
+    empty = narrow.TriangleSet(tris, owner, region=(np.array([5.0, 5, 5]), np.array([6.0, 6, 6])))
+    assert len(empty.near) == 0
+    assert np.array_equal(empty.batch_distance(P, Q, R), ref)
+    inside = (np.array([[5.2, 5.2, 5.2]]), np.array([[5.5, 5.5, 5.5]]), np.array([0.1]))
+    assert np.isinf(empty.batch_distance(*inside)).all() and not empty.batch_touch(*inside).any()
+    monkeypatch.setattr(narrow, "SPARSE_RATIO", 8)
+    grid = narrow._Grid(np.zeros(3), np.ones(3), np.zeros((0, 3)), np.zeros((0, 3)), 0.04)  # no triangles
+    assert grid.sparse and grid.gather(grid.cells(np.zeros(3), np.ones(3))[0]).size == 0
