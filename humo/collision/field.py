@@ -252,6 +252,35 @@ def surface_samples(tris: np.ndarray, spacing: float, origin: np.ndarray | None 
     return np.concatenate([corners, pts.astype(float)]), rho
 
 
+#: [m] triangles that cross the field's box are split until their edges are at most this
+CLIP_EDGE = 0.5
+
+
+def clip_to_box(tris: np.ndarray, lo: np.ndarray, hi: np.ndarray, max_edge: float = CLIP_EDGE) -> np.ndarray:
+    """The parts of triangles (T, 3, 3) [m] near the box [lo, hi] (3,): every triangle that
+    is not inside the box and has an edge longer than ``max_edge`` is split in four at its
+    edge midpoints, and the pieces whose bounding box misses the box are dropped, until none
+    is left to split.  Every point of the triangles inside the box lies on a returned piece,
+    so sampling the pieces covers the box as sampling the triangles would; a 50 m wall
+    costs what its few square metres in reach cost.  Returns (T', 3, 3)."""
+    t = np.asarray(tris, float)
+    done = []
+    while len(t):
+        tlo, thi = t.min(1), t.max(1)
+        t = t[np.all((thi >= lo) & (tlo <= hi), axis=1)]
+        tlo, thi = t.min(1), t.max(1)
+        e = np.stack([t[:, 1] - t[:, 0], t[:, 2] - t[:, 1], t[:, 0] - t[:, 2]], 1)
+        long = (np.einsum("tek,tek->te", e, e).max(1) > max_edge * max_edge) & \
+            ~np.all((tlo >= lo) & (thi <= hi), axis=1)
+        done.append(t[~long])
+        t = t[long]
+        if len(t):
+            a, b, c = t[:, 0], t[:, 1], t[:, 2]
+            ab, bc, ca = 0.5 * (a + b), 0.5 * (b + c), 0.5 * (c + a)
+            t = np.concatenate([np.stack(x, 1) for x in ((a, ab, ca), (ab, b, bc), (ca, bc, c), (ab, bc, ca))])
+    return np.concatenate(done) if done else np.zeros((0, 3, 3))
+
+
 def grid_box(lo: np.ndarray, hi: np.ndarray, h_min: float) -> tuple[np.ndarray, float, tuple[int, int, int]]:
     """Voxel grid covering [lo, hi]: (origin, h, shape) with h >= h_min and at most
     MAX_VOXELS voxels."""
@@ -297,7 +326,7 @@ def build(tris: np.ndarray, solids, lo: np.ndarray, hi: np.ndarray, h_min: float
     shape_ok = lambda z: z["counts"].shape == shape  # noqa: E731  (a foreign file of the same name)
 
     def compute() -> dict:
-        pts, rho = surface_samples(tris, 0.5 * h, origin)
+        pts, rho = surface_samples(clip_to_box(tris, origin - h, top + h), 0.5 * h, origin)
         marked = np.zeros(shape, bool)
         idx = np.floor(pts * np.float32(1.0 / h) + np.float32(0.5)).astype(np.int32)  # nearest voxel centre
         ok = np.all((idx >= 0) & (idx < np.array(shape, np.int32)), axis=1)

@@ -175,3 +175,39 @@ def test_sparse_and_dense_grids_agree(rng, monkeypatch):
     monkeypatch.setattr(narrow, "SPARSE_RATIO", 8)
     grid = narrow._Grid(np.zeros(3), np.ones(3), np.zeros((0, 3)), np.zeros((0, 3)), 0.04)  # no triangles
     assert grid.sparse and grid.gather(grid.cells(np.zeros(3), np.ones(3))[0]).size == 0
+
+
+HALL = """\
+name: hall
+bounds: {lo: [-0.3, -0.1, 0.85], hi: [0.3, 0.1, 1.1]}
+obstacles:
+  - {name: hall, type: mesh, file: hall.ply}
+start: {posture: stand}
+goal: {posture: stand, root: {x: 0.2}}
+"""
+
+
+def test_huge_triangles_cost_what_is_in_reach(tmp_path, model, rng):
+    """A hall as architecture exports it: an 80 m wall 0.55 m to the side and an 80 m x 80 m
+    ceiling at 2.3 m, two triangles each.  Sampled whole at 1 cm they need more than 10^8
+    points; split to the field's box they cost a few thousand, and stay exact."""
+    V = np.array([[-40, 0.55, 0], [40, 0.55, 0], [40, 0.55, 8], [-40, 0.55, 8],
+                  [-40, -40, 2.3], [40, -40, 2.3], [40, 40, 2.3], [-40, 40, 2.3]], float)
+    trimesh.Trimesh(V, [[0, 1, 2], [0, 2, 3], [4, 5, 6], [4, 6, 7]], process=False).export(tmp_path / "hall.ply")
+    (tmp_path / "hall.yaml").write_text(HALL)
+    sc = scene_mod.load(tmp_path / "hall.yaml", model)
+    m = sc.model(model)
+    ch = Checker(sc, m, cache_dir=tmp_path / "cache", h_min=0.02)
+    assert ch.field.capped and ch.field.seconds < 10.0
+    f = ch.field
+    pieces = field_mod.clip_to_box(np.asarray(sc.obstacles[0].mesh.triangles), f.origin - f.h,
+                                   f.origin + (np.array(f.shape) - 1) * f.h + f.h)
+    assert 10 < len(pieces) < 2000
+    Q = _configs(sc, m, rng, 300, 0.3)
+    Q[:, 2] += rng.uniform(0.0, 0.4, len(Q))  # up towards the ceiling
+    exact = _exact_clearance(sc, m, Q)
+    hit = ch.in_collision(Q)
+    assert (exact <= 0).sum() >= 20 and (exact > 0.02).sum() >= 20
+    assert not np.any((exact <= 0.0) & ~hit)
+    out = (exact > 0) & (exact < 1.5)
+    assert np.allclose(ch.clearance(Q)[out], exact[out], atol=1e-7, rtol=0)
