@@ -16,8 +16,9 @@ import trimesh
 #: metres per unit of a mesh file
 UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001, "inch": 0.0254, "ft": 0.3048}
 UP_AXES = ("z", "y")
-#: A face is horizontal when its unit normal's z is at least this (within about 2.6 deg).
-HORIZONTAL = 0.999
+#: A face is horizontal when its unit normal's z is at least this (within about 10 deg: a
+#: scan's floor is a little rough).
+HORIZONTAL = 0.985
 #: [m] the height bins of horizontal faces (a scan's floor is not perfectly flat)
 FLOOR_BIN = 0.01
 #: A horizontal level is "large" when its area is at least this [m^2] and at least this

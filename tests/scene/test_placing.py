@@ -165,3 +165,25 @@ def test_a_mm_y_up_mesh_with_its_own_floor_plans(room, tmp_path, monkeypatch, ca
         low = min(kin.contact_points(m, q, s)[:, 2].min() for s in ("lfoot", "rfoot"))
         assert low == pytest.approx(0.25, abs=1e-3)
     assert np.linalg.norm(kin.frame_points(m, art.q[-1], "rhand") - [0.45, -0.45, 1.15]) < 0.02
+
+
+def test_a_rough_scanned_floor(tmp_path, model):
+    """A scan's floor: a 4 m x 4 m grid of 5 cm cells whose heights vary by up to 3 mm (faces
+    tilted up to a few degrees) around 0.1 m, and a box standing on it."""
+    rng = np.random.default_rng(0)
+    n = 81
+    x, y = np.meshgrid(np.linspace(-2, 2, n), np.linspace(-2, 2, n), indexing="ij")
+    z = 0.1 + rng.uniform(-0.003, 0.003, x.shape)
+    V = np.stack([x.ravel(), y.ravel(), z.ravel()], 1)
+    i, j = np.meshgrid(np.arange(n - 1), np.arange(n - 1), indexing="ij")
+    v0 = (i * n + j).ravel()
+    F = np.concatenate([np.stack([v0, v0 + n, v0 + n + 1], 1), np.stack([v0, v0 + n + 1, v0 + 1], 1)])
+    box = trimesh.creation.box(extents=[0.4, 0.4, 0.5])
+    box.apply_translation([1.0, 0.0, 0.35])
+    trimesh.util.concatenate([trimesh.Trimesh(V, F, process=False), box]).export(tmp_path / "scan.ply")
+    p = tmp_path / "scan.yaml"
+    p.write_text(ROOM.replace("room.stl", "scan.ply").replace("    units: mm\n    up: y\n", ""))
+    sc = scene_mod.load(p, model)
+    assert sc.floor_z == pytest.approx(0.1, abs=5e-4)
+    assert sc.floor_dropped == len(F)  # every floor face, rough as it is; the box's top (0.6 m) kept
+    assert len(sc.obstacle("room").mesh.faces) == 12
