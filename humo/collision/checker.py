@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import logging
 import time
+from collections import Counter, deque
 
 import numpy as np
 import trimesh
@@ -45,6 +46,12 @@ SELF_VECTOR_LIMIT = 200_000
 #: Elements per pass of the exact kernels: 16k float64 temporaries (128 kB) stay in cache,
 #: about 30 % faster than whole-batch passes (measured, 2-core Xeon).
 CHUNK = 16384
+#: [m] how far beyond the reachable region the narrow phase's grids reach: room for the
+#: margins that inflate the capsules (edges: resolution / 2; the planner's safety margin).
+REGION_PAD = 0.25
+#: Colliding configurations remembered per call, and calls remembered, for :meth:`blocked`.
+BLOCKED_PER_CALL = 4
+BLOCKED_CALLS = 64
 
 
 class Checker:
@@ -67,12 +74,32 @@ class Checker:
         owner = np.concatenate([np.full(len(o.mesh.faces), k) for k, o in enumerate(scene.obstacles)])
         import hashlib
 
+        self.body = tables(model, sample_spacing)
+        # The region the body can reach: the root's bounds grown by the body's reach (a walk's
+        # corridor runs from start to goal, both inside the bounds).  The field covers it and
+        # the narrow phase's grids hold only the triangles that meet it (grown by REGION_PAD
+        # for margins); queries beyond it stay exact, through a grid built on first need.
+        lo_b, hi_b = (np.asarray(x, float) for x in scene.bounds)
+        for q in (scene.start, scene.goal):
+            lo_b, hi_b = np.minimum(lo_b, q[:3]), np.maximum(hi_b, q[:3])
+        reach = self.body.reach + 0.05
+        rlo, rhi = lo_b - reach, hi_b + reach
+        rlo[2] = max(rlo[2], self.floor_z - 0.1)
+        self.region = (rlo, rhi)
         digest = hashlib.sha256(np.ascontiguousarray(tris).tobytes()).hexdigest()[:32]
-        self.tri = TriangleSet(tris, owner, cache_key=digest, cache_dir=cache_dir)
-        everything = trimesh.util.concatenate([o.mesh for o in scene.obstacles])
+        self.tri = TriangleSet(tris, owner, cache_key=digest, cache_dir=cache_dir,
+                               region=(rlo - REGION_PAD, rhi + REGION_PAD))
         from trimesh.ray.ray_pyembree import RayMeshIntersector
 
-        self._rays = RayMeshIntersector(everything)  # the Embree BVH over every obstacle
+        everything = trimesh.util.concatenate([o.mesh for o in scene.obstacles])
+        solid = any(o.watertight for o in scene.obstacles)
+        if solid or not self.tri.far:
+            self._rays = RayMeshIntersector(everything)  # the Embree BVH over every obstacle
+        else:
+            # Surfaces only: Embree's axis test is a shortcut (the exact narrow phase finds the
+            # same contacts), so it needs only the triangles in reach.
+            near = tris[self.tri.near].reshape(-1, 3)
+            self._rays = RayMeshIntersector(trimesh.Trimesh(near, np.arange(len(near)).reshape(-1, 3), process=False))
         self._rays.intersects_any(np.zeros((1, 3)), np.array([[0.0, 0.0, 1.0]]))  # build it now, not at first use
         part, n = [], 0
         for o in scene.obstacles:  # o.mesh is its parts concatenated in order
@@ -85,7 +112,6 @@ class Checker:
         part = np.concatenate(part)
         assert len(part) == len(everything.faces)
         self.solids = Solids(everything, self._rays, part) if n else None
-        self.body = tables(model, sample_spacing)
         # Test far-reaching capsules (hands, held objects, feet) first: in a cluttered scene
         # they hit most often, and every hit removes a configuration from the later loops.
         if "stand" in model.postures:
@@ -96,16 +122,15 @@ class Checker:
             self._order = np.argsort(-far)
         else:
             self._order = np.arange(len(model.capsule_names))
-        lo_b, hi_b = (np.asarray(x, float) for x in scene.bounds)
-        reach = self.body.reach + 0.05
-        lo = np.maximum(lo_b - reach, self.tri.lo - 0.3)
-        hi = np.minimum(hi_b + reach, self.tri.hi + 0.3)
+        lo = np.maximum(rlo, self.tri.lo - 0.3)
+        hi = np.minimum(rhi, self.tri.hi + 0.3)
         lo[2] = max(lo[2], self.floor_z - 0.1)
         hi = np.maximum(hi, lo + 1e-3)
         try:
             self.field = fieldmod.build(tris, self.solids, lo, hi, h_min=h_min, cache_dir=cache_dir)
         except ConfigError as exc:
             raise ConfigError(f"{scene.path}: {exc}") from None
+        self._blocked: deque = deque(maxlen=BLOCKED_CALLS)
         self.build_seconds = time.perf_counter() - t0
         log.info("collision scene %s: %d triangles, field %s h=%.4f m (%s, %.2f s), build %.2f s",
                  scene.name, len(tris), self.field.shape, self.field.h,
@@ -137,6 +162,12 @@ class Checker:
         g = np.maximum(np.maximum(lo - P, P - hi), 0.0)
         return np.sqrt((g * g).sum(0))
 
+    def _field_lower(self, e: np.ndarray, P: np.ndarray) -> np.ndarray:
+        """Lower bound [m] of the obstacle distance anywhere in the voxels of points P (3, ...)
+        whose nearest-centre values are e (...)."""
+        low = e - self.field.slack_lo
+        return self.field.cap_lower(low, P) if self.field.capped else low
+
     def _field_bounds(self, a: np.ndarray, b: np.ndarray, c: int, rr: float, fine: int = 0):
         """Lower and upper bounds of (axis distance - rr) for capsule c's segments a, b (3, n),
         from field samples along the axis: every ``sample_spacing`` at the nearest voxel
@@ -166,7 +197,12 @@ class Checker:
         if not ok.all():
             out = ~ok
             lo_pt[out] = self._outside_lower(P[:, out])
-        return lo_pt.min(0) - half_spacing - rr, hi_pt.min(0) - rr
+        lower = lo_pt.min(0)
+        if self.field.capped:
+            # Obstacles beyond the field's box are at least gap away; gap is a minimum of
+            # affine functions, so along the axis it is least at an end point.
+            self.field.cap_lower(self.field.cap_lower(lower, a), b)
+        return lower - half_spacing - rr, hi_pt.min(0) - rr
 
     # -- the public checks -----------------------------------------------------------------
     def in_collision(self, Q, support=None, capsules=None, *, margin: float = 0.0,
@@ -207,9 +243,10 @@ class Checker:
         # left open and nothing has hit yet.
         open_items = []
         caps = self._order[mask[self._order]]
-        e, ok = self.field.lookup(0.5 * (A[caps] + B[caps]).transpose(1, 0, 2))  # (K, N)
+        mid = 0.5 * (A[caps] + B[caps]).transpose(1, 0, 2)      # (3, K, N)
+        e, ok = self.field.lookup(mid)                          # (K, N)
         reach = (self.body.half_length[caps] + (r[caps] + margin))[:, None]
-        maybe = ~(ok & (e - self.field.slack_lo > reach))
+        maybe = ~(ok & (self._field_lower(e, mid) > reach))
         for k, c in enumerate(caps):
             rest = np.flatnonzero(maybe[k] & ~hit)
             if len(rest) == 0:
@@ -239,6 +276,8 @@ class Checker:
         # 5. the exact narrow phase for what the field left open
         if open_items:
             self._narrow(A, B, open_items, hit, margin)
+        if hit.any():  # what the searches ran into last, for a failure's message (blocked)
+            self._blocked.append((Qf[np.flatnonzero(hit)[-BLOCKED_PER_CALL:]].copy(), support, margin))
         return hit
 
     def _self_hits(self, A, B, pairs, margin) -> np.ndarray:
@@ -341,7 +380,10 @@ class Checker:
         upper = np.empty((len(caps), N))
         for k, c in enumerate(caps):
             lower[k], upper[k] = self._field_bounds(A[c], B[c], c, r[c])
-        best = upper.min(0)  # an upper bound of the answer (inf where nothing is known)
+        best = upper.min(0)  # an upper bound of the answer (inf where the field knows nothing)
+        unknown = np.flatnonzero(~np.isfinite(best))
+        if len(unknown):
+            best[unknown] = self._centroid_upper(A[caps][:, :, unknown], r[caps])
         kk, nn = np.nonzero(lower <= best[None, :])  # the capsules the field cannot rule out
         c = caps[kk]
         a, b = A[c, :, nn], B[c, :, nn]                  # (K, 3)
@@ -353,7 +395,7 @@ class Checker:
             # An axis that reaches no surface lies wholly inside or outside each solid: one
             # end point decides.  The field proves most of them outside without a ray.
             e, ok = self.field.lookup(a.T)
-            test = (d > 0.0) & ~(ok & (e - self.field.slack_lo > 0.0))
+            test = (d > 0.0) & ~(ok & (self._field_lower(e, a.T) > 0.0))
             if test.any():
                 idx = np.flatnonzero(test)
                 inside = idx[self.solids.points_inside(a[idx])]
@@ -362,6 +404,20 @@ class Checker:
         out = np.full(N, np.inf)
         np.minimum.at(out, nn, val)
         return out.reshape(lead)
+
+    def _centroid_upper(self, A: np.ndarray, r: np.ndarray) -> np.ndarray:
+        """An upper bound (n,) [m] of the clearance of capsules with end points A (C, 3, n)
+        and radii r (C,): a triangle's centroid lies on it, so the distance from an end point
+        to the nearest centroid bounds the capsule's distance to the obstacles.  For
+        configurations the field does not cover (a KD-tree of the centroids, built on first
+        need)."""
+        tree = self.__dict__.get("_centroids")
+        if tree is None:
+            from scipy.spatial import cKDTree
+
+            tree = self.__dict__["_centroids"] = cKDTree(self.tri.center)
+        d, _ = tree.query(A.transpose(0, 2, 1).reshape(-1, 3))
+        return (d.reshape(A.shape[0], A.shape[2]) - r[:, None]).min(0)
 
     def _depth(self, p: np.ndarray) -> np.ndarray:
         """Distance [m] from points (K, 3) inside solids to the nearest surface, searched out
@@ -380,7 +436,7 @@ class Checker:
     def _maybe_inside(self, p: np.ndarray) -> bool:
         """False when the field proves the point (3,) outside every solid."""
         e, ok = self.field.lookup(p.reshape(3, 1))
-        return not (ok[0] and e[0] - self.field.slack_lo > 0.0)
+        return not (ok[0] and self._field_lower(e, p.reshape(3, 1))[0] > 0.0)
 
     def edge_free(self, Qa, Qb, support=None, capsules=None) -> np.ndarray:
         """(N, 38) x (N, 38) -> (N,) bool: the straight line from Qa to Qb is free.
@@ -419,14 +475,41 @@ class Checker:
             e0 = e1
         return free.reshape(lead)
 
-    def explain(self, q, support=None) -> list[tuple[str, str, float]]:
+    def blocked(self, n: int = 100) -> list[tuple[str, str, int, np.ndarray]]:
+        """What the last colliding checks ran into: (capsule, obstacle | "floor" | other
+        capsule, how many of the last ``n`` colliding configurations met it, their mean root
+        position (3,) [m]), most often first.  Each remembered configuration is explained
+        with the margin and support it was checked with."""
+        qs = [(q, sup, mg) for Q, sup, mg in reversed(self._blocked) for q in Q[::-1]][:n]
+        count: Counter = Counter()
+        where: dict = {}
+        for q, sup, mg in qs:
+            for pair in {(a, b) for a, b, _ in self.explain(q, support=sup, margin=mg)}:
+                count[pair] += 1
+                where.setdefault(pair, []).append(q[:3])
+        return [(a, b, k, np.mean(where[(a, b)], axis=0)) for (a, b), k in count.most_common()]
+
+    def blocked_message(self, n: int = 100, top: int = 4) -> str:
+        """One clause for a planning failure: "most often blocked ... by rhand - car (41 of
+        the last 100 colliding checks, root near (1.62, 0.10, 0.95) m), ..."; "" when no
+        check has collided."""
+        rows = self.blocked(n)
+        if not rows:
+            return ""
+        seen = min(n, sum(len(Q) for Q, _, _ in self._blocked))
+        what = ", ".join(f"{a} - {b} ({k} of {seen}, root near {tuple(np.round(w, 2).tolist())} m)"
+                         for a, b, k, w in rows[:top])
+        return f"the last {seen} colliding checks were blocked most often by {what}"
+
+    def explain(self, q, support=None, margin: float = 0.0) -> list[tuple[str, str, float]]:
         """Every contact of one configuration (38,): (capsule, obstacle name | "floor" |
-        other capsule, depth [m] > 0), deepest first."""
+        other capsule, depth [m] > 0), deepest first.  ``margin`` [m]: every capsule
+        inflated by this much, as :meth:`in_collision` takes it."""
         q = np.asarray(q, float).reshape(1, DOF)
         m = self.model
         A, B = capsules_soa(m, pose_soa(m, q))
         A, B = A[:, :, 0], B[:, :, 0]
-        r = self.body.radius
+        r = self.body.radius + margin
         names = m.capsule_names
         support = self.scene.start_support if support is None else tuple(support)
         sup = self.body.support_capsules(m, support)
