@@ -25,7 +25,8 @@ straightest cycle looped along the HMP's root path in shorter, quasi-static step
 and a last step from and to standing, every stance foot pinned where it lands and every swing
 blended between pins by IK on the root and legs; the upper body is HMT-I's, or the HMP's where
 it collides, and the head ducks lower where it still meets something overhead.  What a walk
-cannot meet (a frame still colliding) fails the replan.
+cannot meet (a frame still colliding, or a piece not statically balanced on the feet on the
+floor) falls back to the HMP's own walk (``stats["phases"][0]["fallback_to_hmp"]``).
 
 **Smoothing.**  Last, the whole of HMT-II is low-passed where the constraints allow it
 (:mod:`humo.plan.smooth`: each frame moved towards a Gaussian of the motion, ``smooth_sigma``
@@ -113,9 +114,8 @@ def replan(scene, base_model: HumanModel, q1: np.ndarray, t1: np.ndarray, phase:
         if pid == 0 and len(ranges) > 1:
             ctx = StepContext(model, checker, tuple(scene.start_support), hmp_q[a], cfg.margin, cfg.resolution,
                               weights, balance=False)
-            Q, t, st = walk_mod.replan_walk(ctx, q1[a:b + 1], t1[a:b + 1] - t1[a], hmp_q[a:b + 1],
-                                            None if qm is None else qm[a:b + 1], scene.start_support, cfg,
-                                            clip=walk_clip)
+            Q, t, st = _walk(ctx, scene, q1[a:b + 1], t1[a:b + 1] - t1[a], hmp_q[a:b + 1],
+                             None if qm is None else qm[a:b + 1], cfg, walk_clip)
         else:
             support = tuple(scene.goal_support)
             ctx = StepContext(model, checker, support, hmp_q[a], cfg.margin, cfg.resolution, weights,
@@ -134,9 +134,40 @@ def replan(scene, base_model: HumanModel, q1: np.ndarray, t1: np.ndarray, phase:
 
     Q, stats["smooth"] = smooth_motion(model, checker, Q, t, scene_groups(scene), float(scene.floor_z),
                                        SmoothConfig(sigma=cfg.smooth_sigma, passes=cfg.smooth_passes))
+    # HMT-II is never written unbalanced: the pieces as humo check samples them
+    from humo.plan.smooth import unbalanced_pieces
+
+    bad = unbalanced_pieces(model, Q, scene_groups(scene), float(scene.floor_z))
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        raise PlanningFailed(f"HMT-II is not statically balanced on the feet on the floor along {int(bad.sum())} "
+                             f"pieces, the first from frame {i} (t = {t[i]:.2f} s)")
     stats["seconds"] = {"replanning": time.perf_counter() - t0}
     stats["frames"] = len(Q)
     return ReplanResult(Q, t, ph, stats)
+
+
+def _walk(ctx: StepContext, scene, Q1, t1, Qh, qm, cfg: ReplanConfig, clip):
+    """HMT-II's walk phase (:func:`humo.plan.walk.replan_walk`), held to humo check's static
+    balance (the CoM over the feet on the floor, along every piece): a walk that cannot be
+    made to step validly falls back to the HMP's own walk (its feet glide, it is valid), and
+    ``stats["fallback_to_hmp"]`` says why."""
+    from humo.check.support import scene_groups
+    from humo.plan.smooth import unbalanced_pieces
+
+    support = scene.start_support
+    try:
+        Q, t, st = walk_mod.replan_walk(ctx, Q1, t1, Qh, qm, support, cfg, clip=clip)
+        bad = unbalanced_pieces(ctx.model, Q, scene_groups(scene), float(scene.floor_z))
+        if bad.any():
+            i = int(np.flatnonzero(bad)[0])
+            raise PlanningFailed(f"walk: {int(bad.sum())} pieces are not statically balanced, the first from frame "
+                                 f"{i} (t = {t[i]:.2f} s)")
+    except PlanningFailed as exc:
+        log.warning("%s; the walk keeps the HMP's frames", exc)
+        Q, t, st = walk_mod.hmp_walk(ctx, Qh, t1, support, cfg)
+        st["fallback_to_hmp"] = str(exc)
+    return Q, t, st
 
 
 def project(ctx: StepContext, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -145,6 +145,20 @@ def zmp_margins(model: HumanModel, Q: np.ndarray, t: np.ndarray, on: np.ndarray,
     return np.where(np.isnan(m), -np.inf, m)
 
 
+def unbalanced_pieces(model: HumanModel, Q: np.ndarray, groups, floor_z: float, step: float = 0.01) -> np.ndarray:
+    """(T,) bool: the piece from frame i (the last frame: the frame itself) is not statically
+    balanced as ``humo check`` samples it: at ``step`` [m] of body travel, the CoM in the
+    polygon of the support groups on the floor at the piece's first frame (none: unbalanced)."""
+    from humo.check.sampling import subdivide
+
+    on = _on_floor(model, Q, groups, floor_z)
+    S = subdivide(model, Q, None, step)
+    cm = _margins(model, S.q, on[S.piece], groups, "com")
+    bad = np.zeros(len(Q), bool)
+    np.logical_or.at(bad, S.piece, cm < 0.0)
+    return bad
+
+
 def smooth_motion(model: HumanModel, checker, Q: np.ndarray, t: np.ndarray, groups, floor_z: float,
                   cfg: SmoothConfig | None = None) -> tuple[np.ndarray, dict]:
     """Frames Q (T, 38) at times t (T,) [s] of HMT-II, the scene's support ``groups`` (contact
@@ -266,17 +280,11 @@ def _verify(model, checker, ref: _Input, Qc: np.ndarray, step: float = 0.01, rou
     chord by the certified edge test): the frames at both ends of a failing piece go back to
     their input, until nothing fails (the input itself, at worst).  Returns the frames and how
     many went back."""
-    from humo.check.sampling import subdivide
-
     Q0, groups, floor_z = ref.Q, ref.groups, ref.floor_z
     Qc = Qc.copy()
     back = np.zeros(len(Qc), bool)
     for _ in range(rounds):
-        on = _on_floor(model, Qc, groups, floor_z)
-        S = subdivide(model, Qc, None, step)
-        cm = _margins(model, S.q, on[S.piece], groups, "com")
-        bad = np.zeros(len(Qc), bool)
-        np.logical_or.at(bad, S.piece, cm < 0.0)
+        bad = unbalanced_pieces(model, Qc, groups, floor_z, step)
         bad[:-1] |= ~np.asarray(checker.edge_free(Qc[:-1], Qc[1:], support=groups), bool)
         bad &= np.arange(len(Qc)) < len(Qc) - 1
         if not bad.any():

@@ -579,6 +579,44 @@ def replan_walk(ctx: StepContext, Q1: np.ndarray, t1: np.ndarray, Qh: np.ndarray
     return Q, t - t[0], stats
 
 
+def hmp_walk(ctx: StepContext, Qh: np.ndarray, t: np.ndarray, support, cfg) -> tuple[np.ndarray, np.ndarray, dict]:
+    """The HMP's own walk frames Qh (n, 38) at times t (n,) [s] (from 0), resampled every
+    1 / fps s and certified: the walk's fallback, valid by construction (the HMP's feet glide
+    on the floor where HMT-II would step).  Returns frames, times and stats."""
+    # the HMP's walk stands on its feet by phase: a sole a little above the floor is put on it
+    # (humo check counts a foot that is down), by IK on the legs with the foot's turn kept
+    m = ctx.model
+    floor = float(ctx.checker.floor_z) if hasattr(ctx.checker, "floor_z") else 0.0
+    feet = [f for f in support if f in m.frames]
+    Qh = Qh.copy()
+    lift = np.stack([kin.contact_points(m, Qh, f)[..., 2].min(-1) - floor for f in feet], axis=1)  # (n, feet)
+    up = (lift > 0.002).any(axis=1)
+    up[[0, -1]] = False
+    if up.any():
+        tg = []
+        for k, f in enumerate(feet):
+            x = kin.frame_points(m, Qh[up], f)
+            x[:, 2] -= np.maximum(lift[up, k] - 0.002, 0.0)
+            tg.append(ik.FrameTarget(f, x, kin.frame_rotation(m, Qh[up], f)))
+        movable = np.zeros(DOF, bool)
+        movable[np.asarray(m.components["A1"])] = True
+        Qh[up] = ik.solve(m, Qh[up], targets=tg, movable=movable, support=tuple(feet), margin=cfg.margin,
+                          iterations=40, target_tol=1e-3).q
+        bad = failing_frames(ctx, Qh)
+        if bad.any():
+            raise PlanningFailed(f"walk (the HMP's): frame {int(np.flatnonzero(bad)[0])} collides once its feet are "
+                                 f"put on the floor")
+    path = _frames_path(Qh, ctx.weights)
+    tf = np.linspace(t[0], t[-1], max(int(np.ceil((t[-1] - t[0]) * cfg.fps)) + 1, 2))
+    sf = np.interp(tf, t, path.s)
+    try:
+        Q, sf, tf, added = certify(ctx, path, path.at(sf), sf, tf, tuple(support))
+    except PlanningFailed as exc:
+        raise PlanningFailed(f"walk (the HMP's): {exc}") from None
+    return Q, tf - tf[0], {"frames_in": len(Qh), "frames": len(Q), "mode": "the HMP's", "certify_added_frames": added,
+                           "duration": float(tf[-1] - tf[0])}
+
+
 def arm_capsules(model) -> dict:
     """Hand frame name -> (C,) bool mask of the capsules of that arm (upper arm to hand, and
     what the hand holds)."""
