@@ -160,8 +160,8 @@ def compare(old: Path, rounds: int = 3) -> None:
                      ">= 100,000" if k == "near" else "-", ("yes" if a[k] >= 1e5 else "NO") if k == "near" else "-"))
         rows.append((f"  same answers as before ({k})", "yes" if a[k + "_answers"] == b[k + "_answers"] else "NO",
                      "yes", "yes" if a[k + "_answers"] == b[k + "_answers"] else "NO"))
-    rows.append((f"edge_free, 50 near edges: before", f"{b['edges']:,.1f} edges/s CPU", "-", "-"))
-    rows.append((f"edge_free, 50 near edges: after", f"{a['edges']:,.1f} edges/s CPU ({a['edges'] / b['edges']:.2f}x)",
+    rows.append(("edge_free, 50 near edges: before", f"{b['edges']:,.1f} edges/s CPU", "-", "-"))
+    rows.append(("edge_free, 50 near edges: after", f"{a['edges']:,.1f} edges/s CPU ({a['edges'] / b['edges']:.2f}x)",
                  "-", "-"))
     rows.append(("  same answers as before (edges)", "yes" if a["edges_answers"] == b["edges_answers"] else "NO", "yes",
                  "yes" if a["edges_answers"] == b["edges_answers"] else "NO"))

@@ -241,7 +241,7 @@ def main() -> None:
         if done:
             a, b = (np.mean([x[1] for x in q[k]], axis=0) for k in ("HMP", "HMT-II"))
             print(f"| {s} | " + " | ".join(f"{x:.2f} / {y:.2f}" for x, y in zip(a, b)) + " | |")
-    print(f"\n| scene | " + " | ".join(f"held-out dist. A{k + 1} HMP / HMT-II [rad]" for k in range(5))
+    print("\n| scene | " + " | ".join(f"held-out dist. A{k + 1} HMP / HMT-II [rad]" for k in range(5))
           + " | jerk cost HMP / HMT-II |")
     print("|---" * 7 + "|")
     for s, (_, _, done, q) in rows.items():

@@ -87,8 +87,8 @@ def markdown(table: Iterable[Row]) -> str:
         n = len(r.seeds) + len(r.missing)
         runs = f"{len(r.seeds)}/{n} done, HMT-II ok {r.passed}/{n}"
         lines.append(f"| {r.scene} | humo (median) | " + " | ".join(_s(r.humo[c]) for c in COLUMNS) + f" | {runs} |")
-        lines.append(f"| | paper | " + " | ".join(_s(r.paper[c]) for c in COLUMNS) + " | |")
-        lines.append(f"| | paper / humo | " + " | ".join(_r(r.ratio[c]) for c in COLUMNS) + " | |")
+        lines.append("| | paper | " + " | ".join(_s(r.paper[c]) for c in COLUMNS) + " | |")
+        lines.append("| | paper / humo | " + " | ".join(_r(r.ratio[c]) for c in COLUMNS) + " | |")
     return "\n".join(lines)
 
 
