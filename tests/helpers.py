@@ -75,3 +75,49 @@ def mutated(draw, seed: str, alphabet: str):
         else:
             text = text[:i]
     return text
+
+
+#: what an existing output holds before a refused command: it must survive byte for byte
+SENTINEL = b"an existing output that must survive"
+
+
+def refused(capsys, root, argv, out, *words, code: int = 2, seconds: float = 20.0) -> str:
+    """Run the CLI with ``argv`` (and ``-o out`` when ``out`` is given) to a new output and,
+    when there is one, over an existing one: both exit ``code`` within ``seconds`` with one
+    line ``error: ...`` holding every one of ``words``, no file appears under ``root`` (no
+    output, no temporary), and the existing output keeps its bytes.  Numpy warnings are errors
+    here (none may escape).  Returns the last error line."""
+    import time
+    import warnings
+    from pathlib import Path
+
+    from humo.cli.main import main
+
+    def files():
+        return sorted(str(p.relative_to(root)) for p in Path(root).rglob("*"))
+
+    err = ""
+    for existing in ((False, True) if out is not None else (False,)):
+        if existing:
+            out.parent.mkdir(parents=True, exist_ok=True)
+            out.write_bytes(SENTINEL)
+        before = files()
+        t0 = time.perf_counter()
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", RuntimeWarning)
+            rc = main([*map(str, argv), *(["-o", str(out)] if out is not None else [])])
+        elapsed = time.perf_counter() - t0
+        err = capsys.readouterr().err
+        assert rc == code, err
+        assert err.startswith("error: ") and err.count("\n") == 1, err
+        assert "Traceback" not in err
+        for w in words:
+            assert str(w) in err, err
+        assert elapsed < seconds, f"took {elapsed:.1f} s"
+        assert files() == before  # no output, no temporary
+        if existing:
+            assert out.read_bytes() == SENTINEL
+            out.unlink()  # the caller may try another command on the same output
+        elif out is not None:
+            assert not out.exists()
+    return err

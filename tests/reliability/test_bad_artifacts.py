@@ -11,20 +11,18 @@ scenes/picking.yaml and read two CMU clips (skipped without ../shared).
 from __future__ import annotations
 
 import os
-import time
-import warnings
 import zipfile
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from helpers import SENTINEL, refused
 from humo.cli.main import main
 from humo.io import artifacts
 from humo.io.artifacts import Artifact
 
 REPO = Path(__file__).resolve().parents[2]
-SENTINEL = b"an existing output that must survive"
 
 
 def _files(root: Path) -> list[str]:
@@ -32,33 +30,7 @@ def _files(root: Path) -> list[str]:
 
 
 def _refused(capsys, root: Path, argv, out: Path | None, *words, code=2, seconds=20.0):
-    """Run ``argv`` (with ``-o out`` when ``out`` is given) to a new output and, when there is
-    one, over an existing one: both exit ``code`` with one error line holding ``words``; no
-    file appears under ``root`` and the existing output keeps its bytes."""
-    for existing in ((False, True) if out is not None else (False,)):
-        if existing:
-            out.parent.mkdir(parents=True, exist_ok=True)
-            out.write_bytes(SENTINEL)
-        before = _files(root)
-        t0 = time.perf_counter()
-        with warnings.catch_warnings():
-            warnings.simplefilter("error", RuntimeWarning)
-            rc = main([*map(str, argv), *(["-o", str(out)] if out is not None else [])])
-        elapsed = time.perf_counter() - t0
-        cap = capsys.readouterr()
-        assert rc == code, cap.err
-        assert cap.err.startswith("error: ") and cap.err.count("\n") == 1, cap.err
-        assert "Traceback" not in cap.err
-        for w in words:
-            assert str(w) in cap.err, cap.err
-        assert elapsed < seconds, f"took {elapsed:.1f} s"
-        assert _files(root) == before  # no output, no temporary
-        if existing:
-            assert out.read_bytes() == SENTINEL
-            out.unlink()  # the caller may try another command on the same output
-        elif out is not None:
-            assert not out.exists()
-    return cap.err
+    return refused(capsys, root, argv, out, *words, code=code, seconds=seconds)
 
 
 # -- small hand-made artifacts of every kind, each recording what it was made from -----------

@@ -8,12 +8,12 @@ from __future__ import annotations
 
 import struct
 import time
-import warnings
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from helpers import refused
 from humo.cli.main import main
 
 REPO = Path(__file__).resolve().parents[2]
@@ -24,7 +24,6 @@ obstacles:
 start: {{posture: stand}}
 goal: {{posture: stand, root: {{x: 0.1}}}}
 """
-SENTINEL = b"an existing output that must survive"
 
 
 def _obstacle(kind: str, params: str = "", extra: str = "") -> str:
@@ -36,33 +35,10 @@ def _obstacle(kind: str, params: str = "", extra: str = "") -> str:
 
 
 def _refused(capsys, tmp_path, argv, *words, code=2, seconds=20.0):
-    """Run ``argv`` twice, writing to a new output and over an existing one: both exit
-    ``code`` quickly with one error line holding ``words``, no new file appears and the
-    existing output keeps its bytes.  Numpy warnings are errors here (none may escape)."""
+    """``argv`` refused (see ``helpers.refused``), writing to ``out/result.npz`` under tmp_path."""
     out = tmp_path / "out" / "result.npz"
     out.parent.mkdir(exist_ok=True)
-    for existing in (False, True):
-        if existing:
-            out.write_bytes(SENTINEL)
-        before = sorted(p.name for p in tmp_path.rglob("*"))
-        t0 = time.perf_counter()
-        with warnings.catch_warnings():
-            warnings.simplefilter("error", RuntimeWarning)
-            rc = main([*argv, "-o", str(out)])
-        elapsed = time.perf_counter() - t0
-        cap = capsys.readouterr()
-        assert rc == code, cap.err
-        assert cap.err.startswith("error: ") and cap.err.count("\n") == 1, cap.err
-        assert "Traceback" not in cap.err
-        for w in words:
-            assert w in cap.err, cap.err
-        assert elapsed < seconds, f"took {elapsed:.1f} s"
-        assert sorted(p.name for p in tmp_path.rglob("*")) == before  # no output, no temporary
-        if existing:
-            assert out.read_bytes() == SENTINEL
-        else:
-            assert not out.exists()
-    return cap.err
+    return refused(capsys, tmp_path, argv, out, *words, code=code, seconds=seconds)
 
 
 def _scene(tmp_path, obstacle: str) -> Path:
