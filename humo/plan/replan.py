@@ -149,7 +149,8 @@ def replan(scene, base_model: HumanModel, q1: np.ndarray, t1: np.ndarray, phase:
 
 def _walk(ctx: StepContext, scene, Q1, t1, Qh, qm, cfg: ReplanConfig, clip):
     """HMT-II's walk phase (:func:`humo.plan.walk.replan_walk`), held to humo check's static
-    balance (the CoM over the feet on the floor, along every piece): a walk that cannot be
+    balance (the CoM over the feet on the floor, along every piece): a piece that is not is
+    split at its middle (:func:`humo.plan.walk.split_unbalanced`); a walk that still cannot be
     made to step validly falls back to the HMP's own walk (its feet glide, it is valid), and
     ``stats["fallback_to_hmp"]`` says why."""
     from humo.check.support import scene_groups
@@ -158,6 +159,9 @@ def _walk(ctx: StepContext, scene, Q1, t1, Qh, qm, cfg: ReplanConfig, clip):
     support = scene.start_support
     try:
         Q, t, st = walk_mod.replan_walk(ctx, Q1, t1, Qh, qm, support, cfg, clip=clip)
+        # a piece the check would find unbalanced is split at its middle first
+        Q, t, st["split_pieces"] = walk_mod.split_unbalanced(ctx, Q, t, scene_groups(scene), float(scene.floor_z),
+                                                             cfg.margin)
         bad = unbalanced_pieces(ctx.model, Q, scene_groups(scene), float(scene.floor_z))
         if bad.any():
             i = int(np.flatnonzero(bad)[0])

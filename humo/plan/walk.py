@@ -579,6 +579,51 @@ def replan_walk(ctx: StepContext, Q1: np.ndarray, t1: np.ndarray, Qh: np.ndarray
     return Q, t - t[0], stats
 
 
+def split_unbalanced(ctx: StepContext, Q: np.ndarray, t: np.ndarray, groups, floor: float, margin: float,
+                     rounds: int = 3) -> tuple[np.ndarray, np.ndarray, int]:
+    """Pieces between frames Q (n, 38) at times t (n,) that ``humo check`` would find not
+    statically balanced (the CoM along the piece outside the polygon of the feet on the floor
+    at its first frame) split at their middle: a frame halfway, balanced by IK on the lower
+    body in that polygon (``margin`` [m]) with the feet on the floor at the first frame held
+    where they are there, put in where it and both new pieces pass the certified edge test.
+    A few rounds.  Returns the frames, the times and how many frames went in."""
+    from humo.plan.smooth import _on_floor, unbalanced_pieces
+
+    m = ctx.model
+    groups = tuple(groups)
+    movable = np.zeros(DOF, bool)
+    movable[np.asarray(m.components["A1"])] = True
+    added = 0
+    for _ in range(rounds):
+        bad = np.flatnonzero(unbalanced_pieces(m, Q, groups, floor)[:-1])
+        if not len(bad):
+            break
+        on = _on_floor(m, Q[bad], groups, floor)
+        mids = 0.5 * (Q[bad] + Q[bad + 1])
+        ok = np.zeros(len(bad), bool)
+        for key in {tuple(r) for r in on}:
+            names = tuple(g for g, v in zip(groups, key) if v)
+            if not names:
+                continue
+            sel = np.flatnonzero((on == np.array(key)).all(axis=1))
+            r = ik.solve(m, mids[sel], hold=names, anchors=Q[bad[sel]], support=names, margin=margin,
+                         movable=movable, iterations=30)
+            mids[sel] = r.q
+            ok[sel] = r.ok
+        sel = np.flatnonzero(ok)
+        if len(sel):
+            free = (np.asarray(ctx.checker.edge_free(Q[bad[sel]], mids[sel], support=groups), bool)
+                    & np.asarray(ctx.checker.edge_free(mids[sel], Q[bad[sel] + 1], support=groups), bool))
+            ok[sel] = free
+        if not ok.any():
+            break
+        i = bad[ok]
+        Q = np.insert(Q, i + 1, mids[ok], axis=0)
+        t = np.insert(t, i + 1, 0.5 * (t[i] + t[i + 1]))
+        added += int(ok.sum())
+    return Q, t, added
+
+
 def hmp_walk(ctx: StepContext, Qh: np.ndarray, t: np.ndarray, support, cfg) -> tuple[np.ndarray, np.ndarray, dict]:
     """The HMP's own walk frames Qh (n, 38) at times t (n,) [s] (from 0), resampled every
     1 / fps s and certified: the walk's fallback, valid by construction (the HMP's feet glide
