@@ -113,3 +113,28 @@ def test_no_pass_when_sigma_is_zero(picking):
     Q, st = smooth_motion(m, ch, Q0, t, scene_groups(sc), sc.floor_z, SmoothConfig(sigma=0.0))
     assert Q is Q0 or np.array_equal(Q, Q0)
     assert st["moved_frames"] == 0
+
+
+def test_unbalanced_pieces_follow_humo_check_and_balanced_walks_are_not_split(picking):
+    from humo.check.validate import check_motion
+    from humo.motion.metric import travel_weights
+    from humo.plan.spaces import StepContext
+    from humo.plan.smooth import unbalanced_pieces
+    from humo.plan.walk import split_unbalanced
+
+    sc, m, ch = picking
+    groups = scene_groups(sc)
+    Q, t = _jittered(sc, m, ch, n=20)
+    assert not unbalanced_pieces(m, Q, groups, sc.floor_z).any()
+    ctx = StepContext(m, ch, tuple(sc.start_support), sc.start, 0.01, 0.02, travel_weights(m), balance=False)
+    Q2, t2, added = split_unbalanced(ctx, Q, t, groups, sc.floor_z, 0.01)
+    assert added == 0 and np.array_equal(Q2, Q) and np.array_equal(t2, t)
+    # the right knee straightened in the middle frames lifts that foot: the body stands on the
+    # left foot alone, its CoM outside; the check and this test find the same pieces
+    Q3 = Q.copy()
+    j = m.dof_names.index("rtibia_rx")
+    Q3[8:12, j] = m.lower[j]
+    bad = unbalanced_pieces(m, Q3, groups, sc.floor_z)
+    rep = check_motion(m, sc, ch, Q3, t, "HMT-II", {})
+    assert bad.any() and not rep.com.ok
+    assert set(np.flatnonzero(bad)) == set(rep.com.frames)
