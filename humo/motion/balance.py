@@ -90,6 +90,17 @@ def com_margin(model: HumanModel, Q: np.ndarray, support: Sequence[str], hull: H
     return polygon_margin(pts, c).reshape(lead)
 
 
+def by_support(on: np.ndarray, groups: Sequence[str]):
+    """Frames grouped by the support groups that stand in them: ``on`` (n, G) bool, one column
+    per name in ``groups`` -> yields (names of the standing groups, frame indices), one pair
+    per distinct row with at least one group standing (a batch of IK or of margins each)."""
+    on = np.asarray(on, bool)
+    for key in dict.fromkeys(map(tuple, on)):
+        names = tuple(g for g, v in zip(groups, key) if v)
+        if names:
+            yield names, np.flatnonzero((on == np.array(key)).all(axis=1))
+
+
 def polygon_centre(points_xy: np.ndarray) -> np.ndarray:
     """A robust interior point of each hull (N, P, 2) -> (N, 2): the mean of hull vertices."""
     n, off = hull_edges(points_xy)

@@ -43,12 +43,11 @@ import numpy as np
 from humo.model import kinematics as kin
 from humo.model.skeleton import DOF, HumanModel
 from humo.motion import ik
-from humo.motion.balance import com_margin, polygon_margin, support_points
+from humo.check.support import on_floor
+from humo.motion.balance import by_support, com_margin, polygon_margin, support_points
 
 log = logging.getLogger(__name__)
 
-#: a contact group this close to the floor [m] stands on it (humo check's rule)
-CONTACT_HEIGHT = 0.01
 #: where the CoM is checked along a piece next to a moved frame (0: the frame, 1: the neighbour)
 FRACTIONS = np.arange(8) / 8.0
 
@@ -104,30 +103,16 @@ def _hold(model: HumanModel, X: np.ndarray, anchors: np.ndarray, on: np.ndarray,
     """Frames X (n, 38) with every group on the floor in ``on`` (n, G) put back where it is in
     ``anchors`` (n, 38), by IK; a frame with none on the floor is returned as it is."""
     X = X.copy()
-    for key in {tuple(r) for r in on}:
-        names = tuple(g for g, v in zip(groups, key) if v)
-        if not names:
-            continue
-        idx = np.flatnonzero((on == np.array(key)).all(axis=1))
+    for names, idx in by_support(on, groups):
         X[idx] = ik.solve(model, X[idx], hold=names, anchors=anchors[idx], iterations=iterations, contact_tol=1e-4).q
     return X
-
-
-def _on_floor(model: HumanModel, Q: np.ndarray, groups, floor_z: float) -> np.ndarray:
-    """(n, G) bool: each group's lowest contact point within CONTACT_HEIGHT of the floor."""
-    low = np.stack([kin.contact_points(model, Q, g)[..., 2].min(-1) for g in groups], axis=-1)
-    return low - floor_z <= CONTACT_HEIGHT
 
 
 def _margins(model: HumanModel, Q: np.ndarray, on: np.ndarray, groups, what: str, z=None) -> np.ndarray:
     """(n,) margin [m] of the CoM (``what="com"``) or of the points z (n, 2) in the polygon of
     the groups marked in ``on`` (n, G); -inf where no group stands."""
     out = np.full(len(Q), -np.inf)
-    for key in {tuple(r) for r in on}:
-        names = tuple(g for g, v in zip(groups, key) if v)
-        if not names:
-            continue
-        idx = np.flatnonzero((on == np.array(key)).all(axis=1))
+    for names, idx in by_support(on, groups):
         if what == "com":
             out[idx] = com_margin(model, Q[idx], names)
         else:
@@ -151,7 +136,7 @@ def unbalanced_pieces(model: HumanModel, Q: np.ndarray, groups, floor_z: float, 
     polygon of the support groups on the floor at the piece's first frame (none: unbalanced)."""
     from humo.check.sampling import subdivide
 
-    on = _on_floor(model, Q, groups, floor_z)
+    on = on_floor(model, Q, groups, floor_z)
     S = subdivide(model, Q, None, step)
     cm = _margins(model, S.q, on[S.piece], groups, "com")
     bad = np.zeros(len(Q), bool)
@@ -173,7 +158,7 @@ def smooth_motion(model: HumanModel, checker, Q: np.ndarray, t: np.ndarray, grou
     stats = {"sigma": cfg.sigma, "moved_frames": 0, "full_moves": 0}
     if cfg.sigma <= 0 or T < 5:
         return Q0, stats
-    on0 = _on_floor(model, Q0, groups, floor_z)
+    on0 = on_floor(model, Q0, groups, floor_z)
     zmp0 = zmp_margins(model, Q0, t, on0, groups, floor_z)
     # a frame whose ZMP is inside its polygon keeps it there; one outside already (the walk's
     # ZMP is reported, not enforced) is not held to it
@@ -216,7 +201,6 @@ def _one_pass(model, checker, ref: _Input, Qc: np.ndarray, cfg: SmoothConfig, st
             why = {"limits": int((~ok).sum())}
 
             def gate(name, test):
-                nonlocal ok
                 sel = np.flatnonzero(ok)
                 if len(sel):
                     res = np.asarray(test(sel), bool)
@@ -228,7 +212,7 @@ def _one_pass(model, checker, ref: _Input, Qc: np.ndarray, cfg: SmoothConfig, st
             held = np.repeat(on0[idx], [len(model.contacts[g][1]) for g in groups], axis=1)  # (n, P)
             gate("contacts moved", lambda s: np.where(held[s], np.linalg.norm(feet[s] - feet0[idx[s]], axis=-1),
                                                       0.0).max(axis=1) <= cfg.contact_tol)
-            gate("floor contact", lambda s: (_on_floor(model, X[s], groups, floor_z) == on0[idx[s]]).all(axis=1))
+            gate("floor contact", lambda s: (on_floor(model, X[s], groups, floor_z) == on0[idx[s]]).all(axis=1))
             need = np.maximum(np.minimum(cfg.com_margin, com0[idx]), 0.0)
             gate("CoM", lambda s: _margins(model, X[s], on0[idx[s]], groups, "com") >= need[s])
             # the pieces' insides, as humo check samples them: the piece from frame i - 1 (this

@@ -587,7 +587,9 @@ def split_unbalanced(ctx: StepContext, Q: np.ndarray, t: np.ndarray, groups, flo
     body in that polygon (``margin`` [m]) with the feet on the floor at the first frame held
     where they are there, put in where it and both new pieces pass the certified edge test.
     A few rounds.  Returns the frames, the times and how many frames went in."""
-    from humo.plan.smooth import _on_floor, unbalanced_pieces
+    from humo.check.support import on_floor
+    from humo.motion.balance import by_support
+    from humo.plan.smooth import unbalanced_pieces
 
     m = ctx.model
     groups = tuple(groups)
@@ -598,14 +600,9 @@ def split_unbalanced(ctx: StepContext, Q: np.ndarray, t: np.ndarray, groups, flo
         bad = np.flatnonzero(unbalanced_pieces(m, Q, groups, floor)[:-1])
         if not len(bad):
             break
-        on = _on_floor(m, Q[bad], groups, floor)
         mids = 0.5 * (Q[bad] + Q[bad + 1])
         ok = np.zeros(len(bad), bool)
-        for key in {tuple(r) for r in on}:
-            names = tuple(g for g, v in zip(groups, key) if v)
-            if not names:
-                continue
-            sel = np.flatnonzero((on == np.array(key)).all(axis=1))
+        for names, sel in by_support(on_floor(m, Q[bad], groups, floor), groups):
             r = ik.solve(m, mids[sel], hold=names, anchors=Q[bad[sel]], support=names, margin=margin,
                          movable=movable, iterations=30)
             mids[sel] = r.q
@@ -817,7 +814,7 @@ def _balance_on_contacts(ctx, Q: np.ndarray, support, floor: float, margin: floa
     down in the neighbouring frames too) are balanced by IK
     on the lower body with those feet held; a frame is kept only when it and its pieces still
     pass.  Returns the frames and how many were changed."""
-    from humo.motion.balance import com_margin
+    from humo.motion.balance import by_support, com_margin
 
     m = ctx.model
     feet = [f for f in support if f in m.frames]
@@ -834,11 +831,7 @@ def _balance_on_contacts(ctx, Q: np.ndarray, support, floor: float, margin: floa
     movable = np.zeros(DOF, bool)
     movable[np.asarray(m.components["A1"])] = True
     changed = np.zeros(len(Q), bool)
-    for key in {tuple(r) for r in on}:
-        names = tuple(f for f, v in zip(feet, key) if v)
-        if not names:
-            continue
-        idx = np.flatnonzero((on == np.array(key)).all(axis=1))
+    for names, idx in by_support(on, feet):
         idx = idx[(idx > 0) & (idx < len(Q) - 1)]
         if not len(idx):
             continue

@@ -6,7 +6,8 @@ from humo import scene as scene_mod
 from humo.check.support import scene_groups
 from humo.model import kinematics as kin
 from humo.motion.balance import com_margin
-from humo.plan.smooth import SmoothConfig, _on_floor, low_pass, smooth_motion, zmp_margins
+from humo.check.support import on_floor
+from humo.plan.smooth import SmoothConfig, low_pass, smooth_motion, zmp_margins
 
 REPO = __import__("pathlib").Path(__file__).resolve().parents[2]
 
@@ -65,8 +66,8 @@ def test_smoothing_a_jittered_arm_keeps_every_constraint(picking):
     assert m.within_limits(Q).all()
     for g in groups:                                                   # the feet did not move
         assert np.linalg.norm(kin.contact_points(m, Q, g) - kin.contact_points(m, Q0, g), axis=-1).max() <= 1.5e-3
-    on = _on_floor(m, Q0, groups, sc.floor_z)
-    assert (on == _on_floor(m, Q, groups, sc.floor_z)).all()
+    on = on_floor(m, Q0, groups, sc.floor_z)
+    assert (on == on_floor(m, Q, groups, sc.floor_z)).all()
     assert (com_margin(m, Q, groups) >= np.minimum(0.002, com_margin(m, Q0, groups)) - 1e-9).all()
     z0 = zmp_margins(m, Q0, t, on, groups, sc.floor_z)
     z1 = zmp_margins(m, Q, t, on, groups, sc.floor_z)
