@@ -125,7 +125,7 @@ bench-stages: install
 
 # humo's planner against OMPL RRT-Connect, whole body (tens of minutes).
 bench-ompl: install
-	$(BIN)/python benchmarks/bench_ompl.py --seeds 5 --time-limit 60 --jobs $(JOBS)
+	$(BIN)/python benchmarks/bench_ompl.py --seeds 5 --time-limit 60 --jobs $(JOBS) --json $(BENCH_OUT)/ompl.json --md $(BENCH_OUT)/ompl.md
 
 clean:
 	rm -rf out .pytest_cache .hypothesis

@@ -2,8 +2,13 @@
 side in one run: success rate and median time per scene (the paper's central claim:
 decomposition beats whole-body planning in high-DOF, constrained scenes).
 
-    python benchmarks/bench_ompl.py [--scenes picking placing walk_bend more_bending]
+    python benchmarks/bench_ompl.py [--scenes picking placing walk_bend more_bending
+                                              reach_shelf reach_car]
                                     [--seeds 5] [--time-limit 60] [--jobs 2] [--dev]
+                                    [--json F] [--md F]
+
+The default scenes are the four benchmarks and the two easy reaches of ``scenes/extra``
+(where the space is open enough for a whole-body search to have its best chance).
 
 Every (planner, scene, seed) runs in its own process (``--jobs`` at a time, one thread each):
 OMPL's seed generator can be set once per process, a crash stays in its job, and the
@@ -23,6 +28,8 @@ from __future__ import annotations
 
 import common  # noqa: F401  (one thread per process)
 import argparse
+import contextlib
+import io
 import json
 import os
 import statistics
@@ -38,6 +45,8 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parent
 REAL_SCENES = ["picking", "placing", "walk_bend", "more_bending"]
+# Easy reaches (scenes/extra), where a whole-body search has the best chance (issue 14).
+EXTRA_SCENES = ["reach_shelf", "reach_car"]
 DEV_SCENES = ["dev_open", "dev_table", "dev_walk"]
 
 
@@ -137,8 +146,7 @@ def load_scene(name: str, base):
     from humo import scene as scene_mod
     from humo.collision import Checker
 
-    path = Path(name) if name.endswith(".yaml") else REPO / "scenes" / f"{name}.yaml"
-    sc = scene_mod.load(path)
+    sc = scene_mod.load(common.scene_path(name))
     t0 = time.perf_counter()
     checker = Checker(sc, sc.model(base))
     return sc, checker, time.perf_counter() - t0
@@ -148,9 +156,9 @@ def _scene_problem(name: str) -> str:
     """Why ``name`` cannot be run ('' when it can)."""
     if name in DEV_SCENES:
         return ""
-    path = Path(name) if name.endswith(".yaml") else REPO / "scenes" / f"{name}.yaml"
+    path = common.scene_path(name)
     if not path.exists():
-        known = sorted(p.stem for p in (REPO / "scenes").glob("*.yaml")) + DEV_SCENES
+        known = common.scene_names() + DEV_SCENES
         return f"{path}: no such scene file; available: {', '.join(known)}"
     try:
         import humo.collision  # noqa: F401
@@ -435,6 +443,7 @@ def main(argv=None) -> int:
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--dev", action="store_true", help="the development scenes (box checker)")
     ap.add_argument("--json", type=Path, help="also write every job's record here")
+    ap.add_argument("--md", type=Path, help="also write the tables (Markdown) here")
     ap.add_argument("--from-json", type=Path, help="print the tables of a run saved with --json (no planning)")
     ap.add_argument("--ompl-range", type=float, default=0.5,
                     help="RRT-Connect range [m of body travel] (default 0.5; 0: OMPL's own, 0.2 x the extent)")
@@ -464,7 +473,7 @@ def main(argv=None) -> int:
                   file=sys.stderr)
         scenes = DEV_SCENES
     else:
-        scenes = REAL_SCENES
+        scenes = REAL_SCENES + [s for s in EXTRA_SCENES if common.scene_path(s).exists()]
     settings = {"range": a.ompl_range or None, "intermediate_states": a.ompl_intermediate}
     for s in scenes:
         problem = _scene_problem(s)
@@ -478,10 +487,17 @@ def main(argv=None) -> int:
     with ThreadPoolExecutor(max_workers=a.jobs) as ex:
         results = list(ex.map(launch, jobs))
     if a.json:
+        a.json.parent.mkdir(parents=True, exist_ok=True)
         a.json.write_text(json.dumps(results, indent=1))
-    print_tables(results, scenes, a.seeds, a.time_limit, a.jobs, factor)
-    print(f"OMPL settings: range {a.ompl_range or 'OMPL default'} m, intermediate states {a.ompl_intermediate}")
-    print(f"\nwall time {time.perf_counter() - t0:.0f} s")
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf):
+        print_tables(results, scenes, a.seeds, a.time_limit, a.jobs, factor)
+        print(f"OMPL settings: range {a.ompl_range or 'OMPL default'} m, intermediate states {a.ompl_intermediate}")
+        print(f"\nwall time {time.perf_counter() - t0:.0f} s")
+    print(buf.getvalue(), end="")
+    if a.md:
+        a.md.parent.mkdir(parents=True, exist_ok=True)
+        a.md.write_text(buf.getvalue())
     return 0
 
 

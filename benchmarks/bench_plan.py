@@ -36,7 +36,7 @@ def _run(args):
     from humo.errors import PlanningFailed
     from humo.plan.planner import plan
 
-    sc = scene_mod.load(REPO / "scenes" / f"{scene_name}.yaml")
+    sc = scene_mod.load(common.scene_path(scene_name))
     base = model_mod.load()
     model = sc.model(base)
     t0 = time.perf_counter()

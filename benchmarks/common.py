@@ -44,3 +44,25 @@ def table(title: str, rows: list[tuple[str, str, str, str]]) -> None:
     print("-|-".join("-" * x for x in w))
     for r in rows:
         print(" | ".join(c.ljust(w[i]) for i, c in enumerate(r)))
+
+
+def scene_path(name: str):
+    """The YAML of a scene name: ``scenes/NAME.yaml`` (the paper's benchmarks), else
+    ``scenes/extra/NAME.yaml`` (the easy reaches of issue 14); a path ending in .yaml as given."""
+    from pathlib import Path
+
+    if name.endswith(".yaml"):
+        return Path(name)
+    repo = Path(__file__).resolve().parents[1]
+    main = repo / "scenes" / f"{name}.yaml"
+    extra = repo / "scenes" / "extra" / f"{name}.yaml"
+    return main if main.exists() or not extra.exists() else extra
+
+
+def scene_names() -> list[str]:
+    """Every scene name :func:`scene_path` knows: the benchmarks, then the extras."""
+    from pathlib import Path
+
+    repo = Path(__file__).resolve().parents[1]
+    return [p.stem for p in sorted((repo / "scenes").glob("*.yaml"))] + \
+        [p.stem for p in sorted((repo / "scenes" / "extra").glob("*.yaml"))]
