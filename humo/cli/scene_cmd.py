@@ -3,7 +3,10 @@ from __future__ import annotations
 
 import click
 
-MIN_MARGIN = 0.02  # [m] CoM margin asked of start and goal (GUIDE: statically balanced)
+#: [m] What ``scene goal`` asks of the IK beyond the goal check's CoM margin
+#: (humo.model.postures.COM_MARGIN): the printed block rounds joints to 0.01 deg, which moves
+#: the CoM by a few tenths of a millimetre, and the block must still pass ``scene check``.
+ROUNDING_MARGIN = 0.001
 
 
 @click.group("scene")
@@ -15,8 +18,9 @@ def scene() -> None:
 @click.argument("scene_path", metavar="SCENE", type=click.Path(dir_okay=False))
 def check(scene_path: str) -> int:
     """Validate SCENE: obstacle and triangle counts, whether start and goal are
-    collision-free (naming what collides), within joint limits and statically balanced.
-    Exit 0 when all hold, 1 when one fails, 2 when the file is bad."""
+    collision-free (naming what collides; the goal also clear by the planner's search
+    margin), within joint limits and statically balanced on the floor: the checks humo plan
+    stops on.  Exit 0 when all hold, 1 when one fails, 2 when the file is bad."""
     import numpy as np
 
     from humo import model as model_mod
@@ -51,10 +55,10 @@ def check(scene_path: str) -> int:
         how = "from the goal posture" if g.restart == 0 else f"from IK start {g.restart + 1} of {RESTARTS}"
         click.echo(f"goal: solved from its targets {how} (the goal humo plan uses)" if g.ok else f"goal: {g.message}")
         ok &= g.ok
-    for label, q, support in (("start", sc.start, sc.start_support), ("goal", goal, sc.goal_support)):
-        # a goal solved from targets is held to what plan asks of it (its CoM margin)
-        need = _planner_margin() if label == "goal" and sc.goal_targets else MIN_MARGIN
-        ok &= _report(label, q, support, model, checker, sc.floor_z, need)
+    from humo.plan.planner import endpoint_checks
+
+    for r, q in zip(endpoint_checks(sc, model, checker, sc.start, goal), (sc.start, goal)):
+        ok &= _report(r, q, checker)
     for t in sc.goal_targets:
         x = kin.frame_points(model, goal, t.frame)
         click.echo(f"goal target {t.frame}: {np.round(t.position, 3).tolist()} (the goal reaches it within "
@@ -81,9 +85,10 @@ def _goal(sc, model, checker, seed, com_margin=None):
 @click.option("--seed", type=click.IntRange(min=0), default=None, help="Seed of the IK restarts (default: the scene's).")
 def goal_cmd(scene_path: str, targets: tuple[str, ...], seed: int | None) -> int:
     """Solve SCENE's goal from its targets (or --target FRAME=X,Y,Z) as humo plan does:
-    collision-aware IK, feet held, clear by the planner's margin, balanced with the 2 cm CoM
-    margin scene check asks of a goal posture; print it as the YAML 'goal:' block to paste
-    into the scene.  Exit 0 when solved, 1 when no IK start gives a clear goal."""
+    collision-aware IK, feet held, clear by the planner's margin, balanced with the planner's
+    CoM margin (plus 1 mm for the rounding); print it as the YAML 'goal:' block to paste into
+    the scene, checked as scene check and plan check it.  Exit 0 when solved, 1 when no IK
+    start gives a goal that passes."""
     import dataclasses
 
     import numpy as np
@@ -91,7 +96,12 @@ def goal_cmd(scene_path: str, targets: tuple[str, ...], seed: int | None) -> int
 
     from humo import model as model_mod
     from humo.collision import Checker
+    from pathlib import Path
+
     from humo.errors import ConfigError
+    from humo.io.config import Node
+    from humo.model import postures
+    from humo.plan.planner import PlannerConfig, endpoint_checks
     from humo.scene import load
     from humo.scene.goal import joints_yaml
     from humo.scene.schema import FRAMES, Target
@@ -113,8 +123,9 @@ def goal_cmd(scene_path: str, targets: tuple[str, ...], seed: int | None) -> int
     if not sc.goal_targets:
         raise ConfigError(f"{scene_path}: goal: no targets to solve for; give goal.targets or --target")
     model = sc.model(model_mod.load())
-    # balanced as scene check asks of a goal posture, so that the printed block passes it
-    g = _goal(sc, model, Checker(sc, model), sc.seed if seed is None else seed, com_margin=MIN_MARGIN)
+    checker = Checker(sc, model)
+    g = _goal(sc, model, checker, sc.seed if seed is None else seed,
+              com_margin=PlannerConfig().margin + ROUNDING_MARGIN)
     if not g.ok:
         click.echo(f"error: {g.message}", err=True)
         return 1
@@ -124,42 +135,44 @@ def goal_cmd(scene_path: str, targets: tuple[str, ...], seed: int | None) -> int
                                "yaw": round(float(np.degrees(q[3])), 2), "pitch": round(float(np.degrees(q[4])), 2),
                                "roll": round(float(np.degrees(q[5])), 2)},
                       "joints": joints_yaml(model, q, model.posture("stand"))}}
+    # The block as the scene will read it back (the shared reader), through the goal check.
+    try:
+        back, _ = postures.read(Node(block["goal"], Path(scene_path), "goal"), model, floor_z=sc.floor_z)
+        problem = endpoint_checks(sc, model, checker, sc.start, back.q)[1].problem()
+    except ConfigError as exc:
+        problem = str(exc)
+    if problem:
+        click.echo(f"error: the solved goal, rounded for the YAML, fails the goal check: {problem}", err=True)
+        return 1
     click.echo(f"# solved by humo scene goal (IK start {g.restart + 1}, target error {g.target_error * 1000:.1f} mm, "
                f"CoM margin {g.com_margin * 1000:.0f} mm)")
     click.echo(yaml.safe_dump(block, sort_keys=False, default_flow_style=None, width=100).rstrip())
     return 0
 
 
-def _planner_margin() -> float:
-    from humo.plan.planner import PlannerConfig
-
-    return PlannerConfig().margin
-
-
-def _report(label, q, support, model, checker, floor_z, need=MIN_MARGIN) -> bool:
-    from humo.model import kinematics as kin
-    from humo.motion.balance import com_margin
-
-    hits = [c for c in checker.explain(q, support=support)]
-    free = not bool(checker.in_collision(q[None], support=support)[0])
-    if free:
-        clr = float(checker.clearance(q[None])[0])
-        click.echo(f"{label}: collision-free (clearance {clr * 100:.1f} cm)")
-    else:
-        what = ", ".join(f"{a} - {b} ({d * 100:.1f} cm deep)" for a, b, d in hits[:6]) or "contact at the resolution"
+def _report(r, q, checker) -> bool:
+    """Print the lines of one endpoint check ``r`` (humo.model.postures.EndpointCheck) of
+    q (38,); True when it passes."""
+    label = r.label
+    if r.collides:
+        what = ", ".join(f"{a} - {b} ({d * 100:.1f} cm deep)" for a, b, d in r.hits[:6]) or "contact at the resolution"
         click.echo(f"{label}: IN COLLISION: {what}")
-    lim = bool(model.within_limits(q))
-    if lim:
+    else:
+        clr = float(checker.clearance(q[None])[0])
+        if r.too_close:
+            what = ", ".join(f"{a} - {b}" for a, b, _ in r.close[:6]) or "contact at the margin"
+            click.echo(f"{label}: collision-free (clearance {clr * 100:.1f} cm) but WITHIN the planner's "
+                       f"{r.clearance * 1000:.0f} mm margin, where no search reaches it: {what}")
+        else:
+            click.echo(f"{label}: collision-free (clearance {clr * 100:.1f} cm)")
+    if r.within_limits:
         click.echo(f"{label}: within joint limits")
     else:
-        bad = [n for n, v, lo, hi in zip(model.dof_names, q, model.lower, model.upper) if not lo - 1e-9 <= v <= hi + 1e-9]
-        click.echo(f"{label}: OUTSIDE joint limits at {', '.join(bad)}")
-    margin = float(com_margin(model, q, support))
-    low = min(float(kin.contact_points(model, q, s)[:, 2].min()) for s in support) - floor_z
-    bal = margin >= need - 1e-6 and abs(low) <= 1e-3
-    click.echo(f"{label}: {'statically balanced' if bal else 'NOT statically balanced'} (CoM margin {margin * 100:.1f} cm, "
-               f"need {need * 100:.0f}; support {', '.join(support)}, lowest support point {low * 1000:.1f} mm from the floor)")
-    return free and lim and bal
+        click.echo(f"{label}: OUTSIDE joint limits at {', '.join(r.outside)}")
+    click.echo(f"{label}: {'statically balanced' if r.balanced else 'NOT statically balanced'} (CoM margin "
+               f"{r.com_margin * 100:.1f} cm, need {r.need * 100:.0f}; support {', '.join(r.support)}, lowest support "
+               f"point {r.floor_gap * 1000:.1f} mm from the floor)")
+    return r.ok
 
 
 COMMANDS = [scene]

@@ -357,25 +357,14 @@ def load(path: str | Path | None = None, *, height: float | None = None,
         source=str(path),
         sha256=hashlib.sha256(path.read_bytes()).hexdigest(),
     )
-    postures, support = _read_postures(top["postures"], model)
+    # Local: the posture reader places postures on the floor and checks them with the
+    # kinematics, which import this module.
+    from humo.model.postures import read_named
+
+    postures, support = read_named(top["postures"], model, s)
     object.__setattr__(model, "postures", MappingProxyType(postures))
     object.__setattr__(model, "posture_support", MappingProxyType(support))
     return model
-
-
-def joint_angles(model: HumanModel, spec: Node, q: np.ndarray) -> None:
-    """Write ``{bone: {rx: deg, ...}}`` or ``{bone_rx: deg}`` from a YAML node into ``q``."""
-    for key, node in spec.items():
-        if key in model.dof_names:
-            q[model.dof_names.index(key)] = np.radians(node.number())
-            continue
-        if key not in model.body_names or key == "root":
-            raise node.error(f"no joint {key!r}{suggest(key, [n for n in model.body_names[1:]] + list(model.joint_names))}")
-        bi = model.body_names.index(key)
-        present = [sl for sl, d in zip(_SLOTS, model.body_dof[bi]) if d >= 0]
-        vals = node.mapping(present)
-        for sl, vnode in vals.items():
-            q[model.body_dof[bi, _SLOTS.index(sl)]] = np.radians(vnode.number())
 
 
 def place_on_floor(model: HumanModel, q: np.ndarray, support: tuple[str, ...], floor: float = 0.0) -> np.ndarray:
@@ -386,36 +375,6 @@ def place_on_floor(model: HumanModel, q: np.ndarray, support: tuple[str, ...], f
     pts = np.concatenate([contact_points(model, q, name) for name in support], axis=0)
     q[2] += floor - pts[:, 2].min()
     return q
-
-
-def _read_postures(node: Node, model: HumanModel):
-    postures, support = {}, {}
-    for pname, pnode in node.items():
-        p = pnode.mapping(["support", "root", "joints"], required=["support"])
-        sup = tuple(sn.string(list(model.contacts)) for sn in p["support"].sequence())
-        q = np.zeros(DOF)
-        auto_z = True
-        if "root" in p:
-            r = p["root"].mapping(["x", "y", "z", "yaw", "pitch", "roll"])
-            for i, key in enumerate(["x", "y", "z", "yaw", "pitch", "roll"]):
-                if key not in r:
-                    continue
-                if key == "z" and r[key].value == "auto":
-                    continue
-                v = r[key].number()
-                q[i] = np.radians(v) if i >= 3 else v * model.height / 1.75
-                if key == "z":
-                    auto_z = False
-        if "joints" in p:
-            joint_angles(model, p["joints"], q)
-        if auto_z:
-            q = place_on_floor(model, q, sup)
-        if not model.within_limits(q):
-            bad = [n for n, v, lo, hi in zip(model.dof_names, q, model.lower, model.upper) if not lo - 1e-9 <= v <= hi + 1e-9]
-            raise pnode.error(f"posture outside joint limits at {', '.join(bad)}")
-        postures[pname] = _readonly(q)
-        support[pname] = sup
-    return postures, support
 
 
 def _is_scalar(node: Node) -> bool:

@@ -23,6 +23,7 @@ import numpy as np
 
 from humo.errors import PlanningFailed
 from humo.model import kinematics as kin
+from humo.model import postures
 from humo.model.skeleton import DOF, HumanModel
 from humo.motion import ik
 from humo.motion.balance import com_margin
@@ -39,7 +40,7 @@ log = logging.getLogger(__name__)
 
 @dataclass(frozen=True)
 class PlannerConfig:
-    margin: float = 0.01                 # static CoM margin in the support polygon [m]
+    margin: float = postures.COM_MARGIN  # static CoM margin in the support polygon [m] (why 1 cm: there)
     resolution: float = 0.02             # body travel between checked configurations [m]
     decomposition: DecompositionConfig = field(default_factory=DecompositionConfig)
     # The walk phase: the arms keep the start's pose relative to the torso (the walk ends in
@@ -90,13 +91,9 @@ def plan(scene, base_model: HumanModel, *, seed: int = 0, time_limit: float = 60
         if not g.ok:
             raise PlanningFailed(g.message)
         q_goal = g.q
-    _check_endpoint(model, checker, "start", q_start, scene.start_support, cfg.margin)
-    _check_endpoint(model, checker, "goal", q_goal, scene.goal_support, cfg.margin)
-    if bool(np.asarray(checker.in_collision(q_goal[None], support=tuple(scene.goal_support), margin=0.5 * res))[0]):
-        hits = checker.explain(q_goal, support=tuple(scene.goal_support), margin=0.5 * res)
-        raise PlanningFailed(f"the goal configuration is within the planner's {500 * res:.0f} mm margin of a "
-                             f"collision, so no search can reach it: "
-                             + ("; ".join(f"{a} meets {b}" for a, b, _ in hits[:3]) or "contact at the margin"))
+    for r in endpoint_checks(scene, model, checker, q_start, q_goal, cfg):
+        if not r.ok:
+            raise PlanningFailed(r.problem())
     seconds["endpoints"] = time.perf_counter() - t1
 
     walking = getattr(scene, "locomotion", None) == "walk" or _feet_moved(model, q_start, q_goal, scene, cfg)
@@ -185,19 +182,25 @@ def stance(model: HumanModel, q_goal: np.ndarray, q_start: np.ndarray, support, 
     return r.q[0]
 
 
-def _check_endpoint(model, checker, label, q, support, margin):
-    if not model.within_limits(q):
-        bad = [n for n, v, lo, hi in zip(model.dof_names, q, model.lower, model.upper) if not lo - 1e-9 <= v <= hi + 1e-9]
-        raise PlanningFailed(f"the {label} configuration is outside the joint limits at {', '.join(bad[:4])}")
-    if support:
-        m = float(com_margin(model, q, tuple(support)))
-        if m < margin - 1e-6:
-            raise PlanningFailed(f"the {label} configuration is not statically balanced "
-                                 f"(CoM margin {1000 * m:.0f} mm, need {1000 * margin:.0f} mm)")
-    if bool(np.asarray(checker.in_collision(q[None], support=tuple(support)))[0]):
-        hits = checker.explain(q) if hasattr(checker, "explain") else []
-        what = "; ".join(f"{a} meets {b}" + (f" ({1000 * d:.0f} mm deep)" if d else "") for a, b, d in hits[:3])
-        raise PlanningFailed(f"the {label} configuration is in collision" + (f": {what}" if what else ""))
+def endpoint_checks(scene, model: HumanModel, checker, q_start: np.ndarray, q_goal: np.ndarray,
+                    config: PlannerConfig | None = None) -> tuple[postures.EndpointCheck, postures.EndpointCheck]:
+    """The checks of the start and the goal (38,) that ``plan`` stops on and ``humo scene
+    check`` reports (:func:`humo.model.postures.check`): joint limits, static balance with the
+    planner's CoM margin on the scene's floor, collision, and for the goal, the search's
+    collision margin (half the resolution: no search reaches a goal inside it)."""
+    cfg = config or PlannerConfig()
+    floor = getattr(scene, "floor_z", None)
+    start = postures.check(model, checker, "start", q_start, scene.start_support, margin=cfg.margin, floor_z=floor)
+    goal = postures.check(model, checker, "goal", q_goal, scene.goal_support, margin=cfg.margin, floor_z=floor,
+                          clearance=0.5 * cfg.resolution)
+    return start, goal
+
+
+def _check_endpoint(model, checker, label, q, support, margin, *, floor_z=None, clearance=0.0):
+    """PlanningFailed naming the first problem :func:`humo.model.postures.check` finds."""
+    r = postures.check(model, checker, label, q, support, margin=margin, floor_z=floor_z, clearance=clearance)
+    if not r.ok:
+        raise PlanningFailed(r.problem())
 
 
 def _feet_moved(model, q_start, q_goal, scene, cfg) -> bool:

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from humo.model.postures import COM_MARGIN
 from humo.motion import ik
 
 RESTARTS = 16
@@ -40,7 +41,7 @@ class Goal:
     message: str = ""
 
 
-def solve(scene, model, checker, *, com_margin: float = 0.01, clearance: float = 0.01,
+def solve(scene, model, checker, *, com_margin: float = COM_MARGIN, clearance: float = 0.01,
           restarts: int = RESTARTS, seed: int = 0) -> Goal:
     """The goal of ``scene`` for ``model`` (its held model).  ``com_margin`` [m]: static
     balance asked of the IK; ``clearance`` [m]: the collision margin the goal must keep

@@ -15,7 +15,8 @@ import trimesh
 
 from humo.io.config import Node, read_yaml
 from humo.model.rotations import euler_zyx_to_matrix
-from humo.model.skeleton import DOF, HumanModel, joint_angles, place_on_floor
+from humo.model import postures
+from humo.model.skeleton import HumanModel
 from humo.scene import placing
 from humo.scene import primitives as prim
 from humo.scene.schema import FRAMES, Held, Obstacle, Scene, Target
@@ -406,36 +407,13 @@ def _held(node: Node, model: HumanModel) -> Held:
 
 # -- start / goal --------------------------------------------------------------------------
 def _configuration(node: Node, model: HumanModel, floor_z: float, targets_allowed: bool):
-    keys = ["posture", "support", "root", "joints"] + (["targets"] if targets_allowed else [])
-    c = node.mapping(keys)
-    posture = c["posture"].string(list(model.postures)) if "posture" in c else "stand"
-    q = model.posture(posture)
-    support = model.posture_support[posture]
-    if "support" in c:
-        support = tuple(s.string(list(model.contacts)) for s in c["support"].sequence())
-        if not support:
-            raise c["support"].error("at least one contact group must support the body")
-    auto_z = True
-    if "root" in c:
-        r = c["root"].mapping(["x", "y", "z", "yaw", "pitch", "roll"])
-        for i, key in enumerate(["x", "y", "z", "yaw", "pitch", "roll"]):
-            if key not in r:
-                continue
-            if key == "z" and r[key].value == "auto":
-                continue
-            v = r[key].number(-1e4, 1e4)
-            q[i] = np.radians(v) if i >= 3 else v
-            if key == "z":
-                auto_z = False
-    if "joints" in c:
-        joint_angles(model, c["joints"], q)
-    if auto_z:
-        q = place_on_floor(model, q, support, floor_z)
-    assert q.shape == (DOF,)
+    """(q (38,), support, targets) of ``start`` or ``goal``: the posture through the shared
+    reader (:func:`humo.model.postures.read`), then a goal's ``targets``."""
+    posture, rest = postures.read(node, model, floor_z=floor_z, extra=("targets",) if targets_allowed else ())
     targets = []
-    if "targets" in c:
-        for tn in c["targets"].sequence():
+    if "targets" in rest:
+        for tn in rest["targets"].sequence():
             t = tn.mapping(["frame", "position", "orientation"], required=["frame", "position"])
             targets.append(Target(frame=t["frame"].string(FRAMES), position=t["position"].vector(3),
                                   orientation=_rotation(t["orientation"]) if "orientation" in t else None))
-    return q, tuple(support), tuple(targets)
+    return posture.q, posture.support, tuple(targets)

@@ -12,6 +12,7 @@ import pytest
 from humo import kinematics as kin
 from humo import scene as scene_mod
 from humo.cli.main import main
+from humo.cli.scene_cmd import ROUNDING_MARGIN
 from humo.collision import Checker
 from humo.errors import PlanningFailed
 from humo.io import artifacts
@@ -119,7 +120,8 @@ def test_scene_goal_prints_a_block_that_loads_back(reach, capsys, model):
     out = capsys.readouterr().out
     assert out.startswith("# solved by humo scene goal (IK start ")
     block = out[out.index("goal:"):]
-    g = goal_mod.solve(sc, m, ch, com_margin=0.02, clearance=0.01, seed=sc.seed)  # as scene check asks of a posture
+    # as scene goal asks it: the planner's CoM margin plus the room its rounding needs
+    g = goal_mod.solve(sc, m, ch, com_margin=PlannerConfig().margin + ROUNDING_MARGIN, clearance=0.01, seed=sc.seed)
     text = p.read_text()
     p.write_text(text[:text.index("goal:")] + block + "\n" + text[text.index("task:"):])
     back = scene_mod.load(p, model)
