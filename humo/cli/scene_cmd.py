@@ -90,14 +90,13 @@ def goal_cmd(scene_path: str, targets: tuple[str, ...], seed: int | None) -> int
     the scene, checked as scene check and plan check it.  Exit 0 when solved, 1 when no IK
     start gives a goal that passes."""
     import dataclasses
+    from pathlib import Path
 
     import numpy as np
     import yaml
 
     from humo import model as model_mod
     from humo.collision import Checker
-    from pathlib import Path
-
     from humo.errors import ConfigError
     from humo.io.config import Node
     from humo.model import postures

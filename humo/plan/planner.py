@@ -40,7 +40,7 @@ log = logging.getLogger(__name__)
 
 @dataclass(frozen=True)
 class PlannerConfig:
-    margin: float = postures.COM_MARGIN  # static CoM margin in the support polygon [m] (why 1 cm: there)
+    margin: float = postures.COM_MARGIN  # static CoM margin in the support polygon [m] (why: postures.COM_MARGIN)
     resolution: float = 0.02             # body travel between checked configurations [m]
     decomposition: DecompositionConfig = field(default_factory=DecompositionConfig)
     # The walk phase: the arms keep the start's pose relative to the torso (the walk ends in
@@ -196,9 +196,10 @@ def endpoint_checks(scene, model: HumanModel, checker, q_start: np.ndarray, q_go
     return start, goal
 
 
-def _check_endpoint(model, checker, label, q, support, margin, *, floor_z=None, clearance=0.0):
-    """PlanningFailed naming the first problem :func:`humo.model.postures.check` finds."""
-    r = postures.check(model, checker, label, q, support, margin=margin, floor_z=floor_z, clearance=clearance)
+def _check_endpoint(model, checker, label, q, support, margin):
+    """PlanningFailed naming the first problem :func:`humo.model.postures.check` finds (the
+    walk-end stance, which the IK puts on the goal's feet)."""
+    r = postures.check(model, checker, label, q, support, margin=margin)
     if not r.ok:
         raise PlanningFailed(r.problem())
 

@@ -14,8 +14,8 @@ import numpy as np
 import trimesh
 
 from humo.io.config import Node, read_yaml
-from humo.model.rotations import euler_zyx_to_matrix
 from humo.model import postures
+from humo.model.rotations import euler_zyx_to_matrix
 from humo.model.skeleton import HumanModel
 from humo.scene import placing
 from humo.scene import primitives as prim
