@@ -104,7 +104,7 @@ class BoxChecker:
             hit |= np.any((d < r) & test, axis=-1)
         return hit
 
-    def explain(self, q):
+    def explain(self, q, support=None, margin: float = 0.0):  # the Checker's signature
         return []
 
 

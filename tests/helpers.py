@@ -33,7 +33,7 @@ class FloorOnlyChecker:
         test = ~exempt if capsules is None else (~exempt & capsules)
         return np.any((low < self.floor - self.tol) & test, axis=-1)
 
-    def explain(self, q):
+    def explain(self, q, support=None, margin: float = 0.0):  # the Checker's signature
         return []
 
 
