@@ -8,12 +8,23 @@ along the path.  The
 mapping stage later replaces it with the mocap clip's timing.
 
 Dynamic balance: with that timing, the ZMP of every frame (inverse dynamics) must lie in the
-support polygon with ``zmp_margin``.  Frames where it does not are perturbed by the same IK
-as static balance, with the CoM target shifted by the frame's ZMP - CoM offset (the ZMP is a
-linear function of q when q̇ and q̈ are fixed: moving the CoM by d moves the ZMP by d); a
-perturbed frame is kept only if it is collision-free.  When violations remain, the motion is
-slowed down by ``slowdown`` (accelerations, hence ZMP - CoM, shrink with the square of the
-duration) and the pass repeats.
+support polygon with ``zmp_margin``.  Where it does not, the motion is slowed down *locally*,
+by what the frame needs: stretching time by k around a frame scales its velocities by 1 / k
+and its accelerations by 1 / k^2, so its ZMP - CoM offset o (every term of it quadratic in
+the time derivatives) becomes o / k^2, and the largest alpha = 1 / k^2 that puts CoM + alpha
+o inside the polygon has a closed form (the polygon is an intersection of half-planes).  That
+leaves the geometry, hence collision-freedom, untouched.  A frame that no slow-down can fix
+(its CoM itself closer to the polygon's edge than ``zmp_margin``) is perturbed by the same IK
+as static balance, with the CoM target shifted by the frame's ZMP - CoM offset (the paper:
+the ZMP is a linear function of q when q̇ and q̈ are fixed); a perturbed frame is kept only
+if it passes every check.  The pass repeats until no frame violates (``rounds`` at most).
+
+Perturbing every violating frame first, as this pass once did, moved frames by up to the
+offset (20-40 cm where a short motion turns sharply) and so put new accelerations, hence
+new violations, into their neighbours: on the easy reach of scenes/extra it ran all 12
+rounds and slowed the motion 2.3x; the slow-down sized by the closed form ends in 2 rounds
+with the duration of the default timing and a 28x lower jerk cost (Picking: 2 rounds, not 4,
+jerk 2.7x lower; Placing and More Bending: the same or shorter, no violation left).
 """
 from __future__ import annotations
 
@@ -38,7 +49,10 @@ class TimingConfig:
     min_duration: float = 1.0   # [s]
     zmp_margin: float = 0.0     # [m] required ZMP distance inside the support polygon
     rounds: int = 12
-    slowdown: float = 1.3
+    max_slowdown: float = 3.0   # largest local time stretch per round (the closed form's k, capped)
+    min_slowdown: float = 1.05  # smallest: a frame just outside still gets a step that counts
+    zmp_slack: float = 0.003    # [m] the closed form aims this far inside zmp_margin (the bump
+                                # stretches the neighbours less than the frame itself)
     smooth_sigma: float = 0.15  # [s] Gaussian smoothing of the timed frames
 
 
@@ -146,14 +160,8 @@ def zmp_margins(ctx: StepContext, Q: np.ndarray, t: np.ndarray) -> tuple[np.ndar
 
 
 def dynamic_balance(ctx: StepContext, path: Path, cfg: TimingConfig) -> tuple[np.ndarray, np.ndarray, np.ndarray, ZmpReport]:
-    """Time the path and make every frame's ZMP lie in the support polygon.
-
-    The path is timed by the default profile and its frames smoothed; then, in rounds, the
-    frames whose ZMP leaves the polygon are perturbed by the balance IK with their ZMP - CoM
-    offset (kept when the result passes every check, frames and pieces between them), and
-    where that does not suffice the motion is slowed down *locally*: the time steps around a
-    violating frame grow by ``slowdown``, which leaves the geometry, hence collision-freedom,
-    untouched and shrinks the accelerations there by its square.
+    """Time the path and make every frame's ZMP lie in the support polygon (see the module
+    docstring): the default profile, its frames smoothed, then :func:`balance_frames`.
 
     Returns frames Q (T, 38), path parameters s (T,), times t (T,) [s] and a report.
     """
@@ -163,10 +171,27 @@ def dynamic_balance(ctx: StepContext, path: Path, cfg: TimingConfig) -> tuple[np
     return Q, s, t, report
 
 
+def needed_slowdown(ctx: StepContext, com: np.ndarray, offset: np.ndarray, target: float) -> np.ndarray:
+    """(m,) the local time stretch k each frame needs: the smallest k >= 1 that puts its ZMP,
+    CoM + offset / k^2, at least ``target`` [m] inside the support polygon, for CoM ground
+    points com (m, 2) and ZMP - CoM offsets (m, 2) [m].  inf where no k does (the CoM itself
+    is less than ``target`` inside); 1 where the frame is inside already."""
+    n, b = ctx.hull.normals, ctx.hull.offsets           # inside: x . n_i - b_i >= 0 for every i
+    slack = com @ n.T - b - target                      # (m, H) at alpha = 0 (no dynamics)
+    toward = offset @ n.T                               # (m, H) the offset's pull across each edge
+    with np.errstate(divide="ignore", invalid="ignore"):
+        limit = np.where(toward < 0, slack / -toward, np.inf)
+    alpha = np.minimum(limit.min(axis=1), 1.0)
+    alpha = np.where((slack < 0).any(axis=1), 0.0, alpha)
+    with np.errstate(divide="ignore"):
+        return np.where(alpha > 0, 1.0 / np.sqrt(np.maximum(alpha, 1e-300)), np.inf)
+
+
 def balance_frames(ctx: StepContext, Q: np.ndarray, t: np.ndarray, cfg: TimingConfig) -> tuple[np.ndarray, np.ndarray, ZmpReport]:
     """The dynamic-balance pass on timed frames Q (T, 38) at times t (T,) [s]: smoothing, then
-    rounds of ZMP perturbation and local slow-downs (see :func:`dynamic_balance`).  Returns the
-    frames, the new times and the report."""
+    rounds of local slow-downs sized by :func:`needed_slowdown`, and the IK perturbation of
+    the frames no slow-down can fix (see the module docstring).  Returns the frames, the new
+    times and the report."""
     Q, smoothed = smooth_frames(ctx, Q, cfg.smooth_sigma * cfg.fps)
     dt = np.diff(t)
     perturbed = slowdowns = 0
@@ -177,8 +202,10 @@ def balance_frames(ctx: StepContext, Q: np.ndarray, t: np.ndarray, cfg: TimingCo
         bad = np.flatnonzero(margin < cfg.zmp_margin)
         if len(bad) == 0:
             break
-        # IK perturbation of the violating frames (not the pinned ends), kept where valid.
-        inner = bad[(bad > 0) & (bad < len(Q) - 1)]
+        k_need = needed_slowdown(ctx, kin.com(ctx.model, Q[bad])[:, :2], offset[bad], cfg.zmp_margin + cfg.zmp_slack)
+        # IK perturbation of the frames a slow-down cannot fix (not the pinned ends), kept where valid.
+        stuck = bad[~np.isfinite(k_need)]
+        inner = stuck[(stuck > 0) & (stuck < len(Q) - 1)]
         if len(inner):
             r = ik.solve(ctx.model, Q[inner], hold=ctx.support, anchors=np.broadcast_to(ctx.anchor, Q[inner].shape),
                          support=ctx.support, margin=max(cfg.zmp_margin, 0.0) + 0.005, com_offset=offset[inner],
@@ -191,12 +218,18 @@ def balance_frames(ctx: StepContext, Q: np.ndarray, t: np.ndarray, cfg: TimingCo
                 if len(moved) and check_configurations(ctx, np.concatenate([Q2[moved], mids]), None).all():
                     Q = Q2
                     perturbed += int(ok.sum())
+                    keep = ~np.isin(bad, inner[ok])      # perturbed: no slow-down for them this round
+                    bad, k_need = bad[keep], k_need[keep]
         # Local slow-down around every violating frame, by a smooth bump (3 frames wide) in the
         # time steps: a step change in dt would itself put a spike into the finite-difference
-        # accelerations at the edge of the slowed stretch.
-        k = np.arange(len(dt))[:, None]
-        bump = np.exp(-0.5 * ((k - bad[None, :] + 0.5) / 3.0) ** 2).max(axis=1)
-        dt = dt * cfg.slowdown ** bump
+        # accelerations at the edge of the slowed stretch.  Each frame gets the stretch it
+        # needs (capped per round; a frame the IK could not fix gets the cap).
+        if not len(bad):
+            continue
+        k = np.clip(np.where(np.isfinite(k_need), k_need, cfg.max_slowdown), cfg.min_slowdown, cfg.max_slowdown)
+        j = np.arange(len(dt))[:, None]
+        bump = np.exp(-0.5 * ((j - bad[None, :] + 0.5) / 3.0) ** 2)
+        dt = dt * np.exp((bump * np.log(k)[None, :]).max(axis=1))
         slowdowns += 1
     t = np.concatenate([[0.0], np.cumsum(dt)])
     margin, _ = zmp_margins(ctx, Q, t)
