@@ -119,9 +119,10 @@ bench-scaling: install
 	$(BIN)/python benchmarks/bench_scaling.py --cmu $(SHARED)/cmu --out $(BENCH_OUT)/scaling \
 	  --json $(BENCH_OUT)/scaling.json --png docs/img/scaling.png
 
-# The rest, stage by stage: planning, blend stages, mocap, rendering.
+# The rest, stage by stage: planning, blend stages, mocap, rendering; the ZMP pass against its old rule.
 bench-stages: install
 	$(BIN)/python benchmarks/run_all.py plan blend mocap render
+	$(BIN)/python benchmarks/bench_zmp.py --seeds 5
 
 # humo's planner against OMPL RRT-Connect, whole body (tens of minutes).
 bench-ompl: install
