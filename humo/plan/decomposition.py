@@ -51,7 +51,13 @@ class DecompositionConfig:
                                                        ("A1+A2+A3", "A5", "A4"))
     first_iterations: int = 1500      # RRT extensions of step 1 per attempt, first round
     step_iterations: int = 1000       # RRT extensions of a later step per attempt, first round
-    step: float = 0.25                # RRT extension [m of body travel]
+    # RRT extension [m of body travel].  A line is checked in chunks, and a blocked one stops
+    # at its first invalid chunk, so a long step costs little where it is blocked and buys a
+    # lot where it is not.  CPU medians over 6 seeds (plan, this machine), 0.25 -> 1.0 m:
+    # Picking 0.97 -> 0.63 s, Placing 2.18 -> 0.63 s, More Bending 8.5 -> 2.3 s, Walk & Bend
+    # 5.2 -> 2.5 s, all 6/6 solved, motion durations alike; 2.0 m was no better (More Bending
+    # 3.3 s).
+    step: float = 1.0
     goal_bias: float = 0.1
     perturbations: int = 1            # path perturbations of M_(k-1) before changing order
     max_orders: int = 8               # decompositions ranked (the alternatives not counted)
