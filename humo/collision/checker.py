@@ -70,7 +70,9 @@ class Checker:
         self.resolution = float(resolution)
         self.floor_z = float(scene.floor_z)
         self.names = tuple(o.name for o in scene.obstacles)
-        tris = np.concatenate([np.asarray(o.mesh.triangles, float) for o in scene.obstacles])
+        # vertices[faces] rather than mesh.triangles, which trimesh would keep cached on every
+        # mesh (72 bytes a triangle for the life of the scene).
+        tris = np.concatenate([np.asarray(o.mesh.vertices, float)[np.asarray(o.mesh.faces)] for o in scene.obstacles])
         owner = np.concatenate([np.full(len(o.mesh.faces), k) for k, o in enumerate(scene.obstacles)])
         import hashlib
 
@@ -86,7 +88,7 @@ class Checker:
         rlo, rhi = lo_b - reach, hi_b + reach
         rlo[2] = max(rlo[2], self.floor_z - 0.1)
         self.region = (rlo, rhi)
-        digest = hashlib.sha256(np.ascontiguousarray(tris).tobytes()).hexdigest()[:32]
+        digest = hashlib.sha256(np.ascontiguousarray(tris)).hexdigest()[:32]  # the buffer itself: no bytes copy
         self.tri = TriangleSet(tris, owner, cache_key=digest, cache_dir=cache_dir,
                                region=(rlo - REGION_PAD, rhi + REGION_PAD))
         from trimesh.ray.ray_pyembree import RayMeshIntersector

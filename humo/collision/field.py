@@ -37,13 +37,21 @@ log = logging.getLogger(__name__)
 
 UNIT = 1e-4            # [m] per stored count
 FORMAT_VERSION = 5
-MAX_VOXELS = 16_000_000
+#: Voxels at most.  The exact EDT costs about 90 ns a voxel (scipy's feature transform), so
+#: this bounds the cold build; near-surface throughput hardly depends on it (Walk & Bend,
+#: configurations per CPU second near start and goal: 134k at 16 M voxels, h = 14.2 mm;
+#: 127k at 8 M; 116k at 4 M, h = 22.6 mm), because the checker's 1 cm corner samples and
+#: the exact narrow phase decide what the field leaves open either way.
+MAX_VOXELS = 4_000_000
 #: [m] the coarsest spacing worth a dense field: a region needing coarser voxels (a whole
 #: building's floor) gets no field, and every capsule goes to the exact narrow phase.
 MAX_SPACING = 0.05
 #: Surface samples at most (about 60 bytes each while binning): obstacle triangles far
 #: larger than the grid spacing (a 100 m slab at h = 1 cm) would need billions.
 MAX_SAMPLES = 40_000_000
+#: Surface-sample spacing as a fraction of h: the covering radius rho (about this times h)
+#: enters every lower bound, and the sample count grows as its inverse square.
+SAMPLE_SPACING = 0.5
 
 
 @dataclass(frozen=True, eq=False)
@@ -200,21 +208,35 @@ def surface_samples(tris: np.ndarray, spacing: float, origin: np.ndarray | None 
     t = np.asarray(tris, float)
     if origin is not None:
         t = t - np.asarray(origin, float)
+    corners, start, step, count, rho = _lattice_rows(t, spacing)
+    if origin is None:
+        corners = np.unique(np.ascontiguousarray(corners).view(np.dtype((np.void, 24)))).view(float).reshape(-1, 3)
+    pts = _row_points(start.astype(np.float32), step.astype(np.float32), count)
+    if origin is not None:
+        return np.concatenate([corners.astype(np.float32), pts]), rho
+    return np.concatenate([corners, pts.astype(float)]), rho
+
+
+def _lattice_rows(t: np.ndarray, spacing: float):
+    """The lattice of :func:`surface_samples` for triangles t (T, 3, 3) [m], as rows:
+    (corners (3 T_small, 3) the vertices of the triangles whose edges are all <= spacing,
+    start (R, 3) the first point of each lattice row, step (R, 3) the step along it,
+    count (R,) int64 its points, rho [m] the covering radius).  Row r holds the points
+    start_r + j step_r, j < count_r: a row costs two (R, 3) arrays where points cost (S, 3)."""
     if len(t) == 0:
-        return np.zeros((0, 3), np.float32 if origin is not None else float), 0.0
+        z = np.zeros((0, 3))
+        return z, z, z, np.zeros(0, np.int64), 0.0
     e = np.stack([t[:, 2] - t[:, 1], t[:, 0] - t[:, 2], t[:, 1] - t[:, 0]], 1)  # edge opposite vertex k
     L2 = np.einsum("tek,tek->te", e, e)
     # A triangle whose edges are all <= spacing is covered by its vertices (any of its points
     # is within longest-edge / sqrt(3) of one): fine meshes need no lattice at all.
     small = L2.max(1) <= spacing * spacing
     corners = t[small].reshape(-1, 3)
-    if origin is None:
-        corners = np.unique(np.ascontiguousarray(corners).view(np.dtype((np.void, 24)))).view(float).reshape(-1, 3)
-    else:
-        corners = corners.astype(np.float32)
-    t, e, L2 = t[~small], e[~small], L2[~small]
+    rho_small = float(np.sqrt(L2[small].max()) / np.sqrt(3.0)) if small.any() else 0.0
+    t, L2 = t[~small], L2[~small]
     if len(t) == 0:
-        return corners, float(np.sqrt(L2.max()) if len(L2) else spacing) / np.sqrt(3.0)
+        z = np.zeros((0, 3))
+        return corners, z, z, np.zeros(0, np.int64), rho_small
     k = L2.argmax(1)  # the largest angle faces the longest edge
     i = np.arange(len(t))
     a, b, c = t[i, k], t[i, (k + 1) % 3], t[i, (k + 2) % 3]
@@ -232,24 +254,29 @@ def surface_samples(tris: np.ndarray, spacing: float, origin: np.ndarray | None 
     tri_r = np.repeat(i, rows)
     ii = np.arange(int(rows.sum())) - np.repeat(np.cumsum(rows) - rows, rows)
     nn, mm = n[tri_r], m[tri_r]
-    per_row = (mm * (nn - ii)) // nn + 1
-    total = int(per_row.sum()) + len(corners)
+    count = (mm * (nn - ii)) // nn + 1
+    total = int(count.sum()) + len(corners)
     if total > MAX_SAMPLES:
         from humo.errors import ConfigError
 
         raise ConfigError(f"the obstacles' triangles need {total:,} surface samples at a spacing of "
                           f"{spacing * 1e3:.1f} mm, more than {MAX_SAMPLES:,}: the obstacles are too large "
                           f"for the scene's bounds (split large faces, or shrink the obstacles)")
-    tri = np.repeat(tri_r, per_row)
-    jj = np.arange(int(per_row.sum())) - np.repeat(np.cumsum(per_row) - per_row, per_row)
-    u = (np.repeat(ii, per_row) / n[tri]).astype(np.float32)[:, None]
-    v = (jj / m[tri]).astype(np.float32)[:, None]
-    # float32 is plenty to find a point's voxel: its rounding (< 1e-6 m here) is far below rho.
-    pts = a.astype(np.float32)[tri] + u * ab.astype(np.float32)[tri] + v * ac.astype(np.float32)[tri]
-    rho = max(rho, spacing / np.sqrt(3.0)) + 1e-6
-    if origin is not None:
-        return np.concatenate([corners, pts]), rho
-    return np.concatenate([corners, pts.astype(float)]), rho
+    start = a[tri_r] + (ii / nn)[:, None] * ab[tri_r]
+    rstep = ac[tri_r] / mm[:, None]
+    rho = max(rho, spacing / np.sqrt(3.0), rho_small) + 1e-6
+    return corners, start, rstep, count, rho
+
+
+def _row_points(start: np.ndarray, step: np.ndarray, count: np.ndarray) -> np.ndarray:
+    """The points (sum(count), 3) start_r + j step_r, j < count_r, of rows (R, 3), (R, 3),
+    (R,), in the dtype of start."""
+    row = np.repeat(np.arange(len(count)), count)
+    j = (np.arange(len(row)) - np.repeat(np.cumsum(count) - count, count)).astype(start.dtype)
+    pts = np.take(step, row, axis=0)
+    pts *= j[:, None]
+    pts += np.take(start, row, axis=0)
+    return pts
 
 
 #: [m] triangles that cross the field's box are split until their edges are at most this
@@ -266,13 +293,19 @@ def clip_to_box(tris: np.ndarray, lo: np.ndarray, hi: np.ndarray, max_edge: floa
     t = np.asarray(tris, float)
     done = []
     while len(t):
-        tlo, thi = t.min(1), t.max(1)
-        t = t[np.all((thi >= lo) & (tlo <= hi), axis=1)]
-        tlo, thi = t.min(1), t.max(1)
-        e = np.stack([t[:, 1] - t[:, 0], t[:, 2] - t[:, 1], t[:, 0] - t[:, 2]], 1)
-        long = (np.einsum("tek,tek->te", e, e).max(1) > max_edge * max_edge) & \
-            ~np.all((tlo >= lo) & (thi <= hi), axis=1)
-        done.append(t[~long])
+        tlo, thi = _tri_bounds(t)
+        meet = np.all((thi >= lo) & (tlo <= hi), axis=1)
+        # Only triangles that cross a face of the box can need splitting: test edges on those.
+        cross = meet & ~np.all((tlo >= lo) & (thi <= hi), axis=1)
+        c = np.flatnonzero(cross)
+        tc = t[c]
+        e2 = np.zeros(len(c))
+        for i, j in ((1, 0), (2, 1), (0, 2)):
+            d = tc[:, i] - tc[:, j]
+            np.maximum(e2, np.einsum("tk,tk->t", d, d), out=e2)
+        long = np.zeros(len(t), bool)
+        long[c[e2 > max_edge * max_edge]] = True
+        done.append(t[meet & ~long])
         t = t[long]
         if len(t):
             a, b, c = t[:, 0], t[:, 1], t[:, 2]
@@ -312,13 +345,13 @@ def build(tris: np.ndarray, solids, lo: np.ndarray, hi: np.ndarray, h_min: float
         return NoField()
     tris = np.asarray(tris, float)
     top = origin + (np.array(shape) - 1) * h               # the last voxel centre
-    tlo, thi = tris.min(1), tris.max(1)
+    tlo, thi = _tri_bounds(tris)
     near = np.all((thi >= origin - h) & (tlo <= top + h), axis=1)
     beyond = np.concatenate([(tlo < origin).any(0), (thi > top).any(0)]) if len(tris) else np.zeros(6, bool)
     tris = tris[near]
     key = hashlib.sha256()
     key.update(f"field v{FORMAT_VERSION} {shape} {h:.9f} {origin.tolist()} {beyond.tolist()}".encode())
-    key.update(np.ascontiguousarray(tris, dtype=np.float64).tobytes())
+    key.update(np.ascontiguousarray(tris, dtype=np.float64))  # the buffer itself: no bytes copy
     key.update(b"solids" if solids is not None else b"surfaces")
     if solids is not None:
         key.update(solids.digest().encode())
@@ -326,26 +359,102 @@ def build(tris: np.ndarray, solids, lo: np.ndarray, hi: np.ndarray, h_min: float
     shape_ok = lambda z: z["counts"].shape == shape  # noqa: E731  (a foreign file of the same name)
 
     def compute() -> dict:
-        pts, rho = surface_samples(clip_to_box(tris, origin - h, top + h), 0.5 * h, origin)
         marked = np.zeros(shape, bool)
-        idx = np.floor(pts * np.float32(1.0 / h) + np.float32(0.5)).astype(np.int32)  # nearest voxel centre
-        ok = np.all((idx >= 0) & (idx < np.array(shape, np.int32)), axis=1)
-        idx = idx[ok].astype(np.intp)
-        marked.reshape(-1)[(idx[:, 0] * shape[1] + idx[:, 1]) * shape[2] + idx[:, 2]] = True
+        rho = _mark_surfaces(marked, clip_to_box(tris, origin - h, top + h), origin, h)
         if solids is not None:
             _fill_solids(marked, origin, h, solids)
-        if marked.any():
-            e = ndimage.distance_transform_edt(~marked, sampling=h)
-        else:
-            e = np.full(shape, 65535 * UNIT)
-        counts = np.minimum(np.floor(e / UNIT), 65535).astype(np.uint16)  # floor keeps it a lower value
-        return {"counts": counts, "rho": np.float64(rho)}
+        return {"counts": edt_counts(marked, h), "rho": np.float64(rho)}
 
     arrays, cached = _cached(f"field-{digest[:32]}", compute, cache_dir, check=shape_ok, what="field cache")
     counts = arrays["counts"]
     counts.setflags(write=False)
     return DistanceField(origin, h, counts, float(arrays["rho"]), time.perf_counter() - t0, cached=cached,
                          clipped=tuple(bool(b) for b in beyond))
+
+
+def _tri_bounds(t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Bounding boxes (lo (T, 3), hi (T, 3)) of triangles (T, 3, 3): elementwise over the
+    three vertices, several times faster than a reduction over axis 1."""
+    v0, v1, v2 = t[:, 0], t[:, 1], t[:, 2]
+    return np.minimum(np.minimum(v0, v1), v2), np.maximum(np.maximum(v0, v1), v2)
+
+
+def _mark_surfaces(marked: np.ndarray, tris: np.ndarray, origin: np.ndarray, h: float) -> float:
+    """Mark (in place) the voxels of ``marked`` (nx, ny, nz) bool whose centre is the nearest
+    one to a surface sample of triangles (T, 3, 3) [m] (:func:`surface_samples`, spacing
+    SAMPLE_SPACING h); returns the samples' covering radius rho [m].
+
+    The lattice rows are formed in voxel units (offset by half a voxel, so that the floor of
+    a point is its nearest centre's index) and in float32 (rounding below 1e-6 voxels within
+    a few hundred voxels); points are made in slices of rows, so that memory stays bounded."""
+    shape = marked.shape
+    flat = marked.reshape(-1)
+    t = (np.asarray(tris, float) - np.asarray(origin, float)) * (1.0 / h) + 0.5
+    corners, start, step, count, rho = _lattice_rows(t, SAMPLE_SPACING)
+    rho = rho * h + 1e-6  # float32 rounding of the points: far below this
+    lim = np.array(shape, np.uint32)
+
+    def mark(p: np.ndarray) -> None:
+        idx = np.floor(p, out=p).astype(np.int32)
+        u = idx.view(np.uint32)  # negative indices wrap to huge values: one comparison each
+        ok = (u[:, 0] < lim[0]) & (u[:, 1] < lim[1]) & (u[:, 2] < lim[2])
+        idx = idx[ok]
+        if marked.size < 2**31:  # int32 flat ids: half the memory traffic of intp
+            f = (idx[:, 0] * np.int32(shape[1]) + idx[:, 1]) * np.int32(shape[2]) + idx[:, 2]
+        else:
+            idx = idx.astype(np.intp)
+            f = (idx[:, 0] * shape[1] + idx[:, 1]) * shape[2] + idx[:, 2]
+        flat[f] = True
+
+    if len(corners):
+        mark(corners.astype(np.float32))
+    start, step = start.astype(np.float32), step.astype(np.float32)
+    ends = np.cumsum(count)
+    per = 1 << 22  # points per slice
+    r0 = 0
+    while r0 < len(count):
+        r1 = max(r0 + 1, int(np.searchsorted(ends, (ends[r0 - 1] if r0 else 0) + per, side="right")))
+        mark(_row_points(start[r0:r1], step[r0:r1], count[r0:r1]))
+        r0 = r1
+    return rho
+
+
+#: voxels per slab of :func:`edt_counts`' distance pass (its int64 / float64 temporaries)
+EDT_SLAB = 1 << 20
+
+
+def edt_counts(marked: np.ndarray, h: float) -> np.ndarray:
+    """The exact Euclidean distance transform of ``marked`` (nx, ny, nz) bool (distance [m]
+    from each voxel centre to the nearest marked one, spacing h [m]) as uint16 counts of
+    UNIT, rounded down (so a stored value is never above the distance), at most 65535.
+
+    scipy's feature transform gives the nearest marked voxel's index; the distances are
+    formed from it here slab by slab in integers (exact), instead of scipy's float64
+    (3, nx, ny, nz) temporaries: about 0.4 s and 1 GB less at 16 M voxels."""
+    shape = marked.shape
+    if not marked.any():
+        return np.full(shape, 65535, np.uint16)
+    ft = ndimage.distance_transform_edt(~marked, return_distances=False, return_indices=True)  # (3, nx, ny, nz) int32
+    out = np.empty(shape, np.uint16)
+    nx, ny, nz = shape
+    rows = max(1, EDT_SLAB // (ny * nz))
+    J = np.arange(ny, dtype=np.int64)[:, None]
+    K = np.arange(nz, dtype=np.int64)[None, :]
+    scale = h / UNIT
+    for i0 in range(0, nx, rows):
+        i1 = min(nx, i0 + rows)
+        I = np.arange(i0, i1, dtype=np.int64)[:, None, None]
+        d = ft[0, i0:i1] - I
+        d2 = d * d
+        d = ft[1, i0:i1] - J
+        d2 += d * d
+        d = ft[2, i0:i1] - K
+        d2 += d * d
+        e = np.sqrt(d2) * scale          # [counts], float64: floor below keeps it a lower value
+        np.floor(e, out=e)
+        np.minimum(e, 65535.0, out=e)
+        out[i0:i1] = e
+    return out
 
 
 def _fill_solids(marked: np.ndarray, origin: np.ndarray, h: float, solids) -> None:

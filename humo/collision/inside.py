@@ -41,14 +41,16 @@ class Solids:
         self.part = np.asarray(part, np.int64)
         self.solid = self.part >= 0
         self.n_parts = int(self.part.max()) + 1 if self.solid.any() else 0
-        v = np.asarray(mesh.vertices) if self.solid.all() else np.asarray(mesh.triangles)[self.solid].reshape(-1, 3)
+        v = np.asarray(mesh.vertices)
+        if not self.solid.all():  # vertices[faces], not mesh.triangles (which trimesh would cache)
+            v = v[np.asarray(mesh.faces)[self.solid]].reshape(-1, 3)
         self.bounds = (v.min(0), v.max(0))
         self._normals = np.asarray(mesh.face_normals)
 
     def digest(self) -> str:
         h = hashlib.sha256()
-        h.update(np.ascontiguousarray(self.mesh.vertices, float).tobytes())
-        h.update(np.ascontiguousarray(self.mesh.faces, np.int64).tobytes())
+        h.update(np.ascontiguousarray(self.mesh.vertices, float))  # buffers: no bytes copies
+        h.update(np.ascontiguousarray(self.mesh.faces, np.int64))
         h.update(self.part.tobytes())
         return h.hexdigest()
 

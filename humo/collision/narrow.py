@@ -50,6 +50,13 @@ def _centre_distance(P: np.ndarray, D: np.ndarray, center: np.ndarray, it: np.nd
     return np.sqrt(x * x + y * y + z * z)
 
 
+def _tri_bounds(t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Bounding boxes (lo (T, 3), hi (T, 3)) of triangles (T, 3, 3), elementwise over the
+    vertices (a reduction over axis 1 is several times slower)."""
+    v0, v1, v2 = t[:, 0], t[:, 1], t[:, 2]
+    return np.minimum(np.minimum(v0, v1), v2), np.maximum(np.maximum(v0, v1), v2)
+
+
 def cell_size(lo: np.ndarray, hi: np.ndarray, tlo: np.ndarray, thi: np.ndarray, g: float) -> float:
     """``g`` [m], or the smallest of g * 1.25^k that keeps the triangles' boxes (tlo, thi)
     (T, 3) within MAX_ENTRIES entries of the grid over [lo, hi] (or two per triangle, for a
@@ -190,38 +197,74 @@ class _Grid:
         return np.unique(self.ids[offs])
 
 
-class TriangleSet:
-    """All obstacle triangles (T, 3, 3) [m] with ``owner`` (T,) obstacle index.
+def _may_reach(ts: _Tris, P, Q, R, it, tri) -> np.ndarray:
+    """(n,) bool, False where segment it (of P, Q (K, 3)) is proven farther than R[it] from
+    triangle tri (of ``ts``): by the gap between their bounding boxes, or by both end points lying on
+    one side of the triangle's plane, farther than R + plane_dev from it (long slivers and
+    large faces, whose bounding spheres say little)."""
+    Rp = R[it] + TOUCH_PAD
+    g2 = np.zeros(len(it))
+    for k in range(3):
+        p, q = P[:, k][it], Q[:, k][it]
+        g = np.maximum(np.maximum(ts.box_lo[k][tri] - np.maximum(p, q), np.minimum(p, q) - ts.box_hi[k][tri]), 0.0)
+        g2 += g * g
+    hp = hq = 0.0
+    for k in range(3):
+        nk, ak = ts.normal[k][tri], ts.a[k][tri]
+        hp = hp + nk * (P[:, k][it] - ak)
+        hq = hq + nk * (Q[:, k][it] - ak)
+    off_plane = (hp * hq > 0.0) & (np.minimum(np.abs(hp), np.abs(hq)) > Rp + ts.plane_dev[tri])
+    return (g2 <= Rp * Rp) & ~off_plane
 
-    ``region``: (lo (3,), hi (3,)) [m], the box queries keep to (the body's reach); the fine
-    and coarse grids cover it and hold only the triangles that meet it.  None: the whole
-    mesh."""
 
-    def __init__(self, tris: np.ndarray, owner: np.ndarray, fine: float = 0.04, coarse: float = 0.16,
-                 cache_key: str | None = None, cache_dir=None, region=None):
-        tris = np.asarray(tris, float)
-        self.tris = tris
+class _Tris:
+    """The per-triangle arrays of the exact kernels, for triangles (n, 3, 3) [m] float64 with
+    ``owner`` (n,) obstacle index: a, ab, ac (each three (n,) arrays: vertex a and the edges
+    to b and c), ``center`` (n, 3) the centroid and ``radius`` (n,) the bounding sphere
+    about it, ``box_lo``, ``box_hi`` (three (n,) arrays each) the bounding box, ``normal``
+    (three (n,)) the unit normal (0 for a degenerate triangle, which proves nothing) and
+    ``plane_dev`` (n,) how far the vertices lie off that plane (rounding, or a sliver's
+    ill-defined normal).  About 190 bytes a triangle, so it is built for the triangles
+    queries can reach, not for a whole building."""
+
+    def __init__(self, tris: np.ndarray, owner: np.ndarray):
+        self.n = len(tris)
         self.owner = np.asarray(owner, np.int64)
-        self.a = tuple(np.ascontiguousarray(tris[:, 0, k]) for k in range(3))
-        self.ab = tuple(np.ascontiguousarray(tris[:, 1, k] - tris[:, 0, k]) for k in range(3))
-        self.ac = tuple(np.ascontiguousarray(tris[:, 2, k] - tris[:, 0, k]) for k in range(3))
         v0, v1, v2 = tris[:, 0], tris[:, 1], tris[:, 2]  # elementwise: reductions over axis 1 are slow
+        e1, e2 = v1 - v0, v2 - v0
+        self.a = tuple(np.ascontiguousarray(v0[:, k]) for k in range(3))
+        self.ab = tuple(np.ascontiguousarray(e1[:, k]) for k in range(3))
+        self.ac = tuple(np.ascontiguousarray(e2[:, k]) for k in range(3))
         c = (v0 + v1 + v2) / 3.0
         self.center = c
         self.radius = np.sqrt(np.maximum(np.maximum(((v0 - c) ** 2).sum(1), ((v1 - c) ** 2).sum(1)), ((v2 - c) ** 2).sum(1)))
         tlo, thi = np.minimum(np.minimum(v0, v1), v2), np.maximum(np.maximum(v0, v1), v2)
         self.box_lo = tuple(np.ascontiguousarray(tlo[:, k]) for k in range(3))
         self.box_hi = tuple(np.ascontiguousarray(thi[:, k]) for k in range(3))
-        # Unit normals; a degenerate triangle gets 0, which proves nothing (h = 0 on both ends).
-        n = np.cross(v1 - v0, v2 - v0)
+        n = np.cross(e1, e2)
         ln = np.sqrt((n * n).sum(1))
-        n = n / np.where(ln > 0.0, ln, 1.0)[:, None]
+        n /= np.where(ln > 0.0, ln, 1.0)[:, None]
         self.normal = tuple(np.ascontiguousarray(n[:, k]) for k in range(3))
-        # How far the vertices lie off that plane: rounding, or a sliver's ill-defined normal.
-        self.plane_dev = np.maximum(np.abs((n * (v1 - v0)).sum(1)), np.abs((n * (v2 - v0)).sum(1)))
-        lo, hi = tlo.min(0) - 1e-6, thi.max(0) + 1e-6
+        self.plane_dev = np.maximum(np.abs((n * e1).sum(1)), np.abs((n * e2).sum(1)))
+
+
+class TriangleSet:
+    """All obstacle triangles (T, 3, 3) [m] with ``owner`` (T,) obstacle index.
+
+    ``region``: (lo (3,), hi (3,)) [m], the box queries keep to (the body's reach); the fine
+    and coarse grids cover it and hold only the triangles that meet it (``near``, global
+    ids), and the kernels' per-triangle arrays are built for those alone.  Queries that
+    leave the region go to a grid of every triangle with arrays of its own, both built on
+    first need.  None: the whole mesh."""
+
+    def __init__(self, tris: np.ndarray, owner: np.ndarray, fine: float = 0.04, coarse: float = 0.16,
+                 cache_key: str | None = None, cache_dir=None, region=None):
+        tris = np.asarray(tris, float)
+        self.owner = np.asarray(owner, np.int64)
+        self.n_total = len(tris)
+        tlo, thi = _tri_bounds(tris)
+        lo, hi = (tlo.min(0) - 1e-6, thi.max(0) + 1e-6) if len(tris) else (np.zeros(3), np.zeros(3))
         self.lo, self.hi = lo, hi
-        self._tlo, self._thi = tlo, thi
         glo, ghi = lo, hi
         self.rlo, self.rhi = lo, hi          # a query box inside this one needs no far grid
         if region is not None:
@@ -230,23 +273,29 @@ class TriangleSet:
             ghi = np.maximum(np.minimum(self.rhi, hi), glo + 1e-3)
         self.glo, self.ghi = glo, ghi        # the box the fine and coarse grids cover
         near = np.flatnonzero(np.all((thi >= glo) & (tlo <= ghi), axis=1))
-        self.near = near                     # the triangles in those grids
+        self.near = near                     # the triangles in those grids (global ids)
         self.far = len(near) < len(tris)     # some triangles only in the far grid
         ntlo, nthi = tlo[near], thi[near]
+        del tlo, thi
+        # The region's arrays and grids use local ids 0..len(near)-1 (near[i] is global).
+        self._set = _Tris(tris[near] if self.far else tris, self.owner[near])
+        # What the far grid needs, kept only when some triangles lie beyond the region.
+        self._tris_all = tris if self.far else None
+        self._all = None
         fine = cell_size(glo, ghi, ntlo, nthi, fine)
         coarse = cell_size(glo, ghi, ntlo, nthi, max(coarse, fine))
         self._far_grid = None
         from humo.collision.field import cached_arrays
 
         def build_fine():
-            return _Grid(glo, ghi, ntlo, nthi, fine, index=near).arrays()
+            return _Grid(glo, ghi, ntlo, nthi, fine).arrays()
 
         key = None
         if cache_key:
             box = hashlib.sha256(np.concatenate([glo, ghi]).tobytes()).hexdigest()[:12]
-            key = f"grid-{fine}-{cache_key}-{box}"
+            key = f"grid-local-{fine}-{cache_key}-{box}"  # local ids (an older cache held global ones)
         arrays = cached_arrays(key, build_fine, cache_dir) if key else None
-        self._fine = _Grid(glo, ghi, ntlo, nthi, fine, cached=arrays, index=near)
+        self._fine = _Grid(glo, ghi, ntlo, nthi, fine, cached=arrays)
         self._coarse_args = (glo, ghi, ntlo, nthi, coarse)
         self._coarse = None
         if self.far:
@@ -254,22 +303,35 @@ class TriangleSet:
                      "left out of its grids", len(near), len(tris), np.round(glo, 2).tolist(), np.round(ghi, 2).tolist())
 
     @property
+    def center(self) -> np.ndarray:
+        """Centroids (n, 3) [m] of the region's triangles (all triangles when none is in it):
+        points on the obstacles, for upper bounds of distances."""
+        return self._set.center if self._set.n or self._tris_all is None else self._all_set().center
+
+    @property
     def grids(self) -> list:
         """[fine, coarse]; the coarse grid (long-range queries: clearance, explain) is built
         on first use."""
         if self._coarse is None:
-            self._coarse = _Grid(*self._coarse_args[:5], index=self.near)
+            self._coarse = _Grid(*self._coarse_args[:5])
         return [self._fine, self._coarse]
+
+    def _all_set(self) -> _Tris:
+        if self._all is None:
+            self._all = _Tris(self._tris_all, self.owner)
+        return self._all
 
     @property
     def far_grid(self) -> _Grid:
         """A coarse grid of every triangle, for the queries that leave the region; built on
-        first need."""
+        first need, with the arrays of every triangle (``_all_set``)."""
         if self._far_grid is None:
-            g = cell_size(self.lo, self.hi, self._tlo, self._thi, self._coarse_args[4])
+            tlo, thi = _tri_bounds(self._tris_all)
+            g = cell_size(self.lo, self.hi, tlo, thi, self._coarse_args[4])
             log.info("narrow phase: a query left the reachable region; building a %.2f m grid of all %d triangles",
-                     g, len(self.tris))
-            self._far_grid = _Grid(self.lo, self.hi, self._tlo, self._thi, g)
+                     g, self.n_total)
+            self._far_grid = _Grid(self.lo, self.hi, tlo, thi, g)
+            self._all_set()
         return self._far_grid
 
     def _inside(self, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
@@ -278,23 +340,28 @@ class TriangleSet:
             return np.ones(lo.shape[:-1], bool)
         return np.all((lo >= self.rlo) & (hi <= self.rhi), axis=-1)
 
-    def __len__(self) -> int:
-        return len(self.tris)
+    def _arrays(self, grid: _Grid) -> _Tris:
+        """The per-triangle arrays that ``grid``'s ids index."""
+        return self._all if grid is self._far_grid else self._set
 
-    def candidates(self, p: np.ndarray, q: np.ndarray, R: float) -> np.ndarray:
-        """Triangle ids that may lie within R of segment [p, q] (a superset)."""
+    def __len__(self) -> int:
+        return self.n_total
+
+    def candidates(self, p: np.ndarray, q: np.ndarray, R: float) -> tuple[np.ndarray, _Tris]:
+        """Ids of the triangles that may lie within R of segment [p, q] (a superset), and
+        the arrays (:class:`_Tris`) they index."""
         lo = np.minimum(p, q) - R
         hi = np.maximum(p, q) + R
         if np.any(hi < self.lo) or np.any(lo > self.hi):
-            return np.zeros(0, np.int64)
+            return np.zeros(0, np.int64), self._set
         if not self._inside(lo, hi):
             cells, _ = self.far_grid.cells(lo, hi)
-            return self.far_grid.gather(cells)
+            return self.far_grid.gather(cells), self._all
         for grid in self.grids:
             n = np.prod(np.clip(np.floor((np.minimum(hi, self.hi) - np.maximum(lo, self.lo)) / grid.g) + 1, 1, None))
             if n <= 800 or grid is self.grids[-1]:
                 cells, _ = grid.cells(lo, hi)
-                return grid.gather(cells)
+                return grid.gather(cells), self._set
         raise AssertionError("unreachable")
 
     def batch_distance(self, P: np.ndarray, Q: np.ndarray, R: np.ndarray, max_cells: int = 600) -> np.ndarray:
@@ -311,6 +378,7 @@ class TriangleSet:
         if K == 0:
             return out
         for grid, items in self._grid_batches(P, Q, R, max_cells):
+            ts = self._arrays(grid)
             it, tri = grid.pairs(items, P[items], Q[items], R[items])
             if len(it) == 0:
                 continue
@@ -319,7 +387,7 @@ class TriangleSet:
             D = Q - P
             p = tuple(P[:, k][it] for k in range(3))
             d = tuple(D[:, k][it] for k in range(3))
-            c = tuple(self.center[:, k][tri] for k in range(3))
+            c = tuple(ts.center[:, k][tri] for k in range(3))
             L2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
             w = tuple(c[k] - p[k] for k in range(3))
             t = np.clip((w[0] * d[0] + w[1] * d[1] + w[2] * d[2]) / np.where(L2 > 0, L2, 1.0), 0.0, 1.0)
@@ -329,16 +397,16 @@ class TriangleSet:
             ub = np.minimum.reduceat(dc, first)  # a centroid lies on its triangle: an upper bound
             owner = it[first]
             bound = np.repeat(np.minimum(R[owner], ub), np.diff(np.r_[first, len(it)]))
-            keep = dc - self.radius[tri] <= bound
+            keep = dc - ts.radius[tri] <= bound
             it, tri = it[keep], tri[keep]
             if len(it) == 0:
                 continue
-            key = it * len(self.tris) + tri  # a triangle sits in several cells: drop repeats
+            key = it * ts.n + tri  # a triangle sits in several cells: drop repeats
             key.sort()
             key = key[np.r_[True, key[1:] != key[:-1]]]
-            it, tri = key // len(self.tris), key % len(self.tris)
+            it, tri = key // ts.n, key % ts.n
             sq = geo.seg_tri_sq(tuple(P[:, k][it] for k in range(3)), tuple(D[:, k][it] for k in range(3)),
-                                tuple(x[tri] for x in self.a), tuple(x[tri] for x in self.ab), tuple(x[tri] for x in self.ac))
+                                tuple(x[tri] for x in ts.a), tuple(x[tri] for x in ts.ab), tuple(x[tri] for x in ts.ac))
             first = np.flatnonzero(np.r_[True, it[1:] != it[:-1]])
             out[it[first]] = np.minimum(out[it[first]], np.sqrt(np.minimum.reduceat(sq, first)))
         out[out > R] = np.inf
@@ -386,53 +454,35 @@ class TriangleSet:
 
     def _touch_pass(self, items, P, Q, D, R, grid, out) -> None:
         """:meth:`batch_touch` for ``items`` through ``grid``, setting ``out[items]``."""
+        ts = self._arrays(grid)
         it, tri = grid.pairs(items, P[items], Q[items], R[items])
         if len(it) == 0:
             return
-        dc = _centre_distance(P, D, self.center, it, tri)
+        dc = _centre_distance(P, D, ts.center, it, tri)
         Rk = R[it]
         sure = dc <= Rk
         out[it[sure]] = True
-        band = ~out[it] & (dc - self.radius[tri] <= Rk + TOUCH_PAD)
+        band = ~out[it] & (dc - ts.radius[tri] <= Rk + TOUCH_PAD)
         it, tri = it[band], tri[band]
-        keep = self._may_reach(P, Q, R, it, tri)
+        keep = _may_reach(ts, P, Q, R, it, tri)
         it, tri = it[keep], tri[keep]
         if len(it) == 0:
             return
-        key = np.unique(it * len(self.tris) + tri)  # a triangle sits in several cells
-        it, tri = key // len(self.tris), key % len(self.tris)
+        key = np.unique(it * ts.n + tri)  # a triangle sits in several cells
+        it, tri = key // ts.n, key % ts.n
         sq = geo.seg_tri_sq(tuple(P[:, k][it] for k in range(3)), tuple(D[:, k][it] for k in range(3)),
-                            tuple(x[tri] for x in self.a), tuple(x[tri] for x in self.ab), tuple(x[tri] for x in self.ac))
+                            tuple(x[tri] for x in ts.a), tuple(x[tri] for x in ts.ab), tuple(x[tri] for x in ts.ac))
         out[it[np.sqrt(sq) <= R[it]]] = True
-
-    def _may_reach(self, P, Q, R, it, tri) -> np.ndarray:
-        """(n,) bool, False where segment it (of P, Q (K, 3)) is proven farther than R[it] from
-        triangle tri: by the gap between their bounding boxes, or by both end points lying on
-        one side of the triangle's plane, farther than R + plane_dev from it (long slivers and
-        large faces, whose bounding spheres say little)."""
-        Rp = R[it] + TOUCH_PAD
-        g2 = np.zeros(len(it))
-        for k in range(3):
-            p, q = P[:, k][it], Q[:, k][it]
-            g = np.maximum(np.maximum(self.box_lo[k][tri] - np.maximum(p, q), np.minimum(p, q) - self.box_hi[k][tri]), 0.0)
-            g2 += g * g
-        hp = hq = 0.0
-        for k in range(3):
-            nk, ak = self.normal[k][tri], self.a[k][tri]
-            hp = hp + nk * (P[:, k][it] - ak)
-            hq = hq + nk * (Q[:, k][it] - ak)
-        off_plane = (hp * hq > 0.0) & (np.minimum(np.abs(hp), np.abs(hq)) > Rp + self.plane_dev[tri])
-        return (g2 <= Rp * Rp) & ~off_plane
 
     def nearest_obstacles(self, p: np.ndarray, q: np.ndarray, R: float, n_obstacles: int) -> np.ndarray:
         """Exact distance from segment [p, q] to every obstacle (n_obstacles,), inf beyond R."""
         out = np.full(n_obstacles, np.inf)
-        ids = self.candidates(p, q, R)
+        ids, ts = self.candidates(p, q, R)
         if len(ids) == 0:
             return out
         d = q - p
         sq = geo.seg_tri_sq(tuple(p[k] for k in range(3)), tuple(d[k] for k in range(3)),
-                            tuple(x[ids] for x in self.a), tuple(x[ids] for x in self.ab), tuple(x[ids] for x in self.ac))
-        np.minimum.at(out, self.owner[ids], np.sqrt(sq))
+                            tuple(x[ids] for x in ts.a), tuple(x[ids] for x in ts.ab), tuple(x[ids] for x in ts.ac))
+        np.minimum.at(out, ts.owner[ids], np.sqrt(sq))
         out[out > R] = np.inf
         return out
