@@ -30,7 +30,7 @@ import trimesh
 
 from humo.collision import field as fieldmod
 from humo.collision.body import tables
-from humo.collision.geometry import seg_seg_sq
+from humo.collision.geometry import seg_seg_sq, tri_bounds
 from humo.collision.inside import Solids
 from humo.collision.narrow import TriangleSet
 from humo.model.kinematics import capsules_soa, pose_soa
@@ -52,6 +52,21 @@ REGION_PAD = 0.25
 #: Colliding configurations remembered per call, and calls remembered, for :meth:`blocked`.
 BLOCKED_PER_CALL = 4
 BLOCKED_CALLS = 64
+
+
+def _unit_normals(tris: np.ndarray) -> np.ndarray:
+    """Unit normals (T, 3) of triangles (T, 3, 3), (b - a) x (c - a) normalised; 0 for a
+    degenerate triangle (as trimesh gives them)."""
+    out = np.empty((len(tris), 3))
+    for s0 in range(0, len(tris), 1 << 18):  # slices: small temporaries
+        t = tris[s0:s0 + (1 << 18)]
+        n = np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0])
+        ln = np.sqrt(np.einsum("tk,tk->t", n, n))
+        ok = ln > 1e-12
+        n[ok] /= ln[ok, None]
+        n[~ok] = 0.0
+        out[s0:s0 + len(t)] = n
+    return out
 
 
 class Checker:
@@ -89,11 +104,18 @@ class Checker:
         rlo[2] = max(rlo[2], self.floor_z - 0.1)
         self.region = (rlo, rhi)
         digest = hashlib.sha256(np.ascontiguousarray(tris)).hexdigest()[:32]  # the buffer itself: no bytes copy
+        bounds = tri_bounds(tris)  # (T, 3) twice, for the narrow phase and the field
         self.tri = TriangleSet(tris, owner, cache_key=digest, cache_dir=cache_dir,
-                               region=(rlo - REGION_PAD, rhi + REGION_PAD))
+                               region=(rlo - REGION_PAD, rhi + REGION_PAD), bounds=bounds)
         from trimesh.ray.ray_pyembree import RayMeshIntersector
 
         everything = trimesh.util.concatenate([o.mesh for o in scene.obstacles])
+        # trimesh's ray queries with locations (the solids' winding counts) compute and cache
+        # the mesh's (T, 3, 3) triangles and unit face normals; hand it ``tris`` (the same
+        # values: its vertices[faces]) and normals computed once, rather than let it hold a
+        # second copy of the triangles (72 bytes a triangle, 420 MB for 5.8 M).
+        everything._cache["triangles"] = tris
+        everything.face_normals = _unit_normals(tris)
         solid = any(o.watertight for o in scene.obstacles)
         if solid or not self.tri.far:
             self._rays = RayMeshIntersector(everything)  # the Embree BVH over every obstacle
@@ -129,7 +151,7 @@ class Checker:
         lo[2] = max(lo[2], self.floor_z - 0.1)
         hi = np.maximum(hi, lo + 1e-3)
         try:
-            self.field = fieldmod.build(tris, self.solids, lo, hi, h_min=h_min, cache_dir=cache_dir)
+            self.field = fieldmod.build(tris, self.solids, lo, hi, h_min=h_min, cache_dir=cache_dir, bounds=bounds)
         except ConfigError as exc:
             raise ConfigError(f"{scene.path}: {exc}") from None
         self._blocked: deque = deque(maxlen=BLOCKED_CALLS)

@@ -33,6 +33,8 @@ from pathlib import Path
 import numpy as np
 from scipy import ndimage
 
+from humo.collision.geometry import tri_bounds
+
 log = logging.getLogger(__name__)
 
 UNIT = 1e-4            # [m] per stored count
@@ -49,6 +51,8 @@ MAX_SPACING = 0.05
 #: Surface samples at most (about 60 bytes each while binning): obstacle triangles far
 #: larger than the grid spacing (a 100 m slab at h = 1 cm) would need billions.
 MAX_SAMPLES = 40_000_000
+#: Triangles per slice of the field's clipping and sampling (bounds their temporaries)
+FIELD_SLICE = 200_000
 #: Surface-sample spacing as a fraction of h: the covering radius rho (about this times h)
 #: enters every lower bound, and the sample count grows as its inverse square.
 SAMPLE_SPACING = 0.5
@@ -293,7 +297,7 @@ def clip_to_box(tris: np.ndarray, lo: np.ndarray, hi: np.ndarray, max_edge: floa
     t = np.asarray(tris, float)
     done = []
     while len(t):
-        tlo, thi = _tri_bounds(t)
+        tlo, thi = tri_bounds(t)
         meet = np.all((thi >= lo) & (tlo <= hi), axis=1)
         # Only triangles that cross a face of the box can need splitting: test edges on those.
         cross = meet & ~np.all((tlo >= lo) & (thi <= hi), axis=1)
@@ -324,7 +328,7 @@ def grid_box(lo: np.ndarray, hi: np.ndarray, h_min: float) -> tuple[np.ndarray, 
 
 
 def build(tris: np.ndarray, solids, lo: np.ndarray, hi: np.ndarray, h_min: float = 0.01,
-          cache_dir: Path | None = None) -> DistanceField | NoField:
+          cache_dir: Path | None = None, bounds=None) -> DistanceField | NoField:
     """The field of triangles (T, 3, 3) [m] over the box [lo, hi] (3,) [m].
 
     Only the triangles that reach the box are sampled (a building far from the task costs
@@ -334,7 +338,8 @@ def build(tris: np.ndarray, solids, lo: np.ndarray, hi: np.ndarray, h_min: float
 
     ``solids``: an object with ``column_inside(x (M,), y (M,), z0, nz, h) -> (M, nz) bool``
     (the Embree winding counter, see :mod:`humo.collision.inside`) or None.  Cached in
-    ``cache_dir`` (default ``$HUMO_CACHE`` or ``~/.cache/humo``) by the hash of the inputs."""
+    ``cache_dir`` (default ``$HUMO_CACHE`` or ``~/.cache/humo``) by the hash of the inputs.
+    ``bounds``: the triangles' boxes (lo (T, 3), hi (T, 3)) when the caller has them."""
     t0 = time.perf_counter()
     lo, hi = np.asarray(lo, float), np.asarray(hi, float)
     origin, h, shape = grid_box(lo, hi, h_min)
@@ -345,13 +350,18 @@ def build(tris: np.ndarray, solids, lo: np.ndarray, hi: np.ndarray, h_min: float
         return NoField()
     tris = np.asarray(tris, float)
     top = origin + (np.array(shape) - 1) * h               # the last voxel centre
-    tlo, thi = _tri_bounds(tris)
+    tlo, thi = tri_bounds(tris) if bounds is None else bounds
     near = np.all((thi >= origin - h) & (tlo <= top + h), axis=1)
     beyond = np.concatenate([(tlo < origin).any(0), (thi > top).any(0)]) if len(tris) else np.zeros(6, bool)
-    tris = tris[near]
+    near = np.flatnonzero(near)
+    del tlo, thi
+    # The triangles in reach, in slices: a copy of them all (and the clipping's and sampling's
+    # temporaries, several times that) would be the setup's peak on a large mesh.
+    pieces = [near[i:i + FIELD_SLICE] for i in range(0, len(near), FIELD_SLICE)]
     key = hashlib.sha256()
     key.update(f"field v{FORMAT_VERSION} {shape} {h:.9f} {origin.tolist()} {beyond.tolist()}".encode())
-    key.update(np.ascontiguousarray(tris, dtype=np.float64))  # the buffer itself: no bytes copy
+    for ids in pieces:  # streamed: the same digest as of the whole (K, 3, 3) array
+        key.update(np.ascontiguousarray(tris[ids]))
     key.update(b"solids" if solids is not None else b"surfaces")
     if solids is not None:
         key.update(solids.digest().encode())
@@ -360,7 +370,9 @@ def build(tris: np.ndarray, solids, lo: np.ndarray, hi: np.ndarray, h_min: float
 
     def compute() -> dict:
         marked = np.zeros(shape, bool)
-        rho = _mark_surfaces(marked, clip_to_box(tris, origin - h, top + h), origin, h)
+        rho = 0.0
+        for ids in pieces:
+            rho = max(rho, _mark_surfaces(marked, clip_to_box(tris[ids], origin - h, top + h), origin, h))
         if solids is not None:
             _fill_solids(marked, origin, h, solids)
         return {"counts": edt_counts(marked, h), "rho": np.float64(rho)}
@@ -370,13 +382,6 @@ def build(tris: np.ndarray, solids, lo: np.ndarray, hi: np.ndarray, h_min: float
     counts.setflags(write=False)
     return DistanceField(origin, h, counts, float(arrays["rho"]), time.perf_counter() - t0, cached=cached,
                          clipped=tuple(bool(b) for b in beyond))
-
-
-def _tri_bounds(t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Bounding boxes (lo (T, 3), hi (T, 3)) of triangles (T, 3, 3): elementwise over the
-    three vertices, several times faster than a reduction over axis 1."""
-    v0, v1, v2 = t[:, 0], t[:, 1], t[:, 2]
-    return np.minimum(np.minimum(v0, v1), v2), np.maximum(np.maximum(v0, v1), v2)
 
 
 def _mark_surfaces(marked: np.ndarray, tris: np.ndarray, origin: np.ndarray, h: float) -> float:

@@ -171,6 +171,13 @@ def seg_tri_sq(p, d, a, ab, ac):
     return out
 
 
+def tri_bounds(t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Bounding boxes (lo (T, 3), hi (T, 3)) of triangles (T, 3, 3), elementwise over the
+    vertices (a reduction over axis 1 is several times slower)."""
+    v0, v1, v2 = t[:, 0], t[:, 1], t[:, 2]
+    return np.minimum(np.minimum(v0, v1), v2), np.maximum(np.maximum(v0, v1), v2)
+
+
 # -- array front ends ------------------------------------------------------------------------
 def segment_triangle_distance(p: np.ndarray, q: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
     """Distance [m] between segments [p, q] and triangles (a, b, c); (..., 3) -> (...)."""

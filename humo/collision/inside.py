@@ -38,7 +38,7 @@ class Solids:
     def __init__(self, mesh: trimesh.Trimesh, rays, part: np.ndarray):
         self.mesh = mesh
         self._rays = rays
-        self.part = np.asarray(part, np.int64)
+        self.part = np.asarray(part, np.int32)
         self.solid = self.part >= 0
         self.n_parts = int(self.part.max()) + 1 if self.solid.any() else 0
         v = np.asarray(mesh.vertices)

@@ -21,6 +21,7 @@ import logging
 import numpy as np
 
 from humo.collision import geometry as geo
+from humo.collision.geometry import tri_bounds
 
 log = logging.getLogger(__name__)
 
@@ -34,6 +35,8 @@ SPARSE_RATIO = 8
 #: Segments per pass of :meth:`TriangleSet.batch_touch` (about 100 candidate triangles
 #: each): bounds the memory of a large batch; smaller passes measured no faster.
 TOUCH_ITEMS = 2048
+#: Triangles per slice while the per-triangle arrays are built (bounds the temporaries)
+SLICE = 262_144
 #: [m] what :meth:`TriangleSet.batch_touch` adds to R before a bounding sphere proves a
 #: triangle out of reach: far above the rounding of dc - rho (about 1e-15 m in a 100 m scene).
 TOUCH_PAD = 1e-9
@@ -48,13 +51,6 @@ def _centre_distance(P: np.ndarray, D: np.ndarray, center: np.ndarray, it: np.nd
     t = np.clip((w[0] * d[0] + w[1] * d[1] + w[2] * d[2]) / np.where(L2 > 0, L2, 1.0), 0.0, 1.0)
     x, y, z = w[0] - t * d[0], w[1] - t * d[1], w[2] - t * d[2]
     return np.sqrt(x * x + y * y + z * z)
-
-
-def _tri_bounds(t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Bounding boxes (lo (T, 3), hi (T, 3)) of triangles (T, 3, 3), elementwise over the
-    vertices (a reduction over axis 1 is several times slower)."""
-    v0, v1, v2 = t[:, 0], t[:, 1], t[:, 2]
-    return np.minimum(np.minimum(v0, v1), v2), np.maximum(np.maximum(v0, v1), v2)
 
 
 def cell_size(lo: np.ndarray, hi: np.ndarray, tlo: np.ndarray, thi: np.ndarray, g: float) -> float:
@@ -204,15 +200,20 @@ def _may_reach(ts: _Tris, P, Q, R, it, tri) -> np.ndarray:
     large faces, whose bounding spheres say little)."""
     Rp = R[it] + TOUCH_PAD
     g2 = np.zeros(len(it))
-    for k in range(3):
-        p, q = P[:, k][it], Q[:, k][it]
-        g = np.maximum(np.maximum(ts.box_lo[k][tri] - np.maximum(p, q), np.minimum(p, q) - ts.box_hi[k][tri]), 0.0)
-        g2 += g * g
     hp = hq = 0.0
     for k in range(3):
-        nk, ak = ts.normal[k][tri], ts.a[k][tri]
-        hp = hp + nk * (P[:, k][it] - ak)
-        hq = hq + nk * (Q[:, k][it] - ak)
+        p, q = P[:, k][it], Q[:, k][it]
+        # The box of the triangle the kernel sees (a, a + ab, a + ac), from its own arrays.
+        ak, bk, ck = ts.a[k][tri], ts.ab[k][tri], ts.ac[k][tri]
+        bk += ak
+        ck += ak
+        blo = np.minimum(np.minimum(ak, bk), ck)
+        bhi = np.maximum(np.maximum(ak, bk), ck)
+        g = np.maximum(np.maximum(blo - np.maximum(p, q), np.minimum(p, q) - bhi), 0.0)
+        g2 += g * g
+        nk = ts.normal[k][tri]
+        hp = hp + nk * (p - ak)
+        hq = hq + nk * (q - ak)
     off_plane = (hp * hq > 0.0) & (np.minimum(np.abs(hp), np.abs(hq)) > Rp + ts.plane_dev[tri])
     return (g2 <= Rp * Rp) & ~off_plane
 
@@ -221,31 +222,39 @@ class _Tris:
     """The per-triangle arrays of the exact kernels, for triangles (n, 3, 3) [m] float64 with
     ``owner`` (n,) obstacle index: a, ab, ac (each three (n,) arrays: vertex a and the edges
     to b and c), ``center`` (n, 3) the centroid and ``radius`` (n,) the bounding sphere
-    about it, ``box_lo``, ``box_hi`` (three (n,) arrays each) the bounding box, ``normal``
-    (three (n,)) the unit normal (0 for a degenerate triangle, which proves nothing) and
-    ``plane_dev`` (n,) how far the vertices lie off that plane (rounding, or a sliver's
-    ill-defined normal).  About 190 bytes a triangle, so it is built for the triangles
-    queries can reach, not for a whole building."""
+    about it, ``normal`` (three (n,)) the unit normal (0 for a degenerate triangle, which
+    proves nothing) and ``plane_dev`` (n,) how far the vertices lie off that plane
+    (rounding, or a sliver's ill-defined normal).  About 150 bytes a triangle, so it is
+    built for the triangles queries can reach, not for a whole building; bounding boxes
+    are formed from a, ab, ac where a query needs them."""
 
-    def __init__(self, tris: np.ndarray, owner: np.ndarray):
-        self.n = len(tris)
-        self.owner = np.asarray(owner, np.int64)
-        v0, v1, v2 = tris[:, 0], tris[:, 1], tris[:, 2]  # elementwise: reductions over axis 1 are slow
-        e1, e2 = v1 - v0, v2 - v0
-        self.a = tuple(np.ascontiguousarray(v0[:, k]) for k in range(3))
-        self.ab = tuple(np.ascontiguousarray(e1[:, k]) for k in range(3))
-        self.ac = tuple(np.ascontiguousarray(e2[:, k]) for k in range(3))
-        c = (v0 + v1 + v2) / 3.0
-        self.center = c
-        self.radius = np.sqrt(np.maximum(np.maximum(((v0 - c) ** 2).sum(1), ((v1 - c) ** 2).sum(1)), ((v2 - c) ** 2).sum(1)))
-        tlo, thi = np.minimum(np.minimum(v0, v1), v2), np.maximum(np.maximum(v0, v1), v2)
-        self.box_lo = tuple(np.ascontiguousarray(tlo[:, k]) for k in range(3))
-        self.box_hi = tuple(np.ascontiguousarray(thi[:, k]) for k in range(3))
-        n = np.cross(e1, e2)
-        ln = np.sqrt((n * n).sum(1))
-        n /= np.where(ln > 0.0, ln, 1.0)[:, None]
-        self.normal = tuple(np.ascontiguousarray(n[:, k]) for k in range(3))
-        self.plane_dev = np.maximum(np.abs((n * e1).sum(1)), np.abs((n * e2).sum(1)))
+    def __init__(self, tris: np.ndarray, owner: np.ndarray, ids: np.ndarray | None = None):
+        """``ids`` (n,): build for tris[ids] (and owner[ids]) without copying them first."""
+        ids = np.arange(len(tris)) if ids is None else np.asarray(ids)
+        n = self.n = len(ids)
+        self.owner = np.asarray(owner)[ids].astype(np.int32)
+        self.a, self.ab, self.ac, self.normal = (tuple(np.empty(n) for _ in range(3)) for _ in range(4))
+        self.center = np.empty((n, 3))
+        self.radius = np.empty(n)
+        self.plane_dev = np.empty(n)
+        for s0 in range(0, n, SLICE):  # slices: the temporaries stay small however many triangles
+            sl = slice(s0, s0 + SLICE)
+            t = tris[ids[sl]]
+            v0, v1, v2 = t[:, 0], t[:, 1], t[:, 2]  # elementwise: reductions over axis 1 are slow
+            e1, e2 = v1 - v0, v2 - v0
+            c = (v0 + v1 + v2) / 3.0
+            self.center[sl] = c
+            self.radius[sl] = np.sqrt(np.maximum(np.maximum(((v0 - c) ** 2).sum(1), ((v1 - c) ** 2).sum(1)),
+                                                 ((v2 - c) ** 2).sum(1)))
+            nrm = np.cross(e1, e2)
+            ln = np.sqrt((nrm * nrm).sum(1))
+            nrm /= np.where(ln > 0.0, ln, 1.0)[:, None]
+            self.plane_dev[sl] = np.maximum(np.abs((nrm * e1).sum(1)), np.abs((nrm * e2).sum(1)))
+            for k in range(3):
+                self.a[k][sl] = v0[:, k]
+                self.ab[k][sl] = e1[:, k]
+                self.ac[k][sl] = e2[:, k]
+                self.normal[k][sl] = nrm[:, k]
 
 
 class TriangleSet:
@@ -255,14 +264,15 @@ class TriangleSet:
     and coarse grids cover it and hold only the triangles that meet it (``near``, global
     ids), and the kernels' per-triangle arrays are built for those alone.  Queries that
     leave the region go to a grid of every triangle with arrays of its own, both built on
-    first need.  None: the whole mesh."""
+    first need.  None: the whole mesh.  ``bounds``: the triangles' boxes (lo (T, 3),
+    hi (T, 3)) when the caller has them (:func:`tri_bounds`)."""
 
     def __init__(self, tris: np.ndarray, owner: np.ndarray, fine: float = 0.04, coarse: float = 0.16,
-                 cache_key: str | None = None, cache_dir=None, region=None):
+                 cache_key: str | None = None, cache_dir=None, region=None, bounds=None):
         tris = np.asarray(tris, float)
-        self.owner = np.asarray(owner, np.int64)
+        self.owner = np.asarray(owner, np.int32)
         self.n_total = len(tris)
-        tlo, thi = _tri_bounds(tris)
+        tlo, thi = tri_bounds(tris) if bounds is None else bounds
         lo, hi = (tlo.min(0) - 1e-6, thi.max(0) + 1e-6) if len(tris) else (np.zeros(3), np.zeros(3))
         self.lo, self.hi = lo, hi
         glo, ghi = lo, hi
@@ -278,7 +288,7 @@ class TriangleSet:
         ntlo, nthi = tlo[near], thi[near]
         del tlo, thi
         # The region's arrays and grids use local ids 0..len(near)-1 (near[i] is global).
-        self._set = _Tris(tris[near] if self.far else tris, self.owner[near])
+        self._set = _Tris(tris, self.owner, near)
         # What the far grid needs, kept only when some triangles lie beyond the region.
         self._tris_all = tris if self.far else None
         self._all = None
@@ -326,7 +336,7 @@ class TriangleSet:
         """A coarse grid of every triangle, for the queries that leave the region; built on
         first need, with the arrays of every triangle (``_all_set``)."""
         if self._far_grid is None:
-            tlo, thi = _tri_bounds(self._tris_all)
+            tlo, thi = tri_bounds(self._tris_all)
             g = cell_size(self.lo, self.hi, tlo, thi, self._coarse_args[4])
             log.info("narrow phase: a query left the reachable region; building a %.2f m grid of all %d triangles",
                      g, self.n_total)
