@@ -15,7 +15,14 @@ nearest to ``p``:
 ``|p - c| <= sqrt(3)/2 h``.  Both follow from d being 1-Lipschitz; the checker decides what
 the bounds leave open with the exact narrow phase.  Solids are filled by casting one ray per
 voxel column with Embree and counting signed crossings (a winding number, right for unions
-of overlapping closed parts).  Distances are stored as uint16 in units of 0.1 mm.
+of overlapping closed parts).  Distances are stored as uint16 in units of 0.1 mm, rounded
+down.
+
+Cost (a cold build; Walk & Bend, 4 M voxels): the exact EDT is scipy's feature transform
+(about 90 ns a voxel), with the distances formed from it in integer slabs (:func:`edt_counts`);
+the surface samples are marked as lattice rows in voxel units, in slices of triangles
+(:func:`_mark_surfaces`), so that neither copies of the triangles nor per-sample float64
+arrays are made.  MAX_VOXELS sets the grid, and with it most of the build time.
 """
 from __future__ import annotations
 

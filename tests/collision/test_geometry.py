@@ -184,3 +184,75 @@ def test_inside_of_unions_with_coplanar_faces():
     shade = (z > 0.875) & (z < 1.125)   # the shade's radius is >= 0.12 > 0.1 over its height
     assert np.array_equal(col[0], ((z > 0) & (z < 1.0)) | shade)    # pole (needs the repair) and shade
     assert np.array_equal(col[1], ((z > 0) & (z < 0.03)) | shade)   # base and shade
+
+
+def test_edt_counts_are_the_exact_transform_rounded_down(rng):
+    """The integer-slab distances from scipy's feature transform are scipy's own float64
+    EDT floored to UNIT counts (never above it), capped at 65535; in several slabs."""
+    from scipy import ndimage
+
+    h = 0.013
+    for density in (0.002, 0.05):
+        marked = rng.random((23, 17, 29)) < density
+        marked[0, 0, 0] = True
+        ref = ndimage.distance_transform_edt(~marked, sampling=h) / fieldmod.UNIT
+        old = fieldmod.EDT_SLAB
+        try:
+            fieldmod.EDT_SLAB = 17 * 29 * 4  # four x-rows a slab: slab edges are exercised
+            got = fieldmod.edt_counts(marked, h).astype(float)
+        finally:
+            fieldmod.EDT_SLAB = old
+        # never above the distance, at most one count (0.1 mm, rounding at whole counts) below
+        assert np.all(got <= ref + 1e-9) and np.all(got >= np.minimum(np.floor(ref), 65535) - 1)
+    far = np.zeros((40, 3, 3), bool)
+    far[0] = True
+    assert fieldmod.edt_counts(far, 0.2).max() == 65535  # 7.8 m: capped
+    assert (fieldmod.edt_counts(np.zeros((3, 3, 3), bool), 0.01) == 65535).all()
+
+
+def test_marked_voxels_hold_the_field_contract(rng):
+    """_mark_surfaces, which the field is built from: every point of every triangle lies
+    within rho + (sqrt(3)/2) h of a marked centre (the lower bound), and every marked centre
+    within (sqrt(3)/2) h of a triangle (the upper bound); large, small and sliver triangles,
+    and the marking split in several slices of points."""
+    h = 0.02
+    origin = np.array([-0.3, -0.3, -0.3])
+    shape = (31, 31, 31)
+    big = rng.uniform(-0.25, 0.25, (40, 3, 3))
+    big[:5, 2] = big[:5, 0] + 1e-4 * (big[:5, 1] - big[:5, 0])  # slivers
+    small = rng.uniform(-0.25, 0.25, (300, 1, 3)) + rng.uniform(-0.004, 0.004, (300, 3, 3))
+    tris = np.concatenate([big, small])
+    marked = np.zeros(shape, bool)
+    rho = fieldmod._mark_surfaces(marked, tris, origin, h)
+    assert 0 < rho <= fieldmod.SAMPLE_SPACING * h + 1e-5
+    centres = origin + np.argwhere(marked) * h
+    d = np.full(len(centres), np.inf)
+    for t in tris:
+        d = np.minimum(d, geo.point_triangle_distance(centres, t[0], t[1], t[2]))
+    assert d.max() <= 0.5 * np.sqrt(3.0) * h + 1e-6
+    k = rng.integers(0, len(tris), 4000)
+    u = rng.random((4000, 2))
+    u[u.sum(1) > 1] = 1 - u[u.sum(1) > 1]
+    x = tris[k, 0] + u[:, :1] * (tris[k, 1] - tris[k, 0]) + u[:, 1:] * (tris[k, 2] - tris[k, 0])
+    from scipy.spatial import cKDTree
+
+    dist, _ = cKDTree(centres).query(x)
+    assert dist.max() <= rho + 0.5 * np.sqrt(3.0) * h + 1e-9
+
+
+def test_region_arrays_cover_only_the_region_and_far_queries_stay_exact(rng):
+    """With a region, the kernels' arrays hold only the triangles that meet it; queries
+    beyond it (through the far grid and its own arrays) answer as a set without a region."""
+    tris = rng.uniform(-2.0, 2.0, (400, 1, 3)) + rng.uniform(-0.1, 0.1, (400, 3, 3))
+    owner = rng.integers(0, 3, len(tris))
+    region = (np.array([-0.5, -0.5, -0.5]), np.array([0.5, 0.5, 0.5]))
+    ts = TriangleSet(tris, owner, region=region)
+    whole = TriangleSet(tris, owner)
+    assert ts.far and ts._set.n == len(ts.near) < len(tris) and whole._set.n == len(tris)
+    P = rng.uniform(-2.5, 2.5, (300, 3))
+    Q = P + rng.normal(0, 0.2, (300, 3))
+    R = rng.uniform(0.05, 0.6, 300)
+    assert np.array_equal(ts.batch_distance(P, Q, R), whole.batch_distance(P, Q, R))
+    assert np.array_equal(ts.batch_touch(P, Q, R), whole.batch_touch(P, Q, R))
+    for p, q in zip(P[:20], Q[:20]):
+        assert np.array_equal(ts.nearest_obstacles(p, q, 0.5, 3), whole.nearest_obstacles(p, q, 0.5, 3))
