@@ -36,6 +36,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from humo.errors import PlanningFailed
 from humo.model.skeleton import DOF, HumanModel
 from humo.motion import ik
 from humo.plan import planner as humo_planner
@@ -412,7 +413,13 @@ def plan_whole_body(scene, base_model: HumanModel, *, seed: int, time_limit: flo
     q_goal = np.asarray(scene.goal, float)
     try:
         if getattr(scene, "goal_targets", ()):
-            q_goal = humo_planner.solve_goal(model, q_goal, scene.goal_targets, scene.goal_support, cfg.margin)
+            # the goal humo's plan uses: the same collision-aware IK, margin, clearance and seed
+            from humo.scene.goal import solve as scene_goal
+
+            g = scene_goal(scene, model, checker, com_margin=cfg.margin, clearance=0.5 * res, seed=seed)
+            if not g.ok:
+                raise PlanningFailed(g.message)
+            q_goal = g.q
         humo_planner._check_endpoint(model, checker, "start", q_start, scene.start_support, cfg.margin)
         humo_planner._check_endpoint(model, checker, "goal", q_goal, scene.goal_support, cfg.margin)
         walking = (getattr(scene, "locomotion", None) == "walk"
@@ -432,11 +439,7 @@ def plan_whole_body(scene, base_model: HumanModel, *, seed: int, time_limit: flo
             if not ph.solved:
                 out.failure = f"walk phase: {ph.status}"
                 return out
-    except Exception as e:  # PlanningFailed from the endpoint checks
-        from humo.errors import PlanningFailed
-
-        if not isinstance(e, PlanningFailed):
-            raise
+    except PlanningFailed as e:  # from the goal IK and the endpoint checks
         out.failure = str(e)
         return out
     finally:
