@@ -47,8 +47,13 @@ class PlannerConfig:
     # the start's upper-body posture), so step 1 drags them along and the root's path leaves
     # them room (a held tool against a passage wall); the torso and head are planned after
     # (ducking under a pipe).
+    # The walk keeps the short RRT step (0.25 m; the act phase's is 1 m): the root path that
+    # longer steps gave made HMT-II's stepping walk glide where the replanner could not place
+    # a stance (Walk & Bend seeds 0 and 3: 11/14 and 10/13 stances under 2 cm, worst slides
+    # 470 and 608 mm, against 14/14 and 14/14 with 0.25 m).
     walk_decomposition: DecompositionConfig = field(
-        default_factory=lambda: DecompositionConfig(order=("A1>A4,A5", "A2>A3,A4,A5", "A3>A4,A5", "A4", "A5")))
+        default_factory=lambda: DecompositionConfig(order=("A1>A4,A5", "A2>A3,A4,A5", "A3>A4,A5", "A4", "A5"),
+                                                    step=0.25))
     timing: TimingConfig = field(default_factory=TimingConfig)
     feet_tolerance: float = 0.01         # start and goal feet closer than this: no walking [m]
 
