@@ -223,11 +223,13 @@ def _obstacle(node: Node, folder: Path, digest, budget: int = MAX_TRIANGLES) -> 
     if not reach <= WORLD_LIMIT:
         raise node.error(f"after its pose and scale the obstacle reaches {reach:.3g} m from the origin; "
                          f"scenes must fit within {WORLD_LIMIT:g} m")
-    posed = []
-    for p in parts:
-        p = p.copy()
+    # Pose the parts in place: they are this call's own (fresh from a generator or a file),
+    # so a copy would only hold a second set of vertices and faces at the peak.  The cache
+    # goes first, or apply_transform would carry its big arrays along.
+    posed = [prim.lean(p) for p in parts]
+    for p in posed:
+        p._cache.clear()  # every cached value (volume, normals) changes with the pose
         p.apply_transform(M)
-        posed.append(p)
     if "crop" in o:
         c = o["crop"].mapping(["lo", "hi"], required=["lo", "hi"])
         clo, chi = c["lo"].vector(3), c["hi"].vector(3)
@@ -241,16 +243,46 @@ def _obstacle(node: Node, folder: Path, digest, budget: int = MAX_TRIANGLES) -> 
         if dropped:
             log.info("%s: crop dropped %d of %d triangles", name, dropped, len(posed[0].faces))
         posed = [cut]
-    watertight = all(_is_solid(p) for p in posed)
-    mesh = trimesh.util.concatenate(posed) if len(posed) > 1 else posed[0]
+    # Each check fills the part's cache with its edges and triangles, which nothing after the
+    # load reads (the checker builds its own arrays): drop them part by part, not at the end.
+    solid = [_is_solid(p) for p in posed]
+    watertight = all(solid)
+    mesh = _merge(posed) if len(posed) > 1 else posed[0]
     if not np.all(np.isfinite(mesh.vertices)):
         raise node.error("mesh vertices are not finite after the pose and scale")
     return Obstacle(name=name, kind=kind, mesh=mesh, watertight=watertight,
-                    parts=tuple(posed) if watertight else (), source=source)
+                    parts=_share_vertices(mesh, posed) if watertight and len(posed) > 1 else tuple(posed) if watertight else (),
+                    source=source)
+
+
+def _merge(parts: list[trimesh.Trimesh]) -> trimesh.Trimesh:
+    """The parts concatenated in order (vertices stacked, faces offset), as
+    ``trimesh.util.concatenate`` gives them, without its cached normals or metadata."""
+    V = np.concatenate([p.vertices for p in parts])
+    offsets = np.cumsum([0] + [len(p.vertices) for p in parts[:-1]])
+    F = np.concatenate([np.asarray(p.faces) + o for p, o in zip(parts, offsets)])
+    return trimesh.Trimesh(V, F, process=False)
+
+
+def _share_vertices(mesh: trimesh.Trimesh, parts: list[trimesh.Trimesh]) -> tuple[trimesh.Trimesh, ...]:
+    """The parts rebuilt on views of ``mesh``'s vertices (their rows, in order), so that the
+    obstacle holds each vertex once; each keeps its own faces (local indices).  Nothing
+    writes to a loaded scene's vertices, so the shared rows cannot go stale in one cache."""
+    out, v0 = [], 0
+    V = mesh.vertices
+    for p in parts:
+        v1 = v0 + len(p.vertices)
+        q = trimesh.Trimesh(V[v0:v1], p.faces, process=False)
+        out.append(q)
+        v0 = v1
+    return tuple(out)
 
 
 def _is_solid(m: trimesh.Trimesh) -> bool:
-    return bool(m.is_watertight and m.is_winding_consistent and m.volume > 0)
+    """Closed, consistently wound, positive volume; leaves only small values in the cache."""
+    out = bool(m.is_watertight and m.is_winding_consistent and m.volume > 0)
+    prim.lean(m)
+    return out
 
 
 MAX_MESH_BYTES = 256 * 2**20   # a mesh file larger than this is refused unread
@@ -309,7 +341,7 @@ def _mesh_file(node: Node, folder: Path, digest, budget: int = MAX_TRIANGLES) ->
         pass
     elif m.is_watertight and m.volume < 0:
         m.invert()  # closed but inside-out: flip it so that it reads as a solid
-    return [m], str(p)
+    return [prim.lean(m)], str(p)
 
 
 def _mesh_bytes_problem(data: bytes, suffix: str, budget: int) -> str:

@@ -113,6 +113,21 @@ def _orient(m: trimesh.Trimesh, axis: str) -> None:
 def _fix_orientation(m: trimesh.Trimesh) -> None:
     if m.is_watertight and m.volume < 0:
         m.invert()
+    lean(m)  # a composite holds all its parts at once: drop each one's edge arrays now
+
+
+#: Cached values up to this size stay (flags, the volume); larger ones are per-face arrays.
+LEAN_KEEP_BYTES = 4096
+
+
+def lean(m: trimesh.Trimesh) -> trimesh.Trimesh:
+    """``m`` without trimesh's cached per-face and per-edge arrays (triangles, their cross
+    products, edges, sorted edges, normals, ...), keeping the small values (watertightness,
+    volume).  The checks that fill the cache leave ~400 bytes a triangle behind, 2.4 GB on a
+    5.8 M-triangle scene; trimesh recomputes any of them on demand.  Returns ``m``."""
+    cache = m._cache.cache
+    m._cache.clear(exclude=[k for k, v in cache.items() if getattr(v, "nbytes", 0) <= LEAN_KEEP_BYTES])
+    return m
 
 
 # -- composites ----------------------------------------------------------------------------
