@@ -30,7 +30,7 @@ import trimesh
 
 from humo.collision import field as fieldmod
 from humo.collision.body import tables
-from humo.collision.geometry import seg_seg_sq, tri_bounds
+from humo.collision.geometry import seg_seg_sq
 from humo.collision.inside import Solids
 from humo.collision.narrow import TriangleSet
 from humo.model.kinematics import capsules_soa, pose_soa
@@ -69,6 +69,21 @@ def _unit_normals(tris: np.ndarray) -> np.ndarray:
     return out
 
 
+def _scene_triangles(obstacles) -> np.ndarray:
+    """Every obstacle's vertices[faces], in obstacle order: (T, 3, 3) float64 [m], written
+    into one array in slices (the same values as concatenating mesh.triangles)."""
+    T = sum(len(o.mesh.faces) for o in obstacles)
+    out = np.empty((T, 3, 3))
+    t0 = 0
+    for o in obstacles:
+        V, F = np.asarray(o.mesh.vertices, float), np.asarray(o.mesh.faces)
+        for s0 in range(0, len(F), 1 << 18):
+            f = F[s0:s0 + (1 << 18)]
+            np.take(V, f, axis=0, out=out[t0 + s0:t0 + s0 + len(f)])
+        t0 += len(F)
+    return out
+
+
 class Checker:
     """Collision checking of ``model`` (the scene's held model, ``scene.model(base)``) in
     ``scene``.  Builds the Embree BVH, the triangle grid and the distance field once.
@@ -87,8 +102,10 @@ class Checker:
         self.names = tuple(o.name for o in scene.obstacles)
         # vertices[faces] rather than mesh.triangles, which trimesh would keep cached on every
         # mesh (72 bytes a triangle for the life of the scene).
-        tris = np.concatenate([np.asarray(o.mesh.vertices, float)[np.asarray(o.mesh.faces)] for o in scene.obstacles])
-        owner = np.concatenate([np.full(len(o.mesh.faces), k) for k, o in enumerate(scene.obstacles)])
+        # Filled in place, slice by slice: concatenating per-obstacle copies would hold the
+        # triangles twice at once (840 MB for 5.8 M).
+        tris = _scene_triangles(scene.obstacles)
+        owner = np.repeat(np.arange(len(scene.obstacles), dtype=np.int32), [len(o.mesh.faces) for o in scene.obstacles])
         import hashlib
 
         self.body = tables(model, sample_spacing)
@@ -104,9 +121,10 @@ class Checker:
         rlo[2] = max(rlo[2], self.floor_z - 0.1)
         self.region = (rlo, rhi)
         digest = hashlib.sha256(np.ascontiguousarray(tris)).hexdigest()[:32]  # the buffer itself: no bytes copy
-        bounds = tri_bounds(tris)  # (T, 3) twice, for the narrow phase and the field
+        # No (T, 3) boxes of every triangle (48 bytes a triangle held through the Embree build):
+        # the narrow phase and the field form them slice by slice.
         self.tri = TriangleSet(tris, owner, cache_key=digest, cache_dir=cache_dir,
-                               region=(rlo - REGION_PAD, rhi + REGION_PAD), bounds=bounds)
+                               region=(rlo - REGION_PAD, rhi + REGION_PAD))
         from trimesh.ray.ray_pyembree import RayMeshIntersector
 
         everything = trimesh.util.concatenate([o.mesh for o in scene.obstacles])
@@ -151,7 +169,7 @@ class Checker:
         lo[2] = max(lo[2], self.floor_z - 0.1)
         hi = np.maximum(hi, lo + 1e-3)
         try:
-            self.field = fieldmod.build(tris, self.solids, lo, hi, h_min=h_min, cache_dir=cache_dir, bounds=bounds)
+            self.field = fieldmod.build(tris, self.solids, lo, hi, h_min=h_min, cache_dir=cache_dir)
         except ConfigError as exc:
             raise ConfigError(f"{scene.path}: {exc}") from None
         self._blocked: deque = deque(maxlen=BLOCKED_CALLS)

@@ -40,7 +40,7 @@ from pathlib import Path
 import numpy as np
 from scipy import ndimage
 
-from humo.collision.geometry import tri_bounds
+from humo.collision.geometry import tri_bounds, tri_extent, tris_meeting
 
 log = logging.getLogger(__name__)
 
@@ -357,11 +357,18 @@ def build(tris: np.ndarray, solids, lo: np.ndarray, hi: np.ndarray, h_min: float
         return NoField()
     tris = np.asarray(tris, float)
     top = origin + (np.array(shape) - 1) * h               # the last voxel centre
-    tlo, thi = tri_bounds(tris) if bounds is None else bounds
-    near = np.all((thi >= origin - h) & (tlo <= top + h), axis=1)
-    beyond = np.concatenate([(tlo < origin).any(0), (thi > top).any(0)]) if len(tris) else np.zeros(6, bool)
-    near = np.flatnonzero(near)
-    del tlo, thi
+    if bounds is not None:
+        tlo, thi = bounds
+        near = np.flatnonzero(np.all((thi >= origin - h) & (tlo <= top + h), axis=1))
+        beyond = np.concatenate([(tlo < origin).any(0), (thi > top).any(0)]) if len(tris) else np.zeros(6, bool)
+        del tlo, thi
+    else:  # in slices: no (T, 3) boxes of every triangle (48 bytes each)
+        near = tris_meeting(tris, origin - h, top + h)
+        if len(tris):
+            elo, ehi = tri_extent(tris)  # some box lies beyond a face exactly when the extent does
+            beyond = np.concatenate([elo < origin, ehi > top])
+        else:
+            beyond = np.zeros(6, bool)
     # The triangles in reach, in slices: a copy of them all (and the clipping's and sampling's
     # temporaries, several times that) would be the setup's peak on a large mesh.
     pieces = [near[i:i + FIELD_SLICE] for i in range(0, len(near), FIELD_SLICE)]

@@ -178,6 +178,38 @@ def tri_bounds(t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.minimum(np.minimum(v0, v1), v2), np.maximum(np.maximum(v0, v1), v2)
 
 
+#: Triangles per slice of the box helpers below: their temporaries stay at a few MB.
+BOX_SLICE = 1 << 18
+
+
+def tri_bounds_of(t: np.ndarray, ids: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`tri_bounds` of t[ids] (all when None), formed slice by slice so that no copy of
+    the selected triangles (72 bytes each) is made; the same values."""
+    n = len(t) if ids is None else len(ids)
+    lo, hi = np.empty((n, 3)), np.empty((n, 3))
+    for s0 in range(0, n, BOX_SLICE):
+        sl = slice(s0, s0 + BOX_SLICE)
+        lo[sl], hi[sl] = tri_bounds(t[sl] if ids is None else t[ids[sl]])
+    return lo, hi
+
+
+def tri_extent(t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(lo (3,), hi (3,)): the box of all triangles (T, 3, 3), T > 0 (min and max are exact:
+    the same as over :func:`tri_bounds`)."""
+    v = t.reshape(-1, 3)
+    return v.min(0), v.max(0)
+
+
+def tris_meeting(t: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """Ids (K,) of the triangles (T, 3, 3) whose boxes meet the box [lo, hi] (3,), in
+    order; slice by slice, without the (T, 3) boxes of them all."""
+    out = []
+    for s0 in range(0, len(t), BOX_SLICE):
+        tlo, thi = tri_bounds(t[s0:s0 + BOX_SLICE])
+        out.append(s0 + np.flatnonzero(np.all((thi >= lo) & (tlo <= hi), axis=1)))
+    return np.concatenate(out) if out else np.zeros(0, np.int64)
+
+
 # -- array front ends ------------------------------------------------------------------------
 def segment_triangle_distance(p: np.ndarray, q: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
     """Distance [m] between segments [p, q] and triangles (a, b, c); (..., 3) -> (...)."""

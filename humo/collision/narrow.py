@@ -21,7 +21,7 @@ import logging
 import numpy as np
 
 from humo.collision import geometry as geo
-from humo.collision.geometry import tri_bounds
+from humo.collision.geometry import tri_bounds, tri_bounds_of, tri_extent, tris_meeting
 
 log = logging.getLogger(__name__)
 
@@ -272,8 +272,13 @@ class TriangleSet:
         tris = np.asarray(tris, float)
         self.owner = np.asarray(owner, np.int32)
         self.n_total = len(tris)
-        tlo, thi = tri_bounds(tris) if bounds is None else bounds
-        lo, hi = (tlo.min(0) - 1e-6, thi.max(0) + 1e-6) if len(tris) else (np.zeros(3), np.zeros(3))
+        if bounds is not None:
+            tlo, thi = bounds
+            lo, hi = (tlo.min(0) - 1e-6, thi.max(0) + 1e-6) if len(tris) else (np.zeros(3), np.zeros(3))
+        else:
+            tlo = thi = None  # formed in slices below: (T, 3) boxes of them all would cost 48 bytes a triangle
+            lo, hi = tri_extent(tris) if len(tris) else (np.zeros(3), np.zeros(3))
+            lo, hi = lo - 1e-6, hi + 1e-6
         self.lo, self.hi = lo, hi
         glo, ghi = lo, hi
         self.rlo, self.rhi = lo, hi          # a query box inside this one needs no far grid
@@ -282,11 +287,15 @@ class TriangleSet:
             glo = np.maximum(self.rlo, lo)
             ghi = np.maximum(np.minimum(self.rhi, hi), glo + 1e-3)
         self.glo, self.ghi = glo, ghi        # the box the fine and coarse grids cover
-        near = np.flatnonzero(np.all((thi >= glo) & (tlo <= ghi), axis=1))
+        if tlo is not None:
+            near = np.flatnonzero(np.all((thi >= glo) & (tlo <= ghi), axis=1))
+            ntlo, nthi = tlo[near], thi[near]
+        else:
+            near = tris_meeting(tris, glo, ghi)
+            ntlo, nthi = tri_bounds_of(tris, near)
+        del tlo, thi
         self.near = near                     # the triangles in those grids (global ids)
         self.far = len(near) < len(tris)     # some triangles only in the far grid
-        ntlo, nthi = tlo[near], thi[near]
-        del tlo, thi
         # The region's arrays and grids use local ids 0..len(near)-1 (near[i] is global).
         self._set = _Tris(tris, self.owner, near)
         # What the far grid needs, kept only when some triangles lie beyond the region.
@@ -306,8 +315,13 @@ class TriangleSet:
             key = f"grid-local-{fine}-{cache_key}-{box}"  # local ids (an older cache held global ones)
         arrays = cached_arrays(key, build_fine, cache_dir) if key else None
         self._fine = _Grid(glo, ghi, ntlo, nthi, fine, cached=arrays)
-        self._coarse_args = (glo, ghi, ntlo, nthi, coarse)
+        # The coarse grid is built on first use from boxes formed again then (from the
+        # triangles, which the checker keeps anyway): holding ntlo, nthi until then would
+        # cost 48 bytes a triangle in reach.
+        self._tris = tris
+        self._coarse_args = (glo, ghi, coarse)
         self._coarse = None
+        del ntlo, nthi
         if self.far:
             log.info("narrow phase: %d of %d triangles meet the reachable region %s..%s m; the others are "
                      "left out of its grids", len(near), len(tris), np.round(glo, 2).tolist(), np.round(ghi, 2).tolist())
@@ -323,7 +337,9 @@ class TriangleSet:
         """[fine, coarse]; the coarse grid (long-range queries: clearance, explain) is built
         on first use."""
         if self._coarse is None:
-            self._coarse = _Grid(*self._coarse_args[:5])
+            glo, ghi, coarse = self._coarse_args
+            ntlo, nthi = tri_bounds_of(self._tris, self.near)
+            self._coarse = _Grid(glo, ghi, ntlo, nthi, coarse)
         return [self._fine, self._coarse]
 
     def _all_set(self) -> _Tris:
@@ -336,8 +352,8 @@ class TriangleSet:
         """A coarse grid of every triangle, for the queries that leave the region; built on
         first need, with the arrays of every triangle (``_all_set``)."""
         if self._far_grid is None:
-            tlo, thi = tri_bounds(self._tris_all)
-            g = cell_size(self.lo, self.hi, tlo, thi, self._coarse_args[4])
+            tlo, thi = tri_bounds_of(self._tris_all)
+            g = cell_size(self.lo, self.hi, tlo, thi, self._coarse_args[2])
             log.info("narrow phase: a query left the reachable region; building a %.2f m grid of all %d triangles",
                      g, self.n_total)
             self._far_grid = _Grid(self.lo, self.hi, tlo, thi, g)

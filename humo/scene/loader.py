@@ -265,16 +265,17 @@ def _merge(parts: list[trimesh.Trimesh]) -> trimesh.Trimesh:
 
 
 def _share_vertices(mesh: trimesh.Trimesh, parts: list[trimesh.Trimesh]) -> tuple[trimesh.Trimesh, ...]:
-    """The parts rebuilt on views of ``mesh``'s vertices (their rows, in order), so that the
-    obstacle holds each vertex once; each keeps its own faces (local indices).  Nothing
-    writes to a loaded scene's vertices, so the shared rows cannot go stale in one cache."""
-    out, v0 = [], 0
-    V = mesh.vertices
+    """The parts rebuilt on ``mesh``'s arrays: each is all of its vertices and the rows of
+    its faces that came from the part (a view), so that the obstacle holds every vertex and
+    face once (60 rather than 96 bytes a triangle).  The other parts' vertices are then
+    unreferenced in each part, which its triangles, bounds, volume and watertightness
+    ignore.  Nothing writes to a loaded scene's arrays, so the views cannot go stale."""
+    out, f0 = [], 0
+    V, F = mesh.vertices, mesh.faces
     for p in parts:
-        v1 = v0 + len(p.vertices)
-        q = trimesh.Trimesh(V[v0:v1], p.faces, process=False)
-        out.append(q)
-        v0 = v1
+        f1 = f0 + len(p.faces)
+        out.append(trimesh.Trimesh(V, F[f0:f1], process=False))
+        f0 = f1
     return tuple(out)
 
 
