@@ -77,9 +77,12 @@ def _scene_triangles(obstacles) -> np.ndarray:
     t0 = 0
     for o in obstacles:
         V, F = np.asarray(o.mesh.vertices, float), np.asarray(o.mesh.faces)
+        assert len(F) == 0 or (F.min() >= 0 and F.max() < len(V))
         for s0 in range(0, len(F), 1 << 18):
             f = F[s0:s0 + (1 << 18)]
-            np.take(V, f, axis=0, out=out[t0 + s0:t0 + s0 + len(f)])
+            # mode="clip" (the indices are in range, above): with "raise" numpy buffers ``out``
+            # and so makes the copy this avoids.
+            np.take(V, f, axis=0, out=out[t0 + s0:t0 + s0 + len(f)], mode="clip")
         t0 += len(F)
     return out
 

@@ -84,7 +84,9 @@ class Solids:
             rays = bad_ray[bad_part == p]
             l2, r2, t2 = self._part_rays(p).intersects_location(origins[rays], np.broadcast_to(direction, (len(rays), 3)),
                                                                  multiple_hits=True)
-            normals = self._part_mesh(p).face_normals
+            # The normals of the mesh that part's Embree scene was built on (the same
+            # submesh): building another submesh per repair would copy the part again.
+            normals = self._part_rays(p).mesh.face_normals
             out.append((l2, rays[r2], np.full(len(r2), p), np.sign(normals[t2] @ direction).astype(np.int64)))
         return tuple(np.concatenate(x) for x in zip(*out))
 

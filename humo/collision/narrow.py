@@ -35,6 +35,13 @@ SPARSE_RATIO = 8
 #: Segments per pass of :meth:`TriangleSet.batch_touch` (about 100 candidate triangles
 #: each): bounds the memory of a large batch; smaller passes measured no faster.
 TOUCH_ITEMS = 2048
+#: (segment, triangle) pairs a pass aims at: each pair costs ~15 float64 temporaries, so a
+#: pass of TOUCH_ITEMS segments on a mesh refined 16x (~1,600 candidates each, 3.3 M pairs)
+#: took 1.2 GB.  Passes shrink to this where the candidates are dense; the answers do not
+#: depend on the split (each pass decides its own segments).
+TOUCH_PAIRS = 250_000
+#: Segments in the first pass of a batch, before the density of its candidates is known.
+TOUCH_FIRST = 32
 #: Triangles per slice while the per-triangle arrays are built (bounds the temporaries)
 SLICE = 262_144
 #: [m] what :meth:`TriangleSet.batch_touch` adds to R before a bounding sphere proves a
@@ -94,15 +101,26 @@ class _Grid:
             self.ids, self.start = cached["ids"], cached["start"]
             return
         T = len(tlo)
-        tri = np.repeat(np.arange(T), cnt)
-        first = np.repeat(np.cumsum(cnt) - cnt, cnt)
-        local = np.arange(cnt.sum()) - first
-        nj, nk = np.repeat(n[:, 1], cnt), np.repeat(n[:, 2], cnt)
-        li, lj, lk = local // (nj * nk), (local // nk) % nj, local % nk
-        ci = np.repeat(i0[:, 0], cnt) + li
-        cj = np.repeat(i0[:, 1], cnt) + lj
-        ck = np.repeat(i0[:, 2], cnt) + lk
-        cell = (ci * self.shape[1] + cj) * self.shape[2] + ck
+        # The (triangle, cell) entries, formed slice by slice of triangles into two arrays:
+        # the dozen per-entry temporaries of a single pass (~100 bytes an entry) would be
+        # the setup's peak on millions of triangles.  Local triangle ids fit int32.
+        total = int(cnt.sum())
+        tri = np.empty(total, np.int32)
+        cell = np.empty(total, np.int64)
+        e0 = 0
+        for s0 in range(0, T, SLICE):
+            sl = slice(s0, s0 + SLICE)
+            c = cnt[sl]
+            m = int(c.sum())
+            tri[e0:e0 + m] = np.repeat(np.arange(s0, s0 + len(c), dtype=np.int32), c)
+            local = np.arange(m) - np.repeat(np.cumsum(c) - c, c)
+            nj, nk = np.repeat(n[sl, 1], c), np.repeat(n[sl, 2], c)
+            li, lj, lk = local // (nj * nk), (local // nk) % nj, local % nk
+            ci = np.repeat(i0[sl, 0], c) + li
+            cj = np.repeat(i0[sl, 1], c) + lj
+            ck = np.repeat(i0[sl, 2], c) + lk
+            cell[e0:e0 + m] = (ci * self.shape[1] + cj) * self.shape[2] + ck
+            e0 += m
         order = np.argsort(cell, kind="stable")
         tri = tri[order]
         self.ids = (tri if index is None else np.asarray(index)[tri]).astype(np.int32)
@@ -453,8 +471,12 @@ class TriangleSet:
             return out
         D = Q - P
         for grid, every in self._grid_batches(P, Q, R, max_cells):
-            for s0 in range(0, len(every), TOUCH_ITEMS):
-                self._touch_pass(every[s0:s0 + TOUCH_ITEMS], P, Q, D, R, grid, out)
+            s0, step = 0, min(TOUCH_FIRST, TOUCH_ITEMS)
+            while s0 < len(every):
+                n_pairs = self._touch_pass(every[s0:s0 + step], P, Q, D, R, grid, out)
+                s0 += step
+                # The next pass sized from this one's pairs per segment.
+                step = int(np.clip(step * TOUCH_PAIRS / max(n_pairs, 1), 16, TOUCH_ITEMS))
         return out
 
     def _grid_batches(self, P: np.ndarray, Q: np.ndarray, R: np.ndarray, max_cells: int):
@@ -478,12 +500,14 @@ class TriangleSet:
                 out.append((grid, items))
         return out
 
-    def _touch_pass(self, items, P, Q, D, R, grid, out) -> None:
-        """:meth:`batch_touch` for ``items`` through ``grid``, setting ``out[items]``."""
+    def _touch_pass(self, items, P, Q, D, R, grid, out) -> int:
+        """:meth:`batch_touch` for ``items`` through ``grid``, setting ``out[items]``; returns
+        how many (segment, triangle) candidate pairs the pass formed."""
         ts = self._arrays(grid)
         it, tri = grid.pairs(items, P[items], Q[items], R[items])
+        n_pairs = len(it)
         if len(it) == 0:
-            return
+            return n_pairs
         dc = _centre_distance(P, D, ts.center, it, tri)
         Rk = R[it]
         sure = dc <= Rk
@@ -493,12 +517,13 @@ class TriangleSet:
         keep = _may_reach(ts, P, Q, R, it, tri)
         it, tri = it[keep], tri[keep]
         if len(it) == 0:
-            return
+            return n_pairs
         key = np.unique(it * ts.n + tri)  # a triangle sits in several cells
         it, tri = key // ts.n, key % ts.n
         sq = geo.seg_tri_sq(tuple(P[:, k][it] for k in range(3)), tuple(D[:, k][it] for k in range(3)),
                             tuple(x[tri] for x in ts.a), tuple(x[tri] for x in ts.ab), tuple(x[tri] for x in ts.ac))
         out[it[np.sqrt(sq) <= R[it]]] = True
+        return n_pairs
 
     def nearest_obstacles(self, p: np.ndarray, q: np.ndarray, R: float, n_obstacles: int) -> np.ndarray:
         """Exact distance from segment [p, q] to every obstacle (n_obstacles,), inf beyond R."""
