@@ -86,10 +86,16 @@ class _Grid:
         self.g = g
         self.origin = lo
         self.shape = np.maximum(1, np.ceil((hi - lo) / g).astype(np.int64))
-        i0 = np.clip(np.floor((tlo - lo) / g).astype(np.int64), 0, self.shape - 1)
-        i1 = np.clip(np.floor((thi - lo) / g).astype(np.int64), 0, self.shape - 1)
+        # Cell ranges per triangle in slices, int32 (cells per axis are far below 2^31): the
+        # float64 and int64 (T, 3) temporaries of one pass were ~250 MB for a 16x mesh.
+        T = len(tlo)
+        i0, i1 = np.empty((T, 3), np.int32), np.empty((T, 3), np.int32)
+        for s0 in range(0, T, SLICE):
+            sl = slice(s0, s0 + SLICE)
+            i0[sl] = np.clip(np.floor((tlo[sl] - lo) / g), 0, self.shape - 1)
+            i1[sl] = np.clip(np.floor((thi[sl] - lo) / g), 0, self.shape - 1)
         n = i1 - i0 + 1
-        cnt = n.prod(1)
+        cnt = n.prod(1, dtype=np.int64)
         cells = float(np.prod(self.shape.astype(float)))
         # Sparse when dense would not fit, or would be mostly empty (a few triangles in a large
         # region): binary search costs more per lookup than an index, so dense where it pays.
@@ -100,7 +106,6 @@ class _Grid:
         if cached is not None and not self.sparse and "keys" not in cached and len(cached["start"]) == int(cells) + 1:
             self.ids, self.start = cached["ids"], cached["start"]
             return
-        T = len(tlo)
         # The (triangle, cell) entries, formed slice by slice of triangles into two arrays:
         # the dozen per-entry temporaries of a single pass (~100 bytes an entry) would be
         # the setup's peak on millions of triangles.  Local triangle ids fit int32.
@@ -114,11 +119,11 @@ class _Grid:
             m = int(c.sum())
             tri[e0:e0 + m] = np.repeat(np.arange(s0, s0 + len(c), dtype=np.int32), c)
             local = np.arange(m) - np.repeat(np.cumsum(c) - c, c)
-            nj, nk = np.repeat(n[sl, 1], c), np.repeat(n[sl, 2], c)
+            nj, nk = np.repeat(n[sl, 1].astype(np.int64), c), np.repeat(n[sl, 2].astype(np.int64), c)
             li, lj, lk = local // (nj * nk), (local // nk) % nj, local % nk
-            ci = np.repeat(i0[sl, 0], c) + li
-            cj = np.repeat(i0[sl, 1], c) + lj
-            ck = np.repeat(i0[sl, 2], c) + lk
+            ci = np.repeat(i0[sl, 0].astype(np.int64), c) + li
+            cj = np.repeat(i0[sl, 1].astype(np.int64), c) + lj
+            ck = np.repeat(i0[sl, 2].astype(np.int64), c) + lk
             cell[e0:e0 + m] = (ci * self.shape[1] + cj) * self.shape[2] + ck
             e0 += m
         order = np.argsort(cell, kind="stable")
