@@ -21,7 +21,7 @@ import logging
 import numpy as np
 
 from humo.collision import geometry as geo
-from humo.collision.geometry import tri_bounds
+from humo.collision.geometry import tri_bounds, tri_bounds_of, tri_extent, tris_meeting
 
 log = logging.getLogger(__name__)
 
@@ -35,6 +35,13 @@ SPARSE_RATIO = 8
 #: Segments per pass of :meth:`TriangleSet.batch_touch` (about 100 candidate triangles
 #: each): bounds the memory of a large batch; smaller passes measured no faster.
 TOUCH_ITEMS = 2048
+#: (segment, triangle) pairs a pass aims at: each pair costs ~15 float64 temporaries, so a
+#: pass of TOUCH_ITEMS segments on a mesh refined 16x (~1,600 candidates each, 3.3 M pairs)
+#: took 1.2 GB.  Passes shrink to this where the candidates are dense; the answers do not
+#: depend on the split (each pass decides its own segments).
+TOUCH_PAIRS = 250_000
+#: Segments in the first pass of a batch, before the density of its candidates is known.
+TOUCH_FIRST = 32
 #: Triangles per slice while the per-triangle arrays are built (bounds the temporaries)
 SLICE = 262_144
 #: [m] what :meth:`TriangleSet.batch_touch` adds to R before a bounding sphere proves a
@@ -79,10 +86,16 @@ class _Grid:
         self.g = g
         self.origin = lo
         self.shape = np.maximum(1, np.ceil((hi - lo) / g).astype(np.int64))
-        i0 = np.clip(np.floor((tlo - lo) / g).astype(np.int64), 0, self.shape - 1)
-        i1 = np.clip(np.floor((thi - lo) / g).astype(np.int64), 0, self.shape - 1)
+        # Cell ranges per triangle in slices, int32 (cells per axis are far below 2^31): the
+        # float64 and int64 (T, 3) temporaries of one pass were ~250 MB for a 16x mesh.
+        T = len(tlo)
+        i0, i1 = np.empty((T, 3), np.int32), np.empty((T, 3), np.int32)
+        for s0 in range(0, T, SLICE):
+            sl = slice(s0, s0 + SLICE)
+            i0[sl] = np.clip(np.floor((tlo[sl] - lo) / g), 0, self.shape - 1)
+            i1[sl] = np.clip(np.floor((thi[sl] - lo) / g), 0, self.shape - 1)
         n = i1 - i0 + 1
-        cnt = n.prod(1)
+        cnt = n.prod(1, dtype=np.int64)
         cells = float(np.prod(self.shape.astype(float)))
         # Sparse when dense would not fit, or would be mostly empty (a few triangles in a large
         # region): binary search costs more per lookup than an index, so dense where it pays.
@@ -93,16 +106,26 @@ class _Grid:
         if cached is not None and not self.sparse and "keys" not in cached and len(cached["start"]) == int(cells) + 1:
             self.ids, self.start = cached["ids"], cached["start"]
             return
-        T = len(tlo)
-        tri = np.repeat(np.arange(T), cnt)
-        first = np.repeat(np.cumsum(cnt) - cnt, cnt)
-        local = np.arange(cnt.sum()) - first
-        nj, nk = np.repeat(n[:, 1], cnt), np.repeat(n[:, 2], cnt)
-        li, lj, lk = local // (nj * nk), (local // nk) % nj, local % nk
-        ci = np.repeat(i0[:, 0], cnt) + li
-        cj = np.repeat(i0[:, 1], cnt) + lj
-        ck = np.repeat(i0[:, 2], cnt) + lk
-        cell = (ci * self.shape[1] + cj) * self.shape[2] + ck
+        # The (triangle, cell) entries, formed slice by slice of triangles into two arrays:
+        # the dozen per-entry temporaries of a single pass (~100 bytes an entry) would be
+        # the setup's peak on millions of triangles.  Local triangle ids fit int32.
+        total = int(cnt.sum())
+        tri = np.empty(total, np.int32)
+        cell = np.empty(total, np.int64)
+        e0 = 0
+        for s0 in range(0, T, SLICE):
+            sl = slice(s0, s0 + SLICE)
+            c = cnt[sl]
+            m = int(c.sum())
+            tri[e0:e0 + m] = np.repeat(np.arange(s0, s0 + len(c), dtype=np.int32), c)
+            local = np.arange(m) - np.repeat(np.cumsum(c) - c, c)
+            nj, nk = np.repeat(n[sl, 1].astype(np.int64), c), np.repeat(n[sl, 2].astype(np.int64), c)
+            li, lj, lk = local // (nj * nk), (local // nk) % nj, local % nk
+            ci = np.repeat(i0[sl, 0].astype(np.int64), c) + li
+            cj = np.repeat(i0[sl, 1].astype(np.int64), c) + lj
+            ck = np.repeat(i0[sl, 2].astype(np.int64), c) + lk
+            cell[e0:e0 + m] = (ci * self.shape[1] + cj) * self.shape[2] + ck
+            e0 += m
         order = np.argsort(cell, kind="stable")
         tri = tri[order]
         self.ids = (tri if index is None else np.asarray(index)[tri]).astype(np.int32)
@@ -272,8 +295,13 @@ class TriangleSet:
         tris = np.asarray(tris, float)
         self.owner = np.asarray(owner, np.int32)
         self.n_total = len(tris)
-        tlo, thi = tri_bounds(tris) if bounds is None else bounds
-        lo, hi = (tlo.min(0) - 1e-6, thi.max(0) + 1e-6) if len(tris) else (np.zeros(3), np.zeros(3))
+        if bounds is not None:
+            tlo, thi = bounds
+            lo, hi = (tlo.min(0) - 1e-6, thi.max(0) + 1e-6) if len(tris) else (np.zeros(3), np.zeros(3))
+        else:
+            tlo = thi = None  # formed in slices below: (T, 3) boxes of them all would cost 48 bytes a triangle
+            lo, hi = tri_extent(tris) if len(tris) else (np.zeros(3), np.zeros(3))
+            lo, hi = lo - 1e-6, hi + 1e-6
         self.lo, self.hi = lo, hi
         glo, ghi = lo, hi
         self.rlo, self.rhi = lo, hi          # a query box inside this one needs no far grid
@@ -282,11 +310,15 @@ class TriangleSet:
             glo = np.maximum(self.rlo, lo)
             ghi = np.maximum(np.minimum(self.rhi, hi), glo + 1e-3)
         self.glo, self.ghi = glo, ghi        # the box the fine and coarse grids cover
-        near = np.flatnonzero(np.all((thi >= glo) & (tlo <= ghi), axis=1))
+        if tlo is not None:
+            near = np.flatnonzero(np.all((thi >= glo) & (tlo <= ghi), axis=1))
+            ntlo, nthi = tlo[near], thi[near]
+        else:
+            near = tris_meeting(tris, glo, ghi)
+            ntlo, nthi = tri_bounds_of(tris, near)
+        del tlo, thi
         self.near = near                     # the triangles in those grids (global ids)
         self.far = len(near) < len(tris)     # some triangles only in the far grid
-        ntlo, nthi = tlo[near], thi[near]
-        del tlo, thi
         # The region's arrays and grids use local ids 0..len(near)-1 (near[i] is global).
         self._set = _Tris(tris, self.owner, near)
         # What the far grid needs, kept only when some triangles lie beyond the region.
@@ -306,8 +338,13 @@ class TriangleSet:
             key = f"grid-local-{fine}-{cache_key}-{box}"  # local ids (an older cache held global ones)
         arrays = cached_arrays(key, build_fine, cache_dir) if key else None
         self._fine = _Grid(glo, ghi, ntlo, nthi, fine, cached=arrays)
-        self._coarse_args = (glo, ghi, ntlo, nthi, coarse)
+        # The coarse grid is built on first use from boxes formed again then (from the
+        # triangles, which the checker keeps anyway): holding ntlo, nthi until then would
+        # cost 48 bytes a triangle in reach.
+        self._tris = tris
+        self._coarse_args = (glo, ghi, coarse)
         self._coarse = None
+        del ntlo, nthi
         if self.far:
             log.info("narrow phase: %d of %d triangles meet the reachable region %s..%s m; the others are "
                      "left out of its grids", len(near), len(tris), np.round(glo, 2).tolist(), np.round(ghi, 2).tolist())
@@ -323,7 +360,9 @@ class TriangleSet:
         """[fine, coarse]; the coarse grid (long-range queries: clearance, explain) is built
         on first use."""
         if self._coarse is None:
-            self._coarse = _Grid(*self._coarse_args[:5])
+            glo, ghi, coarse = self._coarse_args
+            ntlo, nthi = tri_bounds_of(self._tris, self.near)
+            self._coarse = _Grid(glo, ghi, ntlo, nthi, coarse)
         return [self._fine, self._coarse]
 
     def _all_set(self) -> _Tris:
@@ -336,8 +375,8 @@ class TriangleSet:
         """A coarse grid of every triangle, for the queries that leave the region; built on
         first need, with the arrays of every triangle (``_all_set``)."""
         if self._far_grid is None:
-            tlo, thi = tri_bounds(self._tris_all)
-            g = cell_size(self.lo, self.hi, tlo, thi, self._coarse_args[4])
+            tlo, thi = tri_bounds_of(self._tris_all)
+            g = cell_size(self.lo, self.hi, tlo, thi, self._coarse_args[2])
             log.info("narrow phase: a query left the reachable region; building a %.2f m grid of all %d triangles",
                      g, self.n_total)
             self._far_grid = _Grid(self.lo, self.hi, tlo, thi, g)
@@ -437,8 +476,12 @@ class TriangleSet:
             return out
         D = Q - P
         for grid, every in self._grid_batches(P, Q, R, max_cells):
-            for s0 in range(0, len(every), TOUCH_ITEMS):
-                self._touch_pass(every[s0:s0 + TOUCH_ITEMS], P, Q, D, R, grid, out)
+            s0, step = 0, min(TOUCH_FIRST, TOUCH_ITEMS)
+            while s0 < len(every):
+                n_pairs = self._touch_pass(every[s0:s0 + step], P, Q, D, R, grid, out)
+                s0 += step
+                # The next pass sized from this one's pairs per segment.
+                step = int(np.clip(step * TOUCH_PAIRS / max(n_pairs, 1), 16, TOUCH_ITEMS))
         return out
 
     def _grid_batches(self, P: np.ndarray, Q: np.ndarray, R: np.ndarray, max_cells: int):
@@ -462,12 +505,14 @@ class TriangleSet:
                 out.append((grid, items))
         return out
 
-    def _touch_pass(self, items, P, Q, D, R, grid, out) -> None:
-        """:meth:`batch_touch` for ``items`` through ``grid``, setting ``out[items]``."""
+    def _touch_pass(self, items, P, Q, D, R, grid, out) -> int:
+        """:meth:`batch_touch` for ``items`` through ``grid``, setting ``out[items]``; returns
+        how many (segment, triangle) candidate pairs the pass formed."""
         ts = self._arrays(grid)
         it, tri = grid.pairs(items, P[items], Q[items], R[items])
+        n_pairs = len(it)
         if len(it) == 0:
-            return
+            return n_pairs
         dc = _centre_distance(P, D, ts.center, it, tri)
         Rk = R[it]
         sure = dc <= Rk
@@ -477,12 +522,13 @@ class TriangleSet:
         keep = _may_reach(ts, P, Q, R, it, tri)
         it, tri = it[keep], tri[keep]
         if len(it) == 0:
-            return
+            return n_pairs
         key = np.unique(it * ts.n + tri)  # a triangle sits in several cells
         it, tri = key // ts.n, key % ts.n
         sq = geo.seg_tri_sq(tuple(P[:, k][it] for k in range(3)), tuple(D[:, k][it] for k in range(3)),
                             tuple(x[tri] for x in ts.a), tuple(x[tri] for x in ts.ab), tuple(x[tri] for x in ts.ac))
         out[it[np.sqrt(sq) <= R[it]]] = True
+        return n_pairs
 
     def nearest_obstacles(self, p: np.ndarray, q: np.ndarray, R: float, n_obstacles: int) -> np.ndarray:
         """Exact distance from segment [p, q] to every obstacle (n_obstacles,), inf beyond R."""
