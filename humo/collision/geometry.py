@@ -51,6 +51,20 @@ def seg_seg_sq(p1, d1, p2, d2, a=None, e=None):
     par = denom <= _EPS * (a * e + _EPS)
     s = np.clip((b * f - c * e) / np.where(par, 1.0, denom), 0.0, 1.0)
     s[par] = 0.0
+    out = _seg_seg_from(s, r, d1, d2, a, e, b, c, f)
+    if np.any(par):
+        # Nearly parallel segments: s = 0 is one closest pair of exactly parallel ones, but a
+        # slight angle makes the gap grow along them (two segments meeting end to end at
+        # 6e-8 rad measured 6e-8 m apart); s = 1 is the other end, and both are distances
+        # between points of the segments, so the smaller is never below the true one.
+        s1 = np.where(par, 1.0, s)
+        out = np.where(par, np.minimum(out, _seg_seg_from(s1, r, d1, d2, a, e, b, c, f)), out)
+    return out
+
+
+def _seg_seg_from(s, r, d1, d2, a, e, b, c, f):
+    """:func:`seg_seg_sq` from a first guess s of the first segment's parameter: t is the
+    closest to it on the second segment, clamped, and s again the closest to that t."""
     if np.all(a > _EPS) and np.all(e > _EPS):  # no segment is a point (capsules): fewer passes, same values
         t = (b * s + f) / e
         lo = t < 0.0
@@ -66,14 +80,14 @@ def seg_seg_sq(p1, d1, p2, d2, a=None, e=None):
     e_safe = np.where(e_ok, e, 1.0)
     a_safe = np.where(a_ok, a, 1.0)
     t = (b * s + f) / e_safe
-    t[~e_ok] = 0.0
+    t = np.where(e_ok, t, 0.0)
     # The second segment is a point: the closest point of the first one to it.
     s = np.where(e_ok, s, np.clip(-c / a_safe, 0.0, 1.0))
     # t outside [0, 1]: clamp it and recompute s for the clamped t.
     lo = t < 0.0
     hi = t > 1.0
     s = np.where(lo, np.clip(-c / a_safe, 0.0, 1.0), np.where(hi, np.clip((b - c) / a_safe, 0.0, 1.0), s))
-    s[~a_ok] = 0.0
+    s = np.where(a_ok, s, 0.0)
     t = np.clip(t, 0.0, 1.0)
     dx = r[0] + d1[0] * s - d2[0] * t
     dy = r[1] + d1[1] * s - d2[1] * t

@@ -58,6 +58,17 @@ def test_segment_segment_is_the_minimum(p1, q1, p2, q2):
     assert brute - step - 1e-9 <= d <= brute + point_like + 1e-9
 
 
+def test_nearly_parallel_segments_meeting_end_to_end_touch():
+    # Hypothesis found it: at 6e-8 rad the parallel branch took s = 0 and measured 6e-8 m
+    # between two segments that share a point.
+    p1, q1, p2, q2 = np.array([1.0, 0, 0]), np.zeros(3), np.zeros(3), np.array([1.0, 5.96e-8, 0])
+    assert geo.segment_segment_distance(p1, q1, p2, q2) == 0.0
+    assert geo.segment_segment_distance(q1, p1, q2, p2) <= 1e-15
+    # exactly parallel, offset: the constant gap
+    assert geo.segment_segment_distance(np.zeros(3), np.array([1.0, 0, 0]), np.array([0.5, 0.3, 0]),
+                                        np.array([2.0, 0.3, 0])) == pytest.approx(0.3)
+
+
 def test_degenerate_inputs():
     a, b, c = np.array([0.0, 0, 0]), np.array([1.0, 0, 0]), np.array([2.0, 0, 0])  # zero area
     p = np.array([1.5, 1.0, 0.0])
