@@ -124,7 +124,7 @@ bench-stages: install
 	$(BIN)/python benchmarks/run_all.py plan blend mocap render
 	$(BIN)/python benchmarks/bench_zmp.py --seeds 5
 
-# humo's planner against OMPL RRT-Connect, whole body (tens of minutes).
+# humo's planner against OMPL RRT-Connect, whole body, six scenes (about 13 minutes on 2 cores).
 bench-ompl: install
 	$(BIN)/python benchmarks/bench_ompl.py --seeds 5 --time-limit 60 --jobs $(JOBS) --json $(BENCH_OUT)/ompl.json --md $(BENCH_OUT)/ompl.md
 
