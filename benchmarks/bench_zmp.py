@@ -25,9 +25,7 @@ SCENES = ["reach_shelf", "picking", "placing", "more_bending"]
 
 def old_rule(ctx, Q, t, cfg, slowdown: float = 1.3):
     """The pass before the closed form: perturb first, then stretch by ``slowdown``."""
-    from humo.motion import ik
     from humo.plan import timing as T
-    from humo.plan.spaces import check_configurations
 
     Q, _ = T.smooth_frames(ctx, Q, cfg.smooth_sigma * cfg.fps)
     dt = np.diff(t)
@@ -38,18 +36,7 @@ def old_rule(ctx, Q, t, cfg, slowdown: float = 1.3):
         bad = np.flatnonzero(margin < cfg.zmp_margin)
         if len(bad) == 0:
             break
-        inner = bad[(bad > 0) & (bad < len(Q) - 1)]
-        if len(inner):
-            r = ik.solve(ctx.model, Q[inner], hold=ctx.support, anchors=np.broadcast_to(ctx.anchor, Q[inner].shape),
-                         support=ctx.support, margin=max(cfg.zmp_margin, 0.0) + 0.005, com_offset=offset[inner],
-                         iterations=20)
-            ok = r.ok & check_configurations(ctx, r.q, None)
-            if ok.any():
-                Q2 = T._spread(ctx, Q, inner[ok], r.q[ok])
-                moved = np.flatnonzero(np.any(Q2 != Q, axis=1))
-                mids = np.concatenate([0.5 * (Q2[moved] + Q2[moved - 1]), 0.5 * (Q2[moved] + Q2[moved + 1])])
-                if len(moved) and check_configurations(ctx, np.concatenate([Q2[moved], mids]), None).all():
-                    Q = Q2
+        Q, _ = T.perturb_frames(ctx, Q, bad, offset, cfg)  # every violating frame, first
         k = np.arange(len(dt))[:, None]
         dt = dt * slowdown ** np.exp(-0.5 * ((k - bad[None, :] + 0.5) / 3.0) ** 2).max(axis=1)
     t = np.concatenate([[0.0], np.cumsum(dt)])

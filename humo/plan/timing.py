@@ -21,10 +21,12 @@ if it passes every check.  The pass repeats until no frame violates (``rounds`` 
 
 Perturbing every violating frame first, as this pass once did, moved frames by up to the
 offset (20-40 cm where a short motion turns sharply) and so put new accelerations, hence
-new violations, into their neighbours: on the easy reach of scenes/extra it ran all 12
-rounds and slowed the motion 2.3x; the slow-down sized by the closed form ends in 2 rounds
-with the duration of the default timing and a 28x lower jerk cost (Picking: 2 rounds, not 4,
-jerk 2.7x lower; Placing and More Bending: the same or shorter, no violation left).
+new violations, into their neighbours.  ``benchmarks/bench_zmp.py`` runs both rules on the
+same timed frames: on the easy shelf reach the old one takes 8 rounds and stretches the
+motion to 2.9 s, this one 2 rounds and 1.05 s, with a jerk cost 390x lower; on Picking it
+leaves no violation (the old one 2 in 5 seeds) at a 3x lower jerk cost; on Placing both give
+the same; on More Bending this one is shorter (2.66 against 2.93 s) and its median jerk
+cost 1.5x higher.
 """
 from __future__ import annotations
 
@@ -205,21 +207,11 @@ def balance_frames(ctx: StepContext, Q: np.ndarray, t: np.ndarray, cfg: TimingCo
         k_need = needed_slowdown(ctx, kin.com(ctx.model, Q[bad])[:, :2], offset[bad], cfg.zmp_margin + cfg.zmp_slack)
         # IK perturbation of the frames a slow-down cannot fix (not the pinned ends), kept where valid.
         stuck = bad[~np.isfinite(k_need)]
-        inner = stuck[(stuck > 0) & (stuck < len(Q) - 1)]
-        if len(inner):
-            r = ik.solve(ctx.model, Q[inner], hold=ctx.support, anchors=np.broadcast_to(ctx.anchor, Q[inner].shape),
-                         support=ctx.support, margin=max(cfg.zmp_margin, 0.0) + 0.005, com_offset=offset[inner],
-                         iterations=20)
-            ok = r.ok & check_configurations(ctx, r.q, None)
-            if ok.any():
-                Q2 = _spread(ctx, Q, inner[ok], r.q[ok])
-                moved = np.flatnonzero(np.any(Q2 != Q, axis=1))
-                mids = np.concatenate([0.5 * (Q2[moved] + Q2[moved - 1]), 0.5 * (Q2[moved] + Q2[moved + 1])])
-                if len(moved) and check_configurations(ctx, np.concatenate([Q2[moved], mids]), None).all():
-                    Q = Q2
-                    perturbed += int(ok.sum())
-                    keep = ~np.isin(bad, inner[ok])      # perturbed: no slow-down for them this round
-                    bad, k_need = bad[keep], k_need[keep]
+        Q, fixed = perturb_frames(ctx, Q, stuck, offset, cfg)
+        if len(fixed):
+            perturbed += len(fixed)
+            keep = ~np.isin(bad, fixed)                  # perturbed: no slow-down for them this round
+            bad, k_need = bad[keep], k_need[keep]
         # Local slow-down around every violating frame, by a smooth bump (3 frames wide) in the
         # time steps: a step change in dt would itself put a spike into the finite-difference
         # accelerations at the edge of the slowed stretch.  Each frame gets the stretch it
@@ -236,6 +228,31 @@ def balance_frames(ctx: StepContext, Q: np.ndarray, t: np.ndarray, cfg: TimingCo
     report = ZmpReport(float(t[-1]), rounds, perturbed, slowdowns, smoothed, float(margin.min()),
                        float(np.percentile(margin, 5)), float(margin.mean()), int((margin < cfg.zmp_margin).sum()))
     return Q, t, report
+
+
+def perturb_frames(ctx: StepContext, Q: np.ndarray, frames: np.ndarray, offset: np.ndarray,
+                   cfg: TimingConfig) -> tuple[np.ndarray, np.ndarray]:
+    """The paper's ZMP perturbation: the frames (indices into Q (T, 38); the pinned ends are
+    left out) moved by the balance IK with their CoM target shifted by the ZMP - CoM offset
+    (T, 2) [m], each correction spread to its neighbours (:func:`_spread`), and kept only when
+    the moved frames and the midpoints next to them pass every check.  -> (frames (T, 38),
+    the indices that were moved; empty when nothing was kept)."""
+    inner = frames[(frames > 0) & (frames < len(Q) - 1)]
+    none = np.zeros(0, int)
+    if not len(inner):
+        return Q, none
+    r = ik.solve(ctx.model, Q[inner], hold=ctx.support, anchors=np.broadcast_to(ctx.anchor, Q[inner].shape),
+                 support=ctx.support, margin=max(cfg.zmp_margin, 0.0) + 0.005, com_offset=offset[inner],
+                 iterations=20)
+    ok = r.ok & check_configurations(ctx, r.q, None)
+    if not ok.any():
+        return Q, none
+    Q2 = _spread(ctx, Q, inner[ok], r.q[ok])
+    moved = np.flatnonzero(np.any(Q2 != Q, axis=1))
+    mids = np.concatenate([0.5 * (Q2[moved] + Q2[moved - 1]), 0.5 * (Q2[moved] + Q2[moved + 1])])
+    if len(moved) and check_configurations(ctx, np.concatenate([Q2[moved], mids]), None).all():
+        return Q2, inner[ok]
+    return Q, none
 
 
 def _spread(ctx: StepContext, Q: np.ndarray, idx: np.ndarray, Qp: np.ndarray, width: float = 2.0) -> np.ndarray:
