@@ -55,8 +55,8 @@ class DecompositionConfig:
     # at its first invalid chunk, so a long step costs little where it is blocked and buys a
     # lot where it is not.  CPU medians over 6 seeds (plan, this machine), 0.25 -> 1.0 m:
     # Picking 0.97 -> 0.63 s, Placing 2.18 -> 0.63 s, More Bending 8.5 -> 2.3 s, Walk & Bend
-    # 5.2 -> 2.5 s, all 6/6 solved, motion durations alike; 2.0 m was no better (More Bending
-    # 3.3 s).
+    # 5.2 -> 2.5 s with its walk at 1 m too (the walk keeps 0.25 m: PlannerConfig), all 6/6
+    # solved, motion durations alike; 2.0 m was no better (More Bending 3.3 s).
     step: float = 1.0
     goal_bias: float = 0.1
     perturbations: int = 1            # path perturbations of M_(k-1) before changing order
