@@ -176,45 +176,61 @@ def map_phase(model: HumanModel, q: np.ndarray, s: np.ndarray, index: ClipIndex,
     hits = (D.min(axis=0) < cfg.match_threshold).astype(np.int64)
     per_clip = np.add.reduceat(hits, index.offsets[:-1]) if len(hits) else np.zeros(0, int)
     cands = [i for i in range(len(index.clips)) if per_clip[i] >= cfg.min_matches]
-    segs = []
-    rejected = {"duration": 0, "travel": 0, "effort": 0}
-    turned_off: list = []  # segments that pass every filter but turn unlike the path
     yaw = np.unwrap(q[:, 3])
     path_turn = float(yaw[-1] - yaw[0])  # the path's heading change [rad]; the metric cannot see it
     check_turn = cfg.heading_walks if walk else cfg.heading_acts
     walking = walk and path_travel >= cfg.walk_travel  # a short walk is held to the act's rules
-    for ci in cands:
-        c = index.clips[ci]
-        lo, hi = index.offsets[ci], index.offsets[ci + 1]
-        effort = index.effort[lo:hi]  # (S,) body motion [m] along the clip
-        starts = _best_minima(D[0, lo:hi], cfg.match_threshold, cfg.ends_per_clip)
-        ends = _best_minima(D[-1, lo:hi], cfg.match_threshold, cfg.ends_per_clip)
-        for i in starts:
-            for j in ends:
-                fa, fb = int(c.frames[i]), int(c.frames[j])
-                dur = (fb - fa) / c.fps
-                if not cfg.min_seconds <= dur <= cfg.max_seconds:
-                    rejected["duration"] += 1
-                    continue
-                moved = float(c.travel[fb] - c.travel[fa])
-                if walking:
-                    ok = path_travel / cfg.travel_ratio - cfg.travel_slack <= moved <= \
-                        path_travel * cfg.travel_ratio + cfg.travel_slack
-                else:
-                    ok = moved <= path_travel + cfg.act_travel
-                if not ok:
-                    rejected["travel"] += 1
-                    continue
-                e = effort[j] - effort[i]
-                if not walk and not effort_path / cfg.effort_ratio - cfg.effort_slack <= e <= \
-                        effort_path * cfg.effort_ratio + cfg.effort_slack:
-                    rejected["effort"] += 1
-                    continue
-                seg = (float(D[0, lo + i] + D[-1, lo + j]), ci, fa, fb)
-                if check_turn and abs(c.heading[fb] - c.heading[fa] - path_turn) > cfg.heading_tolerance:
-                    turned_off.append(seg)
-                else:
-                    segs.append(seg)
+
+    def gather(ends_per_clip: int):
+        """(segments, segments that turn unlike the path, rejections) from the best
+        ``ends_per_clip`` start and end minima of every candidate clip."""
+        segs, turned_off = [], []
+        rejected = {"duration": 0, "travel": 0, "effort": 0}
+        for ci in cands:
+            c = index.clips[ci]
+            lo, hi = index.offsets[ci], index.offsets[ci + 1]
+            effort = index.effort[lo:hi]  # (S,) body motion [m] along the clip
+            starts = _best_minima(D[0, lo:hi], cfg.match_threshold, ends_per_clip)
+            ends = _best_minima(D[-1, lo:hi], cfg.match_threshold, ends_per_clip)
+            for i in starts:
+                for j in ends:
+                    fa, fb = int(c.frames[i]), int(c.frames[j])
+                    dur = (fb - fa) / c.fps
+                    if not cfg.min_seconds <= dur <= cfg.max_seconds:
+                        rejected["duration"] += 1
+                        continue
+                    moved = float(c.travel[fb] - c.travel[fa])
+                    if walking:
+                        ok = path_travel / cfg.travel_ratio - cfg.travel_slack <= moved <= \
+                            path_travel * cfg.travel_ratio + cfg.travel_slack
+                    else:
+                        ok = moved <= path_travel + cfg.act_travel
+                    if not ok:
+                        rejected["travel"] += 1
+                        continue
+                    e = effort[j] - effort[i]
+                    if not walk and not effort_path / cfg.effort_ratio - cfg.effort_slack <= e <= \
+                            effort_path * cfg.effort_ratio + cfg.effort_slack:
+                        rejected["effort"] += 1
+                        continue
+                    seg = (float(D[0, lo + i] + D[-1, lo + j]), ci, fa, fb)
+                    if check_turn and abs(c.heading[fb] - c.heading[fa] - path_turn) > cfg.heading_tolerance:
+                        turned_off.append(seg)
+                    else:
+                        segs.append(seg)
+        return segs, turned_off, rejected
+
+    # The best ``ends_per_clip`` minima first (more finds lower energies but HMT-I collides
+    # more: module docstring); only when no pair of them passes the filters, 2x and 4x as many
+    # (Placing's act phase, 4 of 20 seeds: every pair of the best 3 was too short or moved
+    # the body too much or too little; the best 6 held segments that pass).
+    for k in (cfg.ends_per_clip, 2 * cfg.ends_per_clip, 4 * cfg.ends_per_clip):
+        segs, turned_off, rejected = gather(k)
+        if segs or turned_off:
+            if k > cfg.ends_per_clip:
+                log.info("phase %d: no segment from the best %d start and end frames per clip; %d segments "
+                         "from the best %d", pid, cfg.ends_per_clip, len(segs) + len(turned_off), k)
+            break
     relaxed = not segs and bool(turned_off)
     if relaxed:
         # No clip turns like the path: the heading is a preference, not a reason for no answer.

@@ -101,3 +101,30 @@ def test_a_turn_no_clip_makes_is_mapped_without_the_heading_preference(model, cm
                   cfg=MappingConfig(heading_walks=True)).phases[0]
     assert ph.heading_relaxed
     assert "turns like the path" in caplog.text
+
+
+def test_more_ends_are_tried_only_when_the_best_ones_give_no_segment(model, cmu_db, monkeypatch):
+    # The same path as above; the best 3 start and end minima of every clip are withheld (as
+    # on Placing's act phase, 4 of 20 seeds, where no pair of them passed the filters): the
+    # mapping widens to the best 6 and still finds 02_06, where it used to fail.
+    from humo.blend import mapping
+
+    clip = cmu_db.clips[cmu_db.clip_index("02_06")]
+    s = np.linspace(0, 1, 70)
+    frames = 600 + s * 360
+    q = clip.q[np.round(frames).astype(int)]
+    index = build_index(model, cmu_db)
+    asked = []
+    real = mapping._best_minima
+
+    def withheld(row, threshold, k):
+        asked.append(k)
+        return real(row, threshold, k)[3:] if k > 3 else real(row, threshold, k)[:0]
+
+    monkeypatch.setattr(mapping, "_best_minima", withheld)
+    ph = map_path(model, q, s, np.ones(len(q), int), index).phases[0]
+    assert set(asked) == {3, 6}                  # widened once, not to 12
+    assert ph.best.clip == "02_06"
+    monkeypatch.setattr(mapping, "_best_minima", lambda row, threshold, k: real(row, threshold, k)[:0])
+    with pytest.raises(MappingFailed):           # nothing at any width: the clear failure
+        map_path(model, q, s, np.ones(len(q), int), index)
