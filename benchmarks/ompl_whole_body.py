@@ -413,10 +413,7 @@ def plan_whole_body(scene, base_model: HumanModel, *, seed: int, time_limit: flo
     q_goal = np.asarray(scene.goal, float)
     try:
         if getattr(scene, "goal_targets", ()):
-            # the goal humo's plan uses: the same collision-aware IK, margin, clearance and seed
-            from humo.scene.goal import solve as scene_goal
-
-            g = scene_goal(scene, model, checker, com_margin=cfg.margin, clearance=0.5 * res, seed=seed)
+            g = humo_planner.task_goal(scene, model, checker, cfg)  # the goal humo's plan uses
             if not g.ok:
                 raise PlanningFailed(g.message)
             q_goal = g.q

@@ -50,7 +50,9 @@ def check(scene_path: str) -> int:
     if sc.goal_targets:  # the goal plan will use
         from humo.scene.goal import RESTARTS
 
-        g = _goal(sc, model, checker, sc.seed)
+        from humo.plan.planner import task_goal
+
+        g = task_goal(sc, model, checker)
         goal = g.q
         how = "from the goal posture" if g.restart == 0 else f"from IK start {g.restart + 1} of {RESTARTS}"
         click.echo(f"goal: solved from its targets {how} (the goal humo plan uses)" if g.ok else f"goal: {g.message}")
@@ -65,17 +67,6 @@ def check(scene_path: str) -> int:
                    f"{np.linalg.norm(x - t.position) * 100:.1f} cm)")
     click.echo("ok" if ok else "FAILED")
     return 0 if ok else 1
-
-
-def _goal(sc, model, checker, seed, com_margin=None):
-    """The goal as ``humo plan`` solves it (the planner's search margin; its CoM margin
-    unless ``com_margin`` [m] is given)."""
-    from humo.plan.planner import PlannerConfig
-    from humo.scene.goal import solve
-
-    cfg = PlannerConfig()
-    return solve(sc, model, checker, com_margin=cfg.margin if com_margin is None else com_margin,
-                 clearance=0.5 * cfg.resolution, seed=seed)
 
 
 @scene.command("goal")
@@ -100,7 +91,7 @@ def goal_cmd(scene_path: str, targets: tuple[str, ...], seed: int | None) -> int
     from humo.errors import ConfigError
     from humo.io.config import Node
     from humo.model import postures
-    from humo.plan.planner import PlannerConfig, endpoint_checks
+    from humo.plan.planner import PlannerConfig, endpoint_checks, task_goal
     from humo.scene import load
     from humo.scene.goal import joints_yaml
     from humo.scene.schema import FRAMES, Target
@@ -123,8 +114,7 @@ def goal_cmd(scene_path: str, targets: tuple[str, ...], seed: int | None) -> int
         raise ConfigError(f"{scene_path}: goal: no targets to solve for; give goal.targets or --target")
     model = sc.model(model_mod.load())
     checker = Checker(sc, model)
-    g = _goal(sc, model, checker, sc.seed if seed is None else seed,
-              com_margin=PlannerConfig().margin + ROUNDING_MARGIN)
+    g = task_goal(sc, model, checker, com_margin=PlannerConfig().margin + ROUNDING_MARGIN, seed=seed)
     if not g.ok:
         click.echo(f"error: {g.message}", err=True)
         return 1

@@ -89,10 +89,7 @@ def plan(scene, base_model: HumanModel, *, seed: int = 0, time_limit: float = 60
     q_goal = np.asarray(scene.goal, float)
     t1 = time.perf_counter()
     if getattr(scene, "goal_targets", ()):
-        # the goal ``humo scene check`` reports: collision-aware IK, clear by the search's margin
-        from humo.scene.goal import solve as scene_goal
-
-        g = scene_goal(scene, model, checker, com_margin=cfg.margin, clearance=0.5 * res, seed=seed)
+        g = task_goal(scene, model, checker, cfg)  # the goal ``humo scene check`` reports
         if not g.ok:
             raise PlanningFailed(g.message)
         q_goal = g.q
@@ -159,6 +156,21 @@ def plan(scene, base_model: HumanModel, *, seed: int = 0, time_limit: float = 60
     stats["frames"] = len(Q)
     stats["walking"] = bool(walking)
     return PlanResult(Q, full.s if len(full.s) == len(Q) else np.linspace(0, 1, len(Q)), t, phase, stats)
+
+
+def task_goal(scene, model: HumanModel, checker, config: PlannerConfig | None = None, *,
+              com_margin: float | None = None, seed: int | None = None):
+    """The goal of a scene with goal targets, as ``plan`` plans to it and ``humo scene check``
+    reports it (a :class:`humo.scene.goal.Goal`): the collision-aware IK of
+    :func:`humo.scene.goal.solve` with the planner's CoM margin (``com_margin`` [m] instead,
+    for ``humo scene goal``'s rounding), clear by the search's margin (resolution / 2), its
+    restarts seeded by the scene's own seed (``seed`` instead): the goal is part of the task,
+    not of the search, so every planning seed plans to the goal that ``scene check`` checked."""
+    from humo.scene.goal import solve
+
+    cfg = config or PlannerConfig()
+    return solve(scene, model, checker, com_margin=cfg.margin if com_margin is None else com_margin,
+                 clearance=0.5 * cfg.resolution, seed=getattr(scene, "seed", 0) if seed is None else seed)
 
 
 def solve_goal(model: HumanModel, seed_q: np.ndarray, targets, support, margin: float) -> np.ndarray:

@@ -71,10 +71,13 @@ def test_scene_check_and_plan_agree_on_the_goal(reach, tmp_path, capsys):
     out = capsys.readouterr().out
     assert re.search(r"goal: solved from its targets from IK start \d+ of 16 \(the goal humo plan uses\)", out)
     assert "goal: collision-free" in out and "(the goal reaches it within 0.0 cm)" in out
-    hmp = tmp_path / "hmp.npz"
-    assert main(["plan", str(p), "-o", str(hmp)]) == 0
-    last = artifacts.load(hmp).q[-1]
-    assert np.abs(last[6:] - g.q[6:]).max() < 1e-6 and np.abs(last[:3] - g.q[:3]).max() < 1e-6
+    for seed in ([], ["--seed", "5"]):  # another planning seed: the same goal (the scene's seed restarts it)
+        hmp = tmp_path / "hmp.npz"
+        assert main(["plan", str(p), "-o", str(hmp), *seed]) == 0
+        last = artifacts.load(hmp).q[-1]
+        assert np.abs(last[6:] - g.q[6:]).max() < 1e-6 and np.abs(last[:3] - g.q[:3]).max() < 1e-6
+    other = goal_mod.solve(sc, m, ch, com_margin=cfg.margin, clearance=0.5 * cfg.resolution, seed=5)
+    assert not np.array_equal(other.q, g.q)  # so the check above could fail: seed 5 restarts elsewhere
 
 
 def test_a_goal_that_cannot_be_clear_fails_at_once(reach, model):
