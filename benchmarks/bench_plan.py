@@ -17,9 +17,7 @@ import os
 import statistics
 import time
 from concurrent.futures import ProcessPoolExecutor
-from pathlib import Path
 
-REPO = Path(__file__).resolve().parents[1]
 SCENES = ["picking", "placing", "walk_bend", "more_bending"]
 PAPER = {"picking": 0.339, "placing": 2.402, "walk_bend": 9.765}  # Table 2, planning [s]
 #: More Bending is not in the paper; its target is Walk & Bend's time (issue 14).

@@ -8,6 +8,9 @@ for _v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
 
 import platform
 import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
 
 
 def machine() -> str:
@@ -49,20 +52,14 @@ def table(title: str, rows: list[tuple[str, str, str, str]]) -> None:
 def scene_path(name: str):
     """The YAML of a scene name: ``scenes/NAME.yaml`` (the paper's benchmarks), else
     ``scenes/extra/NAME.yaml`` (the easy reaches of issue 14); a path ending in .yaml as given."""
-    from pathlib import Path
-
     if name.endswith(".yaml"):
         return Path(name)
-    repo = Path(__file__).resolve().parents[1]
-    main = repo / "scenes" / f"{name}.yaml"
-    extra = repo / "scenes" / "extra" / f"{name}.yaml"
+    main = REPO / "scenes" / f"{name}.yaml"
+    extra = REPO / "scenes" / "extra" / f"{name}.yaml"
     return main if main.exists() or not extra.exists() else extra
 
 
 def scene_names() -> list[str]:
     """Every scene name :func:`scene_path` knows: the benchmarks, then the extras."""
-    from pathlib import Path
-
-    repo = Path(__file__).resolve().parents[1]
-    return [p.stem for p in sorted((repo / "scenes").glob("*.yaml"))] + \
-        [p.stem for p in sorted((repo / "scenes" / "extra").glob("*.yaml"))]
+    return [p.stem for p in sorted((REPO / "scenes").glob("*.yaml"))] + \
+        [p.stem for p in sorted((REPO / "scenes" / "extra").glob("*.yaml"))]
